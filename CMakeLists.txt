@@ -1,0 +1,58 @@
+cmake_minimum_required(VERSION 3.25)
+project(jointdq VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(JOINTDQ_BUILD_TESTS "Build the unit and end-to-end tests" ON)
+option(JOINTDQ_BUILD_BENCH "Build the benchmarks in bench/" ON)
+option(JOINTDQ_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+if(JOINTDQ_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(fmt REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(tinyobjloader REQUIRED)
+
+if(JOINTDQ_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+endif()
+
+# jointdq_add_test(NAME SOURCES... LIBS ...): a GoogleTest executable beside the code it tests.
+function(jointdq_add_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  if(NOT JOINTDQ_BUILD_TESTS)
+    return()
+  endif()
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
+  gtest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+                       PROPERTIES ENVIRONMENT "JOINTDQ_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+endfunction()
+
+# Stages, lowest first: a folder never links a folder listed after it.
+add_subdirectory(src/core)
+add_subdirectory(src/io)
+add_subdirectory(src/metrics)
+add_subdirectory(src/quantify)
+add_subdirectory(src/testing)
+add_subdirectory(src/app)
+
+if(JOINTDQ_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,14 @@
+add_executable(jointdq
+  main.cc
+  quantify_command.cc
+)
+target_compile_definitions(jointdq PRIVATE JOINTDQ_VERSION="${PROJECT_VERSION}")
+target_link_libraries(jointdq PRIVATE jointdq_quantify CLI11::CLI11 spdlog::spdlog fmt::fmt)
+
+# End-to-end tests: run the real binary on good and bad inputs.
+jointdq_add_test(cli_test SOURCES cli_test.cc LIBS jointdq_testing)
+if(JOINTDQ_BUILD_TESTS)
+  target_compile_definitions(cli_test PRIVATE JOINTDQ_EXE="$<TARGET_FILE:jointdq>")
+  target_link_libraries(cli_test PRIVATE nlohmann_json::nlohmann_json)
+  add_dependencies(cli_test jointdq)
+endif()

@@ -1,0 +1,11 @@
+// The jointdq subcommands. Each Add*Command registers its options and a callback that only
+// validates them and calls one library function; errors surface as exceptions to main().
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace jointdq::app {
+
+void AddQuantifyCommand(CLI::App& app);
+
+}  // namespace jointdq::app

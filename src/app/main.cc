@@ -1,0 +1,37 @@
+// jointdq: Joint Damage Index (JDI) measurement for sawcut joints of concrete pavements.
+#include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <exception>
+
+#include "app/commands.h"
+#include "core/error.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "jointdq measures raveling and spalling damage at sawcut joints of concrete pavements and\n"
+      "reports the Joint Damage Index JDI(%) = damaged area / (3 x L x Dmax).\n"
+      "Run 'jointdq COMMAND --help' for the options of a command.",
+      "jointdq"};
+  app.set_version_flag("--version", std::string(JOINTDQ_VERSION));
+  app.require_subcommand(1);
+  app.fallthrough();
+  spdlog::set_pattern("%^%l%$: %v");
+  jointdq::app::AddQuantifyCommand(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const jointdq::InputError& e) {
+    std::fprintf(stderr, "jointdq: error: %s\n", e.what());
+    return 1;
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "jointdq: error: out of memory\n");
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "jointdq: internal error: %s\n", e.what());
+    return 3;
+  }
+  return 0;
+}

@@ -1,0 +1,8 @@
+add_library(jointdq_core
+  atomic_file.cc
+  error.cc
+)
+target_include_directories(jointdq_core PUBLIC ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(jointdq_core PUBLIC Eigen3::Eigen)
+
+jointdq_add_test(core_test SOURCES atomic_file_test.cc error_test.cc LIBS jointdq_core)

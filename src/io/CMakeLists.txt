@@ -1,0 +1,14 @@
+add_library(jointdq_io
+  colored_mesh.cc
+  mesh_io.cc
+  obj_reader.cc
+  ply_reader.cc
+  ply_writer.cc
+)
+target_link_libraries(jointdq_io
+  PUBLIC jointdq_core
+  PRIVATE tinyobjloader::tinyobjloader opencv_core opencv_imgcodecs spdlog::spdlog)
+
+jointdq_add_test(io_test
+  SOURCES ply_reader_test.cc ply_writer_test.cc obj_reader_test.cc mesh_io_test.cc
+  LIBS jointdq_io opencv_core opencv_imgcodecs)

@@ -1,0 +1,4 @@
+add_library(jointdq_metrics mask_metrics.cc)
+target_link_libraries(jointdq_metrics PUBLIC jointdq_core)
+
+jointdq_add_test(metrics_test SOURCES mask_metrics_test.cc LIBS jointdq_metrics)

@@ -1,0 +1,120 @@
+#include "quantify/quantify.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <string>
+
+#include "core/error.h"
+
+namespace jointdq {
+namespace {
+
+void CheckThreshold(int t, const std::string& option) {
+  if (t < 0 || t > 255) {
+    throw InputError(option + " must be between 0 and 255 (got " + std::to_string(t) + ")");
+  }
+}
+
+void CheckPositive(double v, const std::string& option) {
+  if (!std::isfinite(v) || v <= 0.0) {
+    throw InputError(option + " must be a positive number (got " + std::to_string(v) + ")");
+  }
+}
+
+}  // namespace
+
+void QuantifyOptions::Check() const {
+  CheckThreshold(threshold, "--threshold");
+  for (int t : sweep_thresholds) CheckThreshold(t, "--sweep");
+  CheckPositive(scale_to_mm, "--scale");
+  CheckPositive(length_mm, "--length-mm");
+  CheckPositive(dmax_mm, "--dmax-mm");
+  CheckPositive(accept_below_percent, "--accept-below");
+}
+
+double JdiPercent(double damage_area_mm2, double length_mm, double dmax_mm) {
+  return 100.0 * damage_area_mm2 / (3.0 * length_mm * dmax_mm);
+}
+
+QuantifyResult Quantify(const ColoredMesh& mesh, const QuantifyOptions& options) {
+  options.Check();
+  const size_t num_faces = mesh.triangles.size();
+  const double area_scale = options.scale_to_mm * options.scale_to_mm;
+
+  // Per vertex and per face, the damage score: a face is damage at threshold t iff t < score.
+  std::vector<std::uint8_t> vertex_score(mesh.colors.size());
+  for (size_t v = 0; v < mesh.colors.size(); ++v) {
+    vertex_score[v] = static_cast<std::uint8_t>(DamageScore(mesh.colors[v], options.rule));
+  }
+  std::vector<double> face_area_mm2(num_faces);
+  std::array<double, 256> area_by_score{};
+  std::array<size_t, 256> faces_by_score{};
+  QuantifyResult result;
+  result.faces_total = num_faces;
+  result.face_is_damage.assign(num_faces, 0);
+  for (size_t f = 0; f < num_faces; ++f) {
+    const Triangle& t = mesh.triangles[f];
+    const double area = TriangleArea(mesh, t) * area_scale;
+    face_area_mm2[f] = area;
+    result.surface_area_mm2 += area;
+    const std::uint8_t score =
+        std::min({vertex_score[t[0]], vertex_score[t[1]], vertex_score[t[2]]});
+    area_by_score[score] += area;
+    ++faces_by_score[score];
+    if (options.threshold < score) result.face_is_damage[f] = 1;
+  }
+
+  auto at_threshold = [&](int threshold) {
+    SweepPoint p;
+    p.threshold = threshold;
+    for (int s = threshold + 1; s < 256; ++s) {
+      p.damage_area_mm2 += area_by_score[s];
+      p.faces_damaged += faces_by_score[s];
+    }
+    p.jdi_percent = JdiPercent(p.damage_area_mm2, options.length_mm, options.dmax_mm);
+    return p;
+  };
+  const SweepPoint main = at_threshold(options.threshold);
+  result.faces_damaged = main.faces_damaged;
+  result.damage_area_mm2 = main.damage_area_mm2;
+  result.jdi_percent = main.jdi_percent;
+  result.acceptable = result.jdi_percent < options.accept_below_percent;
+  for (int t : options.sweep_thresholds) result.sweep.push_back(at_threshold(t));
+  result.regions = FindDamageRegions(mesh, result.face_is_damage, face_area_mm2, options.scale_to_mm);
+  return result;
+}
+
+ColoredMesh PaintDamageGreen(const ColoredMesh& mesh,
+                             const std::vector<std::uint8_t>& face_is_damage) {
+  constexpr Rgb8 kGreen{0, 255, 0};
+  ColoredMesh out = mesh;
+  const size_t n = mesh.positions.size();
+  std::vector<std::uint8_t> used_by_damage(n, 0), used_by_other(n, 0);
+  for (size_t f = 0; f < mesh.triangles.size(); ++f) {
+    auto& used = face_is_damage[f] ? used_by_damage : used_by_other;
+    for (std::uint32_t v : mesh.triangles[f]) used[v] = 1;
+  }
+  // Green copy of each vertex that damaged faces use: the vertex itself, or a split-off copy
+  // when undamaged faces use it too.
+  std::vector<std::uint32_t> green_vertex(n, 0);
+  for (size_t v = 0; v < n; ++v) {
+    if (!used_by_damage[v]) continue;
+    if (used_by_other[v]) {
+      green_vertex[v] = static_cast<std::uint32_t>(out.positions.size());
+      out.positions.push_back(mesh.positions[v]);
+      out.colors.push_back(kGreen);
+      if (!out.damage.empty()) out.damage.push_back(mesh.damage[v]);
+    } else {
+      green_vertex[v] = static_cast<std::uint32_t>(v);
+      out.colors[v] = kGreen;
+    }
+  }
+  for (size_t f = 0; f < out.triangles.size(); ++f) {
+    if (!face_is_damage[f]) continue;
+    for (std::uint32_t& v : out.triangles[f]) v = green_vertex[v];
+  }
+  return out;
+}
+
+}  // namespace jointdq

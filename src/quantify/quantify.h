@@ -1,0 +1,59 @@
+// The damage quantification algorithm (DQA) of Tran & Roesler, section 2.3: faces whose three
+// vertices are damage-red are damage; their 3D areas sum to the damaged surface, normalised to the
+// Joint Damage Index JDI(%) = 100 * area / (3 * L * Dmax).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "io/colored_mesh.h"
+#include "quantify/damage_regions.h"
+#include "quantify/damage_rule.h"
+
+namespace jointdq {
+
+struct QuantifyOptions {
+  int threshold = 230;                 // red threshold t, 0-255 (the paper's best: 230)
+  DamageRule rule = DamageRule::kRed;  // see damage_rule.h
+  double scale_to_mm = 1.0;            // multiplies mesh coordinates into mm (1000 for metres)
+  double length_mm = 500.0;            // L: observed sawcut length
+  double dmax_mm = 25.0;               // Dmax: maximum aggregate size
+  double accept_below_percent = 3.0;   // a joint is acceptable when JDI < this (the paper: 3 %)
+  std::vector<int> sweep_thresholds;   // extra thresholds to report (the paper's Table 2)
+
+  // Throws InputError naming the offending option.
+  void Check() const;
+};
+
+struct SweepPoint {
+  int threshold = 0;
+  size_t faces_damaged = 0;
+  double damage_area_mm2 = 0.0;
+  double jdi_percent = 0.0;
+};
+
+struct QuantifyResult {
+  size_t faces_total = 0;
+  size_t faces_damaged = 0;
+  double surface_area_mm2 = 0.0;  // area of the whole mesh
+  double damage_area_mm2 = 0.0;
+  double jdi_percent = 0.0;
+  bool acceptable = true;
+  std::vector<DamageRegion> regions;        // connected damaged regions, largest first
+  std::vector<SweepPoint> sweep;            // one per options.sweep_thresholds, in order
+  std::vector<std::uint8_t> face_is_damage; // one per face, 1 = damage at options.threshold
+};
+
+// JDI(%) = 100 * area / (3 * L * Dmax).
+[[nodiscard]] double JdiPercent(double damage_area_mm2, double length_mm, double dmax_mm);
+
+// Runs the DQA on a validated mesh (see ValidateMesh). Calls options.Check().
+[[nodiscard]] QuantifyResult Quantify(const ColoredMesh& mesh, const QuantifyOptions& options);
+
+// The mesh with damaged faces green (0, 255, 0) and everything else unchanged (the paper's
+// Fig. 10). Vertices shared by damaged and undamaged faces are split so undamaged faces keep
+// their colours.
+[[nodiscard]] ColoredMesh PaintDamageGreen(const ColoredMesh& mesh,
+                                           const std::vector<std::uint8_t>& face_is_damage);
+
+}  // namespace jointdq

@@ -1,0 +1,50 @@
+#include "quantify/quantify_json.h"
+
+namespace jointdq {
+namespace {
+
+nlohmann::json Vec3(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+
+}  // namespace
+
+nlohmann::json QuantifyReportJson(const QuantifyResult& result, const QuantifyOptions& options,
+                                  const std::filesystem::path& mesh_path) {
+  nlohmann::json j;
+  j["schema"] = "jointdq.quantify/1";
+  j["mesh"] = mesh_path.string();
+  j["damage_area_mm2"] = result.damage_area_mm2;
+  j["jdi_percent"] = result.jdi_percent;
+  j["acceptable"] = result.acceptable;
+  j["accept_below_percent"] = options.accept_below_percent;
+  j["threshold"] = options.threshold;
+  j["rule"] = std::string(DamageRuleName(options.rule));
+  j["faces_total"] = result.faces_total;
+  j["faces_damaged"] = result.faces_damaged;
+  j["surface_area_mm2"] = result.surface_area_mm2;
+  j["length_mm"] = options.length_mm;
+  j["dmax_mm"] = options.dmax_mm;
+  j["scale_to_mm"] = options.scale_to_mm;
+  nlohmann::json components = nlohmann::json::array();
+  for (size_t i = 0; i < result.regions.size(); ++i) {
+    const DamageRegion& r = result.regions[i];
+    components.push_back({{"id", i},
+                          {"area_mm2", r.area_mm2},
+                          {"faces", r.num_faces},
+                          {"bbox_min_mm", Vec3(r.bbox_min_mm)},
+                          {"bbox_max_mm", Vec3(r.bbox_max_mm)}});
+  }
+  j["components"] = std::move(components);
+  if (!options.sweep_thresholds.empty()) {
+    nlohmann::json sweep = nlohmann::json::array();
+    for (const SweepPoint& p : result.sweep) {
+      sweep.push_back({{"threshold", p.threshold},
+                       {"damage_area_mm2", p.damage_area_mm2},
+                       {"jdi_percent", p.jdi_percent},
+                       {"faces_damaged", p.faces_damaged}});
+    }
+    j["sweep"] = std::move(sweep);
+  }
+  return j;
+}
+
+}  // namespace jointdq

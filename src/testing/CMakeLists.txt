@@ -1,0 +1,7 @@
+# Analytic meshes with known answers, for tests, benchmarks and the shipped sample mesh.
+add_library(jointdq_testing analytic_meshes.cc)
+target_link_libraries(jointdq_testing PUBLIC jointdq_io)
+
+# Regenerates data/sample/joint_sample.ply (a test checks the shipped file matches).
+add_executable(jointdq_make_sample make_sample_mesh.cc)
+target_link_libraries(jointdq_make_sample PRIVATE jointdq_testing)
