@@ -17,8 +17,8 @@ using jointdq::ColoredMesh;
 const std::filesystem::path& LargePly() {
   static const std::filesystem::path path = [] {
     auto p = std::filesystem::temp_directory_path() / "jointdq_bench_2m_faces.ply";
-    ColoredMesh mesh = jointdq::testing::MakeGrid(
-        1000, 1000, 0.5, {0.0, 0.0}, [](double x, double y) {
+    ColoredMesh mesh =
+        jointdq::testing::MakeGrid(1000, 1000, 0.5, {0.0, 0.0}, [](double x, double y) {
           if (x > 100 && x < 300 && y > 200 && y < 230) return jointdq::testing::kDamageRed;
           if (static_cast<int>(x * 7 + y * 13) % 17 == 0) return jointdq::testing::kBrightGrey;
           return jointdq::testing::kConcreteGrey;
@@ -48,6 +48,16 @@ void BM_Quantify2MFaces(benchmark::State& state) {
   }
 }
 
+// Worst case for the region search: every one of the 2,000,000 faces is damage.
+void BM_Quantify2MFacesAllDamaged(benchmark::State& state) {
+  const ColoredMesh mesh = jointdq::testing::MakeGrid(
+      1000, 1000, 0.5, {0.0, 0.0}, [](double, double) { return jointdq::testing::kDamageRed; });
+  for (auto _ : state) {
+    auto result = jointdq::Quantify(mesh, {});
+    benchmark::DoNotOptimize(result.damage_area_mm2);
+  }
+}
+
 // What `jointdq quantify big.ply --sweep ... --out colored.ply` does, end to end.
 void BM_ReadQuantifyWrite2MFaces(benchmark::State& state) {
   const auto& path = LargePly();
@@ -66,5 +76,6 @@ void BM_ReadQuantifyWrite2MFaces(benchmark::State& state) {
 
 BENCHMARK(BM_ReadPly2MFaces)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 BENCHMARK(BM_Quantify2MFaces)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+BENCHMARK(BM_Quantify2MFacesAllDamaged)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 BENCHMARK(BM_ReadQuantifyWrite2MFaces)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 BENCHMARK_MAIN();

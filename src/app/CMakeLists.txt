@@ -12,3 +12,5 @@ if(JOINTDQ_BUILD_TESTS)
   target_link_libraries(cli_test PRIVATE nlohmann_json::nlohmann_json)
   add_dependencies(cli_test jointdq)
 endif()
+
+install(TARGETS jointdq RUNTIME DESTINATION bin)

@@ -1,0 +1,199 @@
+// End-to-end tests of the jointdq binary: exit codes, messages, and files written or not.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+
+#include "io/ply_writer.h"
+#include "testing/analytic_meshes.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct RunResult {
+  int exit_code = -1;
+  std::string output;  // stdout and stderr
+};
+
+RunResult RunJointdq(const std::string& args) {
+  const std::string command = std::string(JOINTDQ_EXE) + " " + args + " 2>&1";
+  RunResult r;
+  FILE* pipe = popen(command.c_str(), "r");
+  if (!pipe) return r;
+  std::array<char, 4096> buf{};
+  size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), pipe)) > 0) r.output.append(buf.data(), n);
+  const int status = pclose(pipe);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  return r;
+}
+
+class CliTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("jointdq_cli_test_" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  std::string P(const std::string& name) const { return (dir_ / name).string(); }
+  void WriteText(const std::string& name, const std::string& text) const {
+    std::ofstream(dir_ / name, std::ios::binary) << text;
+  }
+  // A 40 x 20 mm slab with a 10 x 5 mm red patch: 50 mm2.
+  std::string WritePatchMesh() const {
+    const auto mesh = jointdq::testing::MakeGrid(
+        40, 20, 1.0, {0, 0},
+        jointdq::testing::Rectangle(10, 20, 5, 10, jointdq::testing::kDamageRed));
+    jointdq::WritePly(dir_ / "patch.ply", mesh);
+    return P("patch.ply");
+  }
+  // Runs a failing command; checks the exit code, the one-line message and that no report exists.
+  void ExpectFailure(const std::string& args, const std::string& message_part) {
+    const RunResult r = RunJointdq(args + " --json " + P("report.json") + " --out " + P("out.ply"));
+    EXPECT_NE(r.exit_code, 0) << r.output;
+    EXPECT_NE(r.output.find(message_part), std::string::npos) << r.output;
+    EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+    EXPECT_FALSE(fs::exists(dir_ / "report.json"));
+    EXPECT_FALSE(fs::exists(dir_ / "out.ply"));
+    for (const auto& e : fs::directory_iterator(dir_)) {
+      EXPECT_EQ(e.path().string().find(".tmp-"), std::string::npos) << e.path();
+    }
+  }
+  fs::path dir_;
+};
+
+TEST_F(CliTest, HelpExplainsTheCommand) {
+  const RunResult top = RunJointdq("--help");
+  EXPECT_EQ(top.exit_code, 0);
+  EXPECT_NE(top.output.find("quantify"), std::string::npos);
+  const RunResult r = RunJointdq("quantify --help");
+  EXPECT_EQ(r.exit_code, 0);
+  for (const char* s : {"--threshold", "--rule", "--sweep", "--length-mm", "--dmax-mm", "--json"}) {
+    EXPECT_NE(r.output.find(s), std::string::npos) << s;
+  }
+}
+
+TEST_F(CliTest, QuantifyWritesJsonAndGreenMesh) {
+  const std::string mesh = WritePatchMesh();
+  const RunResult r = RunJointdq("quantify " + mesh + " --sweep 190,210,230,250 --json " +
+                                 P("r.json") + " --out " + P("g.ply"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("ACCEPTABLE"), std::string::npos);
+  std::ifstream in(dir_ / "r.json");
+  const nlohmann::json j = nlohmann::json::parse(in);
+  EXPECT_NEAR(j["damage_area_mm2"].get<double>(), 50.0, 1e-9);
+  EXPECT_NEAR(j["jdi_percent"].get<double>(), 100.0 * 50 / 37500, 1e-12);
+  EXPECT_EQ(j["acceptable"], true);
+  EXPECT_EQ(j["sweep"].size(), 4u);
+  EXPECT_EQ(j["components"].size(), 1u);
+  // The green mesh has no damage-red left and the same total area.
+  const RunResult again = RunJointdq("quantify " + P("g.ply") + " --json " + P("g.json"));
+  ASSERT_EQ(again.exit_code, 0) << again.output;
+  std::ifstream gin(dir_ / "g.json");
+  const nlohmann::json g = nlohmann::json::parse(gin);
+  EXPECT_EQ(g["faces_damaged"], 0);
+  EXPECT_NEAR(g["surface_area_mm2"].get<double>(), 800.0, 1e-6);
+}
+
+TEST_F(CliTest, UnitsAndJdiParameters) {
+  const std::string mesh = WritePatchMesh();
+  ASSERT_EQ(RunJointdq("quantify " + mesh + " --scale 10 --length-mm 250 --dmax-mm 20 --json " +
+                       P("r.json"))
+                .exit_code,
+            0);
+  std::ifstream in(dir_ / "r.json");
+  const nlohmann::json j = nlohmann::json::parse(in);
+  EXPECT_NEAR(j["damage_area_mm2"].get<double>(), 5000.0, 1e-6);
+  EXPECT_NEAR(j["jdi_percent"].get<double>(), 100.0 * 5000 / (3 * 250 * 20), 1e-9);
+  EXPECT_EQ(j["acceptable"], false);
+  EXPECT_NE(RunJointdq("quantify " + mesh + " --units m --scale 3").exit_code, 0);
+}
+
+TEST_F(CliTest, ShippedSampleMesh) {
+  const std::string sample =
+      std::string(std::getenv("JOINTDQ_SOURCE_DIR")) + "/data/sample/joint_sample.ply";
+  const RunResult r = RunJointdq("quantify " + sample + " --sweep 190,210,230,250");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("JDI"), std::string::npos);
+}
+
+TEST_F(CliTest, MissingFile) {
+  ExpectFailure("quantify " + P("nope.ply"), "nope.ply: no such file");
+}
+
+TEST_F(CliTest, TruncatedPly) {
+  const std::string mesh = WritePatchMesh();
+  const auto size = fs::file_size(mesh);
+  fs::resize_file(mesh, size - 100);
+  ExpectFailure("quantify " + mesh, "truncated");
+}
+
+TEST_F(CliTest, MalformedPly) {
+  WriteText("bad.ply", "ply\nformat ascii 1.0\nelement vertex x\nend_header\n");
+  ExpectFailure("quantify " + P("bad.ply"), "bad.ply: malformed PLY header");
+}
+
+TEST_F(CliTest, MalformedObj) {
+  WriteText("bad.obj", "v 0 0 0 1 0 0\nv 1 0 0 1 0 0\nf 1 2 3\n");
+  ExpectFailure("quantify " + P("bad.obj"), "bad.obj: ");
+}
+
+TEST_F(CliTest, MeshWithoutColours) {
+  WriteText("plain.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  ExpectFailure("quantify " + P("plain.obj"), "no vertex colours");
+}
+
+TEST_F(CliTest, NanCoordinates) {
+  WriteText("nan.obj", "v 0 0 0 1 0 0\nv nan 0 0 1 0 0\nv 0 1 0 1 0 0\nf 1 2 3\n");
+  WriteText("nan.ply",
+            "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+            "property float z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\n"
+            "element face 1\nproperty list uchar int vertex_indices\nend_header\n"
+            "0 0 0 255 0 0\n1 NaN 0 255 0 0\n0 1 0 255 0 0\n3 0 1 2\n");
+  ExpectFailure("quantify " + P("nan.ply"), "non-finite coordinate");
+  ExpectFailure("quantify " + P("nan.obj"), "nan.obj: ");
+}
+
+TEST_F(CliTest, ZeroFaces) {
+  WriteText("empty.ply",
+            "ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\nproperty float y\n"
+            "property float z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\n"
+            "element face 0\nproperty list uchar int vertex_indices\nend_header\n");
+  ExpectFailure("quantify " + P("empty.ply"), "no faces");
+}
+
+TEST_F(CliTest, NonPositiveLengthAndDmax) {
+  const std::string mesh = WritePatchMesh();
+  ExpectFailure("quantify " + mesh + " --length-mm 0", "--length-mm must be a positive number");
+  ExpectFailure("quantify " + mesh + " --dmax-mm -25", "--dmax-mm must be a positive number");
+  ExpectFailure("quantify " + mesh + " --threshold 300", "--threshold must be between 0 and 255");
+}
+
+TEST_F(CliTest, UnwritableOutputAndOverwritingTheInput) {
+  const std::string mesh = WritePatchMesh();
+  const RunResult r = RunJointdq("quantify " + mesh + " --json " + P("no/such/dir/r.json"));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("does not exist"), std::string::npos);
+  const RunResult same = RunJointdq("quantify " + mesh + " --out " + mesh);
+  EXPECT_EQ(same.exit_code, 1) << same.output;
+  EXPECT_NE(same.output.find("would overwrite the input"), std::string::npos);
+}
+
+TEST_F(CliTest, UnknownOptionIsAUsageError) {
+  const RunResult r = RunJointdq("quantify " + WritePatchMesh() + " --colour blue");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(RunJointdq("frobnicate").exit_code, 0);
+  EXPECT_NE(RunJointdq("quantify " + WritePatchMesh() + " --rule green").exit_code, 0);
+}
+
+}  // namespace

@@ -53,7 +53,8 @@ void PrintSummary(const QuantifyArgs& args, const QuantifyResult& r) {
   fmt::print("\n");
   fmt::print("  JDI            {:.2f} % (L = {:g} mm, Dmax = {:g} mm)\n", r.jdi_percent,
              o.length_mm, o.dmax_mm);
-  fmt::print("  verdict        {} (JDI {} {:g} %)\n", r.acceptable ? "ACCEPTABLE" : "NOT ACCEPTABLE",
+  fmt::print("  verdict        {} (JDI {} {:g} %)\n",
+             r.acceptable ? "ACCEPTABLE" : "NOT ACCEPTABLE",
              r.acceptable ? "<" : ">=", o.accept_below_percent);
   if (!r.sweep.empty()) {
     fmt::print("  threshold sweep\n    {:>9}  {:>14}  {:>8}\n", "threshold", "damage mm2", "JDI %");
@@ -89,11 +90,12 @@ void RunQuantify(QuantifyArgs& args) {
 
 void AddQuantifyCommand(CLI::App& app) {
   auto args = std::make_shared<QuantifyArgs>();
-  CLI::App* cmd = app.add_subcommand(
-      "quantify",
-      "Measure the damaged area and JDI of a colour-masked mesh (PLY or OBJ).\n"
-      "A face is damage when all three of its vertices are damage-red.");
-  cmd->add_option("MESH", args->mesh, "Coloured mesh: PLY (ASCII or binary) or OBJ (vertex colours or texture)")
+  CLI::App* cmd =
+      app.add_subcommand("quantify",
+                         "Measure the damaged area and JDI of a colour-masked mesh (PLY or OBJ).\n"
+                         "A face is damage when all three of its vertices are damage-red.");
+  cmd->add_option("MESH", args->mesh,
+                  "Coloured mesh: PLY (ASCII or binary) or OBJ (vertex colours or texture)")
       ->required();
   cmd->add_option("-t,--threshold", args->options.threshold,
                   "Red threshold t (0-255): a vertex is red when R > t")

@@ -18,8 +18,8 @@ void ValidateMesh(const ColoredMesh& mesh, const std::filesystem::path& source) 
   }
   for (size_t i = 0; i < mesh.positions.size(); ++i) {
     if (!mesh.positions[i].allFinite()) {
-      throw FileError(source, "vertex " + std::to_string(i) +
-                                  " has a non-finite coordinate (NaN or infinity)");
+      throw FileError(
+          source, "vertex " + std::to_string(i) + " has a non-finite coordinate (NaN or infinity)");
     }
   }
   const size_t n = mesh.positions.size();
@@ -27,8 +27,8 @@ void ValidateMesh(const ColoredMesh& mesh, const std::filesystem::path& source) 
     for (std::uint32_t v : mesh.triangles[f]) {
       if (v >= n) {
         throw FileError(source, "face " + std::to_string(f) + " refers to vertex " +
-                                    std::to_string(v) + " but there are only " +
-                                    std::to_string(n) + " vertices");
+                                    std::to_string(v) + " but there are only " + std::to_string(n) +
+                                    " vertices");
       }
     }
   }

@@ -1,16 +1,20 @@
 #include "io/obj_reader.h"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
+#include <cstring>
+#include <fstream>
 #include <map>
+#include <sstream>
 #include <string>
 #include <unordered_map>
 #include <vector>
 
-#include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <spdlog/spdlog.h>
 #include <tiny_obj_loader.h>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include "core/error.h"
 
@@ -56,12 +60,43 @@ class Texture {
   cv::Mat bgr_;
 };
 
+// tinyobjloader reads a malformed number as 0; check every 'v' line first so a corrupted
+// coordinate (or NaN) is reported instead of silently moving a vertex.
+void CheckVertexLines(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw FileError(path, std::string("cannot open: ") + std::strerror(errno));
+  std::string line;
+  size_t line_no = 0;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (line.size() < 2 || line[0] != 'v' || (line[1] != ' ' && line[1] != '\t')) continue;
+    std::istringstream words(line.substr(2));
+    std::string word;
+    int count = 0;
+    while (words >> word) {
+      if (word[0] == '#') break;
+      double value = 0.0;
+      const char* end = word.data() + word.size();
+      auto [ptr, ec] = std::from_chars(word.data() + (word[0] == '+' ? 1 : 0), end, value);
+      if (ec != std::errc() || ptr != end || !std::isfinite(value)) {
+        throw FileError(path, "line " + std::to_string(line_no) + ": vertex value '" + word +
+                                  "' is not a finite number");
+      }
+      ++count;
+    }
+    if (count < 3) {
+      throw FileError(path, "line " + std::to_string(line_no) + ": a vertex needs x y z");
+    }
+  }
+}
+
 }  // namespace
 
 ColoredMesh ReadObj(const std::filesystem::path& path) {
+  CheckVertexLines(path);
   const std::filesystem::path folder = path.parent_path();
   tinyobj::ObjReaderConfig config;
-  config.triangulate = false;  // fan-triangulated below, after the indices are checked
+  config.triangulate = false;   // fan-triangulated below, after the indices are checked
   config.vertex_color = false;  // no white fallback: a mesh without colours is an error
   config.mtl_search_path = folder.empty() ? "./" : folder.string() + "/";
   tinyobj::ObjReader reader;
@@ -69,14 +104,12 @@ ColoredMesh ReadObj(const std::filesystem::path& path) {
     const std::string why = FirstLine(reader.Error());
     throw FileError(path, "malformed OBJ: " + (why.empty() ? std::string("cannot parse") : why));
   }
-  if (!reader.Warning().empty()) {
-    spdlog::warn("{}: {}", path.string(), FirstLine(reader.Warning()));
-  }
   const tinyobj::attrib_t& attrib = reader.GetAttrib();
   const auto& materials = reader.GetMaterials();
   const size_t num_positions = attrib.vertices.size() / 3;
   const size_t num_texcoords = attrib.texcoords.size() / 2;
-  const bool has_vertex_colors = !attrib.colors.empty() && attrib.colors.size() == attrib.vertices.size();
+  const bool has_vertex_colors =
+      !attrib.colors.empty() && attrib.colors.size() == attrib.vertices.size();
   double color_scale = 255.0;
   for (tinyobj::real_t c : attrib.colors) {
     if (c > 1.0) color_scale = 1.0;
@@ -90,8 +123,10 @@ ColoredMesh ReadObj(const std::filesystem::path& path) {
     auto it = textures.find(material_id);
     if (it == textures.end()) {
       const std::filesystem::path texture_path = folder / name;
-      cv::Mat image = cv::imread(texture_path.string(), cv::IMREAD_COLOR | cv::IMREAD_IGNORE_ORIENTATION);
-      if (image.empty()) throw FileError(texture_path, "cannot read the texture image of " + path.string());
+      cv::Mat image =
+          cv::imread(texture_path.string(), cv::IMREAD_COLOR | cv::IMREAD_IGNORE_ORIENTATION);
+      if (image.empty())
+        throw FileError(texture_path, "cannot read the texture image of " + path.string());
       it = textures.emplace(material_id, Texture(std::move(image))).first;
     }
     return &it->second;
@@ -107,20 +142,23 @@ ColoredMesh ReadObj(const std::filesystem::path& path) {
                                 std::to_string(num_positions) + " vertices");
     }
     const bool textured = texture != nullptr;
-    if (textured && (idx.texcoord_index < 0 || static_cast<size_t>(idx.texcoord_index) >= num_texcoords)) {
+    if (textured &&
+        (idx.texcoord_index < 0 || static_cast<size_t>(idx.texcoord_index) >= num_texcoords)) {
       throw FileError(path, "face " + std::to_string(face) +
                                 " uses a textured material but has no valid texture coordinate");
     }
     const std::uint64_t key = (static_cast<std::uint64_t>(idx.vertex_index) << 32) |
                               static_cast<std::uint32_t>(textured ? idx.texcoord_index : -1);
-    auto [it, inserted] = vertex_of.try_emplace(key, static_cast<std::uint32_t>(mesh.positions.size()));
+    auto [it, inserted] =
+        vertex_of.try_emplace(key, static_cast<std::uint32_t>(mesh.positions.size()));
     if (inserted) {
       const size_t v = static_cast<size_t>(idx.vertex_index);
       mesh.positions.emplace_back(attrib.vertices[3 * v], attrib.vertices[3 * v + 1],
                                   attrib.vertices[3 * v + 2]);
       if (textured) {
         const size_t t = static_cast<size_t>(idx.texcoord_index);
-        mesh.colors.push_back(texture->Sample(attrib.texcoords[2 * t], attrib.texcoords[2 * t + 1]));
+        mesh.colors.push_back(
+            texture->Sample(attrib.texcoords[2 * t], attrib.texcoords[2 * t + 1]));
       } else if (has_vertex_colors) {
         auto to_byte = [&](tinyobj::real_t c) {
           return static_cast<std::uint8_t>(std::lround(std::clamp(c * color_scale, 0.0, 255.0)));
@@ -128,8 +166,8 @@ ColoredMesh ReadObj(const std::filesystem::path& path) {
         mesh.colors.push_back({to_byte(attrib.colors[3 * v]), to_byte(attrib.colors[3 * v + 1]),
                                to_byte(attrib.colors[3 * v + 2])});
       } else {
-        throw FileError(path, "the mesh has no vertex colours and no texture for face " +
-                                  std::to_string(face));
+        throw FileError(
+            path, "the mesh has no vertex colours and no texture for face " + std::to_string(face));
       }
     }
     return it->second;
@@ -141,7 +179,8 @@ ColoredMesh ReadObj(const std::filesystem::path& path) {
     size_t offset = 0;
     for (size_t f = 0; f < m.num_face_vertices.size(); ++f, ++face_counter) {
       const size_t n = m.num_face_vertices[f];
-      if (offset + n > m.indices.size()) throw FileError(path, "malformed OBJ: face index list is short");
+      if (offset + n > m.indices.size())
+        throw FileError(path, "malformed OBJ: face index list is short");
       const int material_id = f < m.material_ids.size() ? m.material_ids[f] : -1;
       const Texture* texture = texture_for(material_id);
       if (n >= 3) {
@@ -156,6 +195,9 @@ ColoredMesh ReadObj(const std::filesystem::path& path) {
     }
   }
   if (mesh.triangles.empty()) throw FileError(path, "the mesh has no faces");
+  if (!reader.Warning().empty()) {
+    spdlog::warn("{}: {}", path.string(), FirstLine(reader.Warning()));
+  }
   return mesh;
 }
 

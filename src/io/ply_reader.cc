@@ -107,8 +107,8 @@ Header ParseHeader(std::string_view bytes, const std::filesystem::path& source) 
     return line;
   };
   auto fail = [&](const std::string& problem) -> InputError {
-    return FileError(source, "malformed PLY header, line " + std::to_string(line_no) + ": " +
-                                 problem);
+    return FileError(source,
+                     "malformed PLY header, line " + std::to_string(line_no) + ": " + problem);
   };
 
   auto first = next_line();
@@ -139,8 +139,7 @@ Header ParseHeader(std::string_view bytes, const std::filesystem::path& source) 
       if (words.size() != 3) throw fail("expected 'element <name> <count>'");
       Element e;
       e.name = words[1];
-      auto [ptr, ec] =
-          std::from_chars(words[2].data(), words[2].data() + words[2].size(), e.count);
+      auto [ptr, ec] = std::from_chars(words[2].data(), words[2].data() + words[2].size(), e.count);
       if (ec != std::errc() || ptr != words[2].data() + words[2].size()) {
         throw fail("element count '" + std::string(words[2]) + "' is not a non-negative integer");
       }

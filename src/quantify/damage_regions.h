@@ -10,7 +10,7 @@
 namespace jointdq {
 
 struct DamageRegion {
-  double area_mm2 = 0.0;       // sum of the region's face areas
+  double area_mm2 = 0.0;  // sum of the region's face areas
   size_t num_faces = 0;
   Eigen::Vector3d bbox_min_mm = Eigen::Vector3d::Zero();  // axis-aligned box, mesh frame, mm
   Eigen::Vector3d bbox_max_mm = Eigen::Vector3d::Zero();
@@ -20,9 +20,8 @@ struct DamageRegion {
 // same position are one vertex, so meshes whose faces were split (per-face UVs) still connect.
 // `face_area_mm2` holds every face's area; `scale_to_mm` converts positions to mm.
 // Regions are sorted by decreasing area.
-[[nodiscard]] std::vector<DamageRegion> FindDamageRegions(const ColoredMesh& mesh,
-                                                          const std::vector<std::uint8_t>& face_is_damage,
-                                                          const std::vector<double>& face_area_mm2,
-                                                          double scale_to_mm);
+[[nodiscard]] std::vector<DamageRegion> FindDamageRegions(
+    const ColoredMesh& mesh, const std::vector<std::uint8_t>& face_is_damage,
+    const std::vector<double>& face_area_mm2, double scale_to_mm);
 
 }  // namespace jointdq

@@ -81,7 +81,8 @@ QuantifyResult Quantify(const ColoredMesh& mesh, const QuantifyOptions& options)
   result.jdi_percent = main.jdi_percent;
   result.acceptable = result.jdi_percent < options.accept_below_percent;
   for (int t : options.sweep_thresholds) result.sweep.push_back(at_threshold(t));
-  result.regions = FindDamageRegions(mesh, result.face_is_damage, face_area_mm2, options.scale_to_mm);
+  result.regions =
+      FindDamageRegions(mesh, result.face_is_damage, face_area_mm2, options.scale_to_mm);
   return result;
 }
 

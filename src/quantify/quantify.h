@@ -39,9 +39,9 @@ struct QuantifyResult {
   double damage_area_mm2 = 0.0;
   double jdi_percent = 0.0;
   bool acceptable = true;
-  std::vector<DamageRegion> regions;        // connected damaged regions, largest first
-  std::vector<SweepPoint> sweep;            // one per options.sweep_thresholds, in order
-  std::vector<std::uint8_t> face_is_damage; // one per face, 1 = damage at options.threshold
+  std::vector<DamageRegion> regions;         // connected damaged regions, largest first
+  std::vector<SweepPoint> sweep;             // one per options.sweep_thresholds, in order
+  std::vector<std::uint8_t> face_is_damage;  // one per face, 1 = damage at options.threshold
 };
 
 // JDI(%) = 100 * area / (3 * L * Dmax).

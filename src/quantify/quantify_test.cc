@@ -1,0 +1,176 @@
+#include "quantify/quantify.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "core/error.h"
+#include "testing/analytic_meshes.h"
+
+namespace jointdq {
+namespace {
+
+using testing::kBrightGrey;
+using testing::kDamageRed;
+using testing::MakeGrid;
+using testing::Rectangle;
+
+// 100 x 40 mm slab at 1 mm spacing with a red 30 x 8 mm patch: 240 mm2 of damage.
+ColoredMesh SlabWithPatch() {
+  return MakeGrid(100, 40, 1.0, {0.0, 0.0}, Rectangle(20, 50, 10, 18, kDamageRed));
+}
+
+TEST(Quantify, FlatPatchAreaIsExact) {
+  const QuantifyResult r = Quantify(SlabWithPatch(), {});
+  EXPECT_NEAR(r.damage_area_mm2, 240.0, 1e-9);
+  EXPECT_EQ(r.faces_damaged, 30u * 8u * 2u);
+  EXPECT_EQ(r.faces_total, 100u * 40u * 2u);
+  EXPECT_NEAR(r.surface_area_mm2, 4000.0, 1e-9);
+  EXPECT_NEAR(r.jdi_percent, 100.0 * 240.0 / (3 * 500 * 25), 1e-12);
+  EXPECT_TRUE(r.acceptable);
+}
+
+TEST(Quantify, TiltedAndVerticalFacesKeepTheirArea) {
+  for (double angle_deg : {17.0, 45.0, 90.0}) {
+    SCOPED_TRACE(angle_deg);
+    ColoredMesh mesh = SlabWithPatch();
+    Eigen::Affine3d t = Eigen::Translation3d(3, -7, 11) *
+                        Eigen::AngleAxisd(angle_deg * std::numbers::pi / 180,
+                                          Eigen::Vector3d(1, 0.3, 0).normalized());
+    testing::Transform(mesh, t);
+    EXPECT_NEAR(Quantify(mesh, {}).damage_area_mm2, 240.0, 1e-9);
+  }
+}
+
+TEST(Quantify, SawcutWallsCountTheirTrueArea) {
+  // A red vertical wall 50 mm long and 10 mm deep (a spalled groove face) beside a flat slab.
+  ColoredMesh mesh = MakeGrid(50, 20, 1.0, {0.0, 0.0}, Rectangle(-1, -1, -1, -1, kDamageRed));
+  ColoredMesh wall = MakeGrid(50, 10, 1.0, {0.0, 0.0}, Rectangle(0, 50, 0, 10, kDamageRed));
+  for (Eigen::Vector3d& p : wall.positions) p = {p.x(), 0.0, -p.y()};
+  testing::Append(mesh, wall);
+  EXPECT_NEAR(Quantify(mesh, {}).damage_area_mm2, 500.0, 1e-9);
+}
+
+TEST(Quantify, UnitsScaleAreasQuadratically) {
+  ColoredMesh mesh = SlabWithPatch();
+  testing::Transform(mesh, Eigen::Affine3d(Eigen::Scaling(0.001)));  // now in metres
+  QuantifyOptions options;
+  options.scale_to_mm = 1000.0;
+  const QuantifyResult r = Quantify(mesh, options);
+  EXPECT_NEAR(r.damage_area_mm2, 240.0, 1e-6);
+  ASSERT_EQ(r.regions.size(), 1u);
+  EXPECT_NEAR(r.regions[0].bbox_min_mm.x(), 20.0, 1e-9);
+  EXPECT_NEAR(r.regions[0].bbox_max_mm.y(), 18.0, 1e-9);
+}
+
+TEST(Quantify, PaperRuleAlsoCountsBrightGreyConcrete) {
+  // Red patch 240 mm2 plus a bright grey patch of 10 x 10 mm.
+  auto red = Rectangle(20, 50, 10, 18, kDamageRed);
+  auto grey = Rectangle(70, 80, 20, 30, kBrightGrey);
+  ColoredMesh mesh = MakeGrid(100, 40, 1.0, {0.0, 0.0}, [&](double x, double y) {
+    const Rgb8 g = grey(x, y);
+    return g == kBrightGrey ? g : red(x, y);
+  });
+  QuantifyOptions red_rule;
+  QuantifyOptions paper_rule;
+  paper_rule.rule = DamageRule::kPaper;
+  EXPECT_NEAR(Quantify(mesh, red_rule).damage_area_mm2, 240.0, 1e-9);
+  EXPECT_NEAR(Quantify(mesh, paper_rule).damage_area_mm2, 340.0, 1e-9);
+  EXPECT_EQ(Quantify(mesh, paper_rule).regions.size(), 2u);
+}
+
+TEST(Quantify, ThresholdSweepMatchesSingleRuns) {
+  // Three patches of averaged reds: R = 200 (100 mm2), 220 (200 mm2), 240 (300 mm2).
+  ColoredMesh mesh = MakeGrid(100, 40, 1.0, {0.0, 0.0}, [](double x, double y) {
+    if (y >= 5 && y <= 15 && x >= 0 && x <= 10) return Rgb8{200, 0, 0};
+    if (y >= 5 && y <= 15 && x >= 30 && x <= 50) return Rgb8{220, 10, 10};
+    if (y >= 5 && y <= 15 && x >= 70 && x <= 100) return Rgb8{240, 5, 5};
+    return testing::kConcreteGrey;
+  });
+  QuantifyOptions options;
+  options.sweep_thresholds = {190, 210, 230, 250};
+  const QuantifyResult r = Quantify(mesh, options);
+  ASSERT_EQ(r.sweep.size(), 4u);
+  // The red rule also needs max(G, B) < 255 - t: at t = 230, G = 10 fails but G = 5 passes.
+  const double expected[] = {600.0, 500.0, 300.0, 0.0};
+  for (size_t i = 0; i < 4; ++i) {
+    EXPECT_EQ(r.sweep[i].threshold, options.sweep_thresholds[i]);
+    EXPECT_NEAR(r.sweep[i].damage_area_mm2, expected[i], 1e-9) << r.sweep[i].threshold;
+    QuantifyOptions single;
+    single.threshold = options.sweep_thresholds[i];
+    const QuantifyResult s = Quantify(mesh, single);
+    EXPECT_NEAR(s.damage_area_mm2, r.sweep[i].damage_area_mm2, 1e-9);
+    EXPECT_NEAR(s.jdi_percent, r.sweep[i].jdi_percent, 1e-12);
+    EXPECT_EQ(s.faces_damaged, r.sweep[i].faces_damaged);
+  }
+  EXPECT_NEAR(r.damage_area_mm2, 300.0, 1e-9);
+}
+
+TEST(Quantify, FaceNeedsAllThreeVerticesRed) {
+  ColoredMesh m;
+  m.positions = {{0, 0, 0}, {10, 0, 0}, {0, 10, 0}, {10, 10, 0}};
+  m.colors = {kDamageRed, kDamageRed, kDamageRed, testing::kConcreteGrey};
+  m.triangles = {{0, 1, 2}, {1, 3, 2}};
+  const QuantifyResult r = Quantify(m, {});
+  EXPECT_EQ(r.faces_damaged, 1u);
+  EXPECT_NEAR(r.damage_area_mm2, 50.0, 1e-12);
+}
+
+TEST(Quantify, AcceptanceIsStrictlyBelowTheLimit) {
+  // 1125 mm2 on L = 500, Dmax = 25 is JDI = 3 % exactly: not acceptable.
+  ColoredMesh mesh = MakeGrid(75, 15, 1.0, {0, 0}, Rectangle(0, 75, 0, 15, kDamageRed));
+  const QuantifyResult r = Quantify(mesh, {});
+  EXPECT_NEAR(r.jdi_percent, 3.0, 1e-12);
+  EXPECT_FALSE(r.acceptable);
+  QuantifyOptions longer;
+  longer.length_mm = 1000.0;
+  EXPECT_TRUE(Quantify(mesh, longer).acceptable);
+}
+
+TEST(Quantify, JdiFormula) {
+  EXPECT_DOUBLE_EQ(JdiPercent(375.0, 500.0, 25.0), 1.0);
+  EXPECT_DOUBLE_EQ(JdiPercent(375.0, 250.0, 25.0), 2.0);
+  EXPECT_DOUBLE_EQ(JdiPercent(0.0, 500.0, 19.0), 0.0);
+}
+
+TEST(Quantify, OptionsAreChecked) {
+  auto bad = [](auto edit) {
+    QuantifyOptions o;
+    edit(o);
+    return o;
+  };
+  EXPECT_THROW(bad([](auto& o) { o.length_mm = 0; }).Check(), InputError);
+  EXPECT_THROW(bad([](auto& o) { o.dmax_mm = -25; }).Check(), InputError);
+  EXPECT_THROW(bad([](auto& o) { o.dmax_mm = std::nan(""); }).Check(), InputError);
+  EXPECT_THROW(bad([](auto& o) { o.threshold = 256; }).Check(), InputError);
+  EXPECT_THROW(bad([](auto& o) { o.sweep_thresholds = {190, -1}; }).Check(), InputError);
+  EXPECT_THROW(bad([](auto& o) { o.scale_to_mm = 0; }).Check(), InputError);
+  EXPECT_NO_THROW(QuantifyOptions{}.Check());
+}
+
+TEST(PaintDamageGreen, DamagedFacesGreenOthersUnchanged) {
+  const ColoredMesh mesh = SlabWithPatch();
+  const QuantifyResult r = Quantify(mesh, {});
+  const ColoredMesh out = PaintDamageGreen(mesh, r.face_is_damage);
+  ASSERT_EQ(out.num_triangles(), mesh.num_triangles());
+  constexpr Rgb8 kGreen{0, 255, 0};
+  for (size_t f = 0; f < out.num_triangles(); ++f) {
+    for (int k = 0; k < 3; ++k) {
+      const Rgb8 c = out.colors[out.triangles[f][k]];
+      if (r.face_is_damage[f]) {
+        EXPECT_EQ(c, kGreen);
+      } else {
+        EXPECT_EQ(c, mesh.colors[mesh.triangles[f][k]]);
+      }
+      EXPECT_EQ(out.positions[out.triangles[f][k]], mesh.positions[mesh.triangles[f][k]]);
+    }
+  }
+  // Nothing is red any more, and the geometry is unchanged.
+  const QuantifyResult again = Quantify(out, {});
+  EXPECT_EQ(again.faces_damaged, 0u);
+  EXPECT_NEAR(again.surface_area_mm2, r.surface_area_mm2, 1e-9);
+}
+
+}  // namespace
+}  // namespace jointdq

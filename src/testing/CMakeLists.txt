@@ -5,3 +5,5 @@ target_link_libraries(jointdq_testing PUBLIC jointdq_io)
 # Regenerates data/sample/joint_sample.ply (a test checks the shipped file matches).
 add_executable(jointdq_make_sample make_sample_mesh.cc)
 target_link_libraries(jointdq_make_sample PRIVATE jointdq_testing)
+
+jointdq_add_test(testing_test SOURCES analytic_meshes_test.cc LIBS jointdq_testing)

@@ -71,10 +71,10 @@ struct Spall {
 }  // namespace
 
 ColoredMesh MakeSampleJointMesh() {
-  constexpr double kSpacing = 2.5;      // mm
-  constexpr double kHalfGroove = 3.0;   // 6 mm sawcut
+  constexpr double kSpacing = 2.5;     // mm
+  constexpr double kHalfGroove = 3.0;  // 6 mm sawcut
   constexpr double kGrooveDepth = 20.0;
-  constexpr double kSlabWidth = 72.5;   // each side, beyond the groove
+  constexpr double kSlabWidth = 72.5;  // each side, beyond the groove
   constexpr double kLength = 500.0;
   std::mt19937 rng(20201);
   const Spall spalls[] = {{140.0, 35.0, 17.5, 8.0}, {365.0, 15.0, 10.0, 4.0}};
@@ -88,6 +88,11 @@ ColoredMesh MakeSampleJointMesh() {
       Rgb8 c{static_cast<std::uint8_t>(shade), static_cast<std::uint8_t>(shade),
              static_cast<std::uint8_t>(shade - 5)};
       if (Uniform(rng) < 0.03) c = kBrightGrey;
+      // Sun-bleached patches: bright grey concrete that only the paper's R > t rule counts.
+      if ((x >= 400 && x <= 430 && y >= 20 && y <= 35) ||
+          (x >= 60 && x <= 80 && y >= 40 && y <= 50)) {
+        c = kBrightGrey;
+      }
       for (const Spall& sp : spalls) {
         const double u = (x - sp.x_center) / sp.half_length;
         const double v = (y - kHalfGroove) / sp.width;

@@ -19,8 +19,9 @@ inline constexpr Rgb8 kBrightGrey{245, 245, 245};  // bright concrete: R > 230 b
 
 // Colour function: `inside` within the axis-aligned rectangle [x0, x1] x [y0, y1] (inclusive),
 // `outside` elsewhere. With grid-aligned corners, the all-red faces cover exactly the rectangle.
-[[nodiscard]] std::function<Rgb8(double, double)> Rectangle(double x0, double x1, double y0, double y1,
-                                                            Rgb8 inside, Rgb8 outside = kConcreteGrey);
+[[nodiscard]] std::function<Rgb8(double, double)> Rectangle(double x0, double x1, double y0,
+                                                            double y1, Rgb8 inside,
+                                                            Rgb8 outside = kConcreteGrey);
 
 // Applies a rigid or similarity transform to every vertex.
 void Transform(ColoredMesh& mesh, const Eigen::Affine3d& transform);

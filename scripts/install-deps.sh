@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# Installs every Debian 12 package jointdq needs to build, test and run. Idempotent.
+set -euo pipefail
+
+packages=(
+  build-essential cmake ninja-build pkg-config git clang-format
+  libcli11-dev nlohmann-json3-dev libspdlog-dev libfmt-dev libeigen3-dev
+  libopencv-dev libopencv-contrib-dev libtinyobjloader-dev libapriltag-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+  ffmpeg
+)
+
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends "${packages[@]}" >/dev/null
+echo "jointdq: Debian packages installed"

@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# Fresh Debian 12 machine -> installed jointdq, then the main job on the embedded sample:
+# installs the packages, builds (Release), installs `jointdq` to /usr/local/bin and quantifies
+# the sample joint mesh that ships in data/sample/. Idempotent: re-running rebuilds what changed.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+bash scripts/install-deps.sh
+cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DJOINTDQ_BUILD_TESTS=OFF -DJOINTDQ_BUILD_BENCH=OFF >/dev/null
+cmake --build build --target jointdq
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+$SUDO cmake --install build >/dev/null
+echo "jointdq installed: $(command -v jointdq || echo build/src/app/jointdq)"
+
+mkdir -p out/sample
+build/src/app/jointdq quantify data/sample/joint_sample.ply \
+  --sweep 190,210,230,250 \
+  --out out/sample/joint_damage.ply \
+  --json out/sample/report.json
+echo "report: out/sample/report.json   damaged faces in green: out/sample/joint_damage.ply"

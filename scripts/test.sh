@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# Installs the packages, builds everything and runs the whole test suite:
+#   1. Release build of the tool, tests and benchmarks; ctest.
+#   2. Tests built with AddressSanitizer + UndefinedBehaviorSanitizer; ctest.
+#   3. clang-format check of every C++ file against .clang-format.
+# Idempotent; exits non-zero on the first failure.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+jobs=$(nproc)
+
+bash scripts/install-deps.sh
+
+echo "== release build and tests"
+cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DJOINTDQ_BUILD_TESTS=ON -DJOINTDQ_BUILD_BENCH=ON >/dev/null
+cmake --build build -j "$jobs"
+ctest --test-dir build -j "$jobs" --output-on-failure
+
+echo "== AddressSanitizer + UndefinedBehaviorSanitizer build and tests"
+cmake -S . -B build-sanitize -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DJOINTDQ_SANITIZE=ON \
+  -DJOINTDQ_BUILD_TESTS=ON -DJOINTDQ_BUILD_BENCH=OFF >/dev/null
+cmake --build build-sanitize -j "$jobs"
+ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+  ctest --test-dir build-sanitize -j "$jobs" --output-on-failure
+
+echo "== clang-format"
+git ls-files '*.cc' '*.h' | xargs clang-format --dry-run --Werror
+echo "clang-format: clean"
