@@ -98,9 +98,10 @@ TEST(PlyReader, AsciiQuadIsFanTriangulated) {
 }
 
 TEST(PlyReader, CrlfLineEndings) {
-  std::string text = kAsciiQuad;
-  for (size_t i = text.find('\n'); i != std::string::npos; i = text.find('\n', i + 2)) {
-    text.insert(i, "\r");
+  std::string text;
+  for (const char* c = kAsciiQuad; *c; ++c) {
+    if (*c == '\n') text.push_back('\r');
+    text.push_back(*c);
   }
   EXPECT_EQ(ParsePly(text, "crlf.ply").num_triangles(), 2u);
 }
