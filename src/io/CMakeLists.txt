@@ -1,4 +1,5 @@
 add_library(jointdq_io
+  annotations.cc
   colored_mesh.cc
   mesh_io.cc
   obj_reader.cc
@@ -7,8 +8,8 @@ add_library(jointdq_io
 )
 target_link_libraries(jointdq_io
   PUBLIC jointdq_core
-  PRIVATE tinyobjloader::tinyobjloader opencv_core opencv_imgcodecs spdlog::spdlog)
+  PRIVATE nlohmann_json::nlohmann_json tinyobjloader::tinyobjloader opencv_core opencv_imgcodecs spdlog::spdlog)
 
 jointdq_add_test(io_test
-  SOURCES ply_reader_test.cc ply_writer_test.cc obj_reader_test.cc mesh_io_test.cc
-  LIBS jointdq_io opencv_core opencv_imgcodecs)
+  SOURCES annotations_test.cc ply_reader_test.cc ply_writer_test.cc obj_reader_test.cc mesh_io_test.cc
+  LIBS jointdq_io opencv_core opencv_imgcodecs nlohmann_json::nlohmann_json)
