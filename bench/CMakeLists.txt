@@ -3,3 +3,10 @@ find_package(benchmark REQUIRED)
 # Quantify on a 2-million-face binary PLY: parse, DQA, and both together.
 add_executable(quantify_bench quantify_bench.cc)
 target_link_libraries(quantify_bench PRIVATE jointdq_quantify jointdq_testing benchmark::benchmark)
+
+# jointdq synth: render speed of one 1920x1080 frame, and a checker of an output folder.
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgcodecs aruco)
+add_executable(synth_bench synth_bench.cc)
+target_link_libraries(synth_bench PRIVATE jointdq_synth benchmark::benchmark)
+add_executable(synth_eval synth_eval.cc)
+target_link_libraries(synth_eval PRIVATE jointdq_synth opencv_core opencv_imgcodecs opencv_aruco)

@@ -7,5 +7,6 @@
 namespace jointdq::app {
 
 void AddQuantifyCommand(CLI::App& app);
+void AddSynthCommand(CLI::App& app);
 
 }  // namespace jointdq::app

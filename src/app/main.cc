@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   app.fallthrough();
   spdlog::set_pattern("%^%l%$: %v");
   jointdq::app::AddQuantifyCommand(app);
+  jointdq::app::AddSynthCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

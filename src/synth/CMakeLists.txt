@@ -1,0 +1,29 @@
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs aruco)
+find_package(OpenMP REQUIRED)
+
+add_library(jointdq_synth
+  annotations.cc
+  camera.cc
+  camera_effects.cc
+  features.cc
+  ground_truth.cc
+  heightfield.cc
+  lighting.cc
+  markers.cc
+  mask_eval.cc
+  noise.cc
+  renderer.cc
+  scene.cc
+  scene_random.cc
+  synth.cc
+  textures.cc
+  video.cc
+)
+target_link_libraries(jointdq_synth
+  PUBLIC jointdq_io nlohmann_json::nlohmann_json
+  PRIVATE opencv_core opencv_imgproc opencv_imgcodecs opencv_aruco OpenMP::OpenMP_CXX
+          spdlog::spdlog fmt::fmt)
+
+jointdq_add_test(synth_test
+  SOURCES synth_test.cc
+  LIBS jointdq_synth jointdq_quantify opencv_core opencv_imgcodecs opencv_aruco)

@@ -1,0 +1,61 @@
+// Phone-like pinhole cameras (OpenCV convention: x right, y down, z forward; pixel (u, v) with
+// integer values at pixel centres) with two-term radial distortion, and handheld trajectories
+// along the joint.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <vector>
+
+#include "synth/scene.h"
+
+namespace jointdq::synth {
+
+struct Intrinsics {
+  int width = 1920, height = 1080;
+  double fx = 1500, fy = 1500, cx = 959.5, cy = 539.5;
+  double k1 = 0, k2 = 0;  // radial distortion: x_d = x (1 + k1 r^2 + k2 r^4), r^2 = x^2 + y^2
+
+  // Projects a point in camera coordinates (z > 0) to pixel coordinates.
+  [[nodiscard]] Eigen::Vector2d Project(const Eigen::Vector3d& p_cam) const;
+  // The undistorted normalised image coordinates (x/z, y/z) of pixel (u, v).
+  [[nodiscard]] Eigen::Vector2d Unproject(double u, double v) const;
+};
+
+// A phone camera for a picture of `width` x `height`: fx about 1500 px at 1920 wide.
+[[nodiscard]] Intrinsics PhoneIntrinsics(int width, int height);
+
+// cam_from_world as a rigid 4x4 transform.
+using Pose = Eigen::Isometry3d;
+
+[[nodiscard]] Eigen::Vector3d CameraCenter(const Pose& cam_from_world);
+
+struct TrajectoryOptions {
+  int num_frames = 50;
+  double x_start_mm = -60;  // first and last look-at points along the joint
+  double x_end_mm = 560;
+  double min_height_mm = 300;
+  double max_height_mm = 800;
+  double max_tilt_deg = 25;  // optical axis from the vertical
+  double jitter_mm = 2.0;    // hand shake, per frame
+  double jitter_deg = 0.4;
+};
+
+// A handheld sweep along the joint: smooth drift in height, tilt, roll and lateral offset, plus
+// per-frame shake. Deterministic in `seed`.
+[[nodiscard]] std::vector<Pose> HandheldTrajectory(std::uint64_t seed,
+                                                   const TrajectoryOptions& options);
+
+// A camera at `height_mm` above the look-at point `target` (on z = 0), its optical axis tilted
+// `tilt_rad` from the vertical towards azimuth `tilt_azimuth_rad`, image x axis turned `yaw_rad`
+// from world x, then rolled by `roll_rad`.
+[[nodiscard]] Pose LookAtPose(const Eigen::Vector3d& target, double height_mm, double tilt_rad,
+                              double tilt_azimuth_rad, double yaw_rad, double roll_rad);
+
+// The part of the slab plane z = 0 seen by any of the cameras, padded by `pad_mm` and clipped to
+// `limit`.
+[[nodiscard]] Box2 GroundFootprint(const std::vector<Pose>& poses, const Intrinsics& intrinsics,
+                                   double pad_mm, const Box2& limit);
+
+}  // namespace jointdq::synth

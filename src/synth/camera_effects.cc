@@ -1,0 +1,98 @@
+#include "synth/camera_effects.h"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "synth/random.h"
+
+namespace jointdq::synth {
+namespace {
+
+inline float ToSrgb(float c) {
+  c = std::clamp(c, 0.0f, 1.0f);
+  return c <= 0.0031308f ? 12.92f * c : 1.055f * std::pow(c, 1 / 2.4f) - 0.055f;
+}
+
+// Gaussian noise from a per-pixel hash: independent of thread order.
+inline float HashNormal(std::uint64_t seed, std::int64_t a, std::int64_t b) {
+  const std::uint64_t h = Hash3(seed, a, b);
+  const float u1 = (static_cast<float>(h >> 40) + 1.0f) * (1.0f / 16777217.0f);
+  const float u2 = static_cast<float>((h >> 8) & 0xffffff) * (1.0f / 16777216.0f);
+  return std::sqrt(-2.0f * std::log(u1)) * std::cos(6.2831853f * u2);
+}
+
+}  // namespace
+
+std::vector<std::uint8_t> ApplyCameraEffects(const RenderedFrame& frame, const CameraEffects& e) {
+  const int w = frame.width, h = frame.height;
+  cv::Mat img(h, w, CV_32FC3, const_cast<float*>(frame.rgb.data()));
+  img = img.clone();
+  if (e.optical_blur_px > 0.05) {
+    cv::GaussianBlur(img, img, cv::Size(0, 0), e.optical_blur_px, e.optical_blur_px,
+                     cv::BORDER_REFLECT);
+  }
+  if (e.motion_blur_px >= 1.0) {
+    const int size = static_cast<int>(std::ceil(e.motion_blur_px)) | 1;
+    cv::Mat kernel = cv::Mat::zeros(size, size, CV_32F);
+    const double c = (size - 1) / 2.0;
+    const int steps = 4 * size;
+    for (int s = 0; s <= steps; ++s) {
+      const double t = (static_cast<double>(s) / steps - 0.5) * e.motion_blur_px;
+      const int x = static_cast<int>(std::lround(c + t * std::cos(e.motion_angle_rad)));
+      const int y = static_cast<int>(std::lround(c + t * std::sin(e.motion_angle_rad)));
+      kernel.at<float>(std::clamp(y, 0, size - 1), std::clamp(x, 0, size - 1)) += 1.0f;
+    }
+    kernel /= cv::sum(kernel)[0];
+    cv::filter2D(img, img, -1, kernel, cv::Point(-1, -1), 0, cv::BORDER_REFLECT);
+  }
+  // Auto exposure: the log-average luminance maps to mid grey.
+  double log_sum = 0;
+  size_t count = 0;
+  for (int y = 0; y < h; y += 4) {
+    const float* row = img.ptr<float>(y);
+    for (int x = 0; x < w; x += 4) {
+      const float lum = 0.2126f * row[3 * x] + 0.7152f * row[3 * x + 1] + 0.0722f * row[3 * x + 2];
+      log_sum += std::log(1e-4 + lum);
+      ++count;
+    }
+  }
+  const double key = std::exp(log_sum / std::max<size_t>(1, count));
+  const float gain = static_cast<float>(0.2 / key * e.exposure_bias);
+  const float wb[3] = {static_cast<float>(e.white_balance_r), 1.0f,
+                       static_cast<float>(e.white_balance_b)};
+  std::vector<std::uint8_t> out(static_cast<size_t>(w) * h * 3);
+  const float cx = (w - 1) / 2.0f, cy = (h - 1) / 2.0f;
+  const float inv_r2 = 1.0f / (cx * cx + cy * cy);
+#pragma omp parallel for schedule(static)
+  for (int y = 0; y < h; ++y) {
+    const float* row = img.ptr<float>(y);
+    for (int x = 0; x < w; ++x) {
+      const float r2 = ((x - cx) * (x - cx) + (y - cy) * (y - cy)) * inv_r2;
+      const float vig = 1.0f - static_cast<float>(e.vignetting) * r2 * (0.6f + 0.4f * r2);
+      for (int c = 0; c < 3; ++c) {
+        float v = row[3 * x + c] * gain * wb[c] * vig;
+        v = v * (1 + v / 16.0f) / (1 + v);  // highlight roll-off
+        float s = ToSrgb(v * 1.25f);
+        // Shot noise grows with the signal, read noise does not.
+        const float sigma =
+            static_cast<float>(e.noise) * (0.4f + 0.8f * std::sqrt(std::max(0.0f, s)));
+        s += sigma * HashNormal(e.noise_seed + c, x, y);
+        out[(static_cast<size_t>(y) * w + x) * 3 + c] =
+            static_cast<std::uint8_t>(std::clamp(std::lround(s * 255.0f), 0L, 255L));
+      }
+    }
+  }
+  if (e.jpeg_quality > 0) {
+    cv::Mat rgb(h, w, CV_8UC3, out.data()), bgr;
+    cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
+    std::vector<std::uint8_t> jpeg;
+    cv::imencode(".jpg", bgr, jpeg, {cv::IMWRITE_JPEG_QUALITY, std::clamp(e.jpeg_quality, 1, 100)});
+    cv::Mat decoded = cv::imdecode(jpeg, cv::IMREAD_COLOR);
+    cv::cvtColor(decoded, rgb, cv::COLOR_BGR2RGB);
+  }
+  return out;
+}
+
+}  // namespace jointdq::synth

@@ -1,0 +1,62 @@
+// jointdq synth: synthetic joints with exact ground truth (see docs/synth.md for the output
+// contract).
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "synth/camera.h"
+#include "synth/camera_effects.h"
+#include "synth/scene.h"
+
+namespace jointdq::synth {
+
+struct SynthOptions {
+  std::filesystem::path out_dir;   // created; replaced if it holds an earlier synth output
+  std::uint64_t seed = 1;          // the same seed gives byte-identical output
+  std::string surface = "random";  // sidewalk, parking, jpcp or random
+  int frames = 50;                 // frames of the handheld sweep
+  int width = 1920;                // picture size in pixels
+  int height = 1080;
+  bool markers = false;        // AprilTag tag36h11 markers on the slab
+  bool video = false;          // also write video.mp4 (H.264, 30 fps)
+  int dataset = 0;             // > 0: that many independent single frames instead of a sweep
+  bool distortion = false;     // random radial distortion k1, k2 (always on in datasets)
+  bool motion_blur = true;     // blur from the camera's motion during the exposure
+  int jpeg_quality = -1;       // -1: random 75..95 per run; 0: no JPEG; 1..100: fixed
+  double min_height_mm = 300;  // camera height range above the slab
+  double max_height_mm = 800;
+  double max_tilt_deg = 25;  // optical axis from the vertical
+  double cell_mm = 0;        // heightfield spacing; 0 picks it from the pixel size
+  int threads = 0;           // 0: all cores
+
+  // Throws InputError naming the offending option.
+  void Check() const;
+};
+
+// Everything needed to render a sweep: the scene, the camera, its poses and per-frame effects.
+struct SweepSetup {
+  Scene scene;
+  Intrinsics intrinsics;
+  std::vector<Pose> poses;  // cam_from_world per frame
+  std::vector<CameraEffects> effects;
+};
+
+// Draws and builds the handheld sweep of `options` (no files written).
+[[nodiscard]] SweepSetup MakeSweep(const SynthOptions& options);
+
+struct SynthSummary {
+  int frames_written = 0;
+  double damage_area_mm2 = 0;  // sweep mode
+  double jdi_percent = 0;
+  int spalls = 0;
+  double build_seconds = 0;
+  double render_seconds = 0;  // rendering only, all frames
+};
+
+// Writes the whole output folder (into a temporary sibling, renamed at the end).
+SynthSummary RunSynth(const SynthOptions& options);
+
+}  // namespace jointdq::synth

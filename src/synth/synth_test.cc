@@ -1,0 +1,285 @@
+// Tests of the synthesizer: geometry invariants, ground-truth contract, determinism, markers.
+#include "synth/synth.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <nlohmann/json.hpp>
+#include <opencv2/aruco.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "core/error.h"
+#include "io/mesh_io.h"
+#include "quantify/quantify.h"
+#include "synth/ground_truth.h"
+#include "synth/mask_eval.h"
+#include "synth/renderer.h"
+
+namespace jointdq::synth {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path TempDir(const std::string& name) {
+  fs::path p =
+      fs::temp_directory_path() / ("jointdq_synth_test_" + std::to_string(::getpid())) / name;
+  fs::remove_all(p);
+  fs::create_directories(p.parent_path());
+  return p;
+}
+
+std::string ReadAll(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+nlohmann::json ReadJson(const fs::path& p) { return nlohmann::json::parse(ReadAll(p)); }
+
+Pose PoseFromJson(const nlohmann::json& m) {
+  Eigen::Matrix4d mat;
+  for (int r = 0; r < 4; ++r) {
+    for (int c = 0; c < 4; ++c) mat(r, c) = m[r][c].get<double>();
+  }
+  Pose p;
+  p.matrix() = mat;
+  return p;
+}
+
+Intrinsics IntrinsicsFromJson(const nlohmann::json& j) {
+  Intrinsics k;
+  k.width = j["width"];
+  k.height = j["height"];
+  k.fx = j["fx"];
+  k.fy = j["fy"];
+  k.cx = j["cx"];
+  k.cy = j["cy"];
+  k.k1 = j["k1"];
+  k.k2 = j["k2"];
+  return k;
+}
+
+SynthOptions SmallOptions(const fs::path& out) {
+  SynthOptions o;
+  o.out_dir = out;
+  o.seed = 7;
+  o.frames = 3;
+  o.width = 320;
+  o.height = 180;
+  o.surface = "parking";
+  return o;
+}
+
+TEST(SynthCamera, ProjectUnprojectRoundTrip) {
+  Intrinsics k = PhoneIntrinsics(640, 360);
+  k.k1 = -0.1;
+  k.k2 = 0.03;
+  for (double u : {0.0, 100.0, 320.0, 639.0}) {
+    for (double v : {0.0, 180.0, 359.0}) {
+      const Eigen::Vector2d xy = k.Unproject(u, v);
+      const Eigen::Vector2d uv = k.Project(Eigen::Vector3d(xy.x(), xy.y(), 1.0));
+      EXPECT_NEAR(uv.x(), u, 1e-6);
+      EXPECT_NEAR(uv.y(), v, 1e-6);
+    }
+  }
+}
+
+TEST(SynthCamera, LookAtPoseSeesTargetAtPrincipalPoint) {
+  const Intrinsics k = PhoneIntrinsics(640, 360);
+  const Eigen::Vector3d target(120, -30, 0);
+  const Pose pose = LookAtPose(target, 400, 0.3, 1.0, 0.2, 0.1);
+  EXPECT_NEAR(CameraCenter(pose).z(), 400, 1e-9);
+  const Eigen::Vector2d uv = k.Project(pose * target);
+  EXPECT_NEAR(uv.x(), k.cx, 1e-6);
+  EXPECT_NEAR(uv.y(), k.cy, 1e-6);
+}
+
+TEST(SynthRenderer, RayHitsFlatSlabWhereThePlaneIs) {
+  SceneRandomOptions so;
+  so.surface = Surface::kSidewalk;
+  so.domain = Box2{-50, -50, 50, 50};
+  so.cell_mm = 1.0;
+  SceneSpec spec = RandomSceneSpec(3, so);
+  spec.spalls.clear();
+  spec.blobs.clear();
+  spec.lines.clear();
+  Scene scene;
+  scene.spec = spec;
+  scene.cell_mm = 1.0;
+  scene.x0_mm = -50;
+  scene.y0_mm = -50;
+  scene.nx = scene.ny = 101;
+  BuildGeometry(scene);
+  const Eigen::Vector3d o(20, 30, 300);
+  const Eigen::Vector3d target(-25, 25, 0);  // on the slab, clear of the groove
+  const RayHit hit = CastRay(scene, o, target - o);
+  ASSERT_TRUE(hit.in_domain);
+  const Eigen::Vector3d p = o + hit.t * (target - o);
+  EXPECT_NEAR(p.x(), -25, 0.05);
+  EXPECT_NEAR(p.y(), 25, 0.05);
+  EXPECT_NEAR(p.z(), 0, 0.3);  // surface relief only
+  // A ray into the groove reaches its bottom (or a wall).
+  const RayHit groove = CastRay(scene, Eigen::Vector3d(0, 0, 300), Eigen::Vector3d(0, 0, -1));
+  ASSERT_TRUE(groove.in_domain);
+  EXPECT_GT(groove.t, 300 + 20);
+}
+
+TEST(SynthOptions, BadInputIsRejected) {
+  SynthOptions o = SmallOptions(TempDir("bad"));
+  o.surface = "gravel";
+  EXPECT_THROW(o.Check(), InputError);
+  o = SmallOptions(TempDir("bad"));
+  o.width = 0;
+  EXPECT_THROW(o.Check(), InputError);
+  o = SmallOptions(TempDir("bad"));
+  o.frames = -1;
+  EXPECT_THROW(o.Check(), InputError);
+  o = SmallOptions(TempDir("bad"));
+  o.max_height_mm = -5;
+  EXPECT_THROW(o.Check(), InputError);
+  o = SmallOptions("/nonexistent_jointdq_folder/out");
+  EXPECT_THROW(RunSynth(o), InputError);
+  o = SmallOptions("/proc/jointdq_synth_out");
+  EXPECT_THROW(RunSynth(o), InputError);
+}
+
+TEST(SynthOutput, SameSeedGivesIdenticalBytes) {
+  const fs::path a = TempDir("det_a"), b = TempDir("det_b");
+  SynthOptions o = SmallOptions(a);
+  RunSynth(o);
+  o.out_dir = b;
+  RunSynth(o);
+  size_t files = 0;
+  for (const auto& entry : fs::recursive_directory_iterator(a)) {
+    if (!entry.is_regular_file()) continue;
+    const fs::path rel = fs::relative(entry.path(), a);
+    ASSERT_TRUE(fs::exists(b / rel)) << rel;
+    EXPECT_EQ(ReadAll(entry.path()), ReadAll(b / rel)) << rel;
+    ++files;
+  }
+  EXPECT_EQ(files, 2u * 3u + 4u);  // images, masks, scene.json, gt_mesh.ply, VIA, COCO
+  // Another seed gives another scene.
+  o.out_dir = TempDir("det_c");
+  o.seed = 8;
+  RunSynth(o);
+  EXPECT_NE(ReadAll(a / "images/0000.png"), ReadAll(o.out_dir / "images/0000.png"));
+}
+
+TEST(SynthOutput, GroundTruthMatchesQuantifyAndMasks) {
+  const fs::path out = TempDir("gt");
+  SynthOptions o = SmallOptions(out);
+  o.seed = 11;
+  o.frames = 4;
+  o.width = 480;
+  o.height = 270;
+  o.min_height_mm = 250;
+  o.max_height_mm = 350;
+  RunSynth(o);
+  const nlohmann::json scene = ReadJson(out / "scene.json");
+  EXPECT_EQ(scene["units"], "mm");
+  EXPECT_EQ(scene["surface"], "parking");
+  const ColoredMesh mesh = ReadMesh(out / "gt_mesh.ply");
+  const QuantifyResult q = Quantify(mesh, QuantifyOptions{});
+  const double truth = scene["ground_truth"]["damage_area_mm2"];
+  ASSERT_GT(truth, 0.0);
+  EXPECT_NEAR(q.damage_area_mm2, truth, 1e-6 * truth);
+  EXPECT_NEAR(q.jdi_percent, scene["ground_truth"]["jdi_percent"].get<double>(), 1e-6);
+  EXPECT_EQ(q.regions.size(), scene["ground_truth"]["spalls"].size());
+
+  const Intrinsics k = IntrinsicsFromJson(scene["intrinsics"]);
+  double iou_sum = 0;
+  size_t damage_px = 0;
+  for (const auto& frame : scene["frames"]) {
+    const cv::Mat mask =
+        cv::imread((out / frame["mask"].get<std::string>()).string(), cv::IMREAD_UNCHANGED);
+    ASSERT_EQ(mask.type(), CV_8U);
+    std::vector<std::uint8_t> rendered(mask.begin<std::uint8_t>(), mask.end<std::uint8_t>());
+    const auto projected =
+        ProjectDamageMask(mesh, q.face_is_damage, k, PoseFromJson(frame["cam_from_world"]));
+    iou_sum += MaskIoU(rendered, projected);
+    damage_px += cv::countNonZero(mask);
+  }
+  EXPECT_GT(damage_px, 0u);
+  EXPECT_GE(iou_sum / scene["frames"].size(), 0.95);
+}
+
+TEST(SynthOutput, MarkersAreDetectedAtTheirProjectedCorners) {
+  const fs::path out = TempDir("markers");
+  SynthOptions o = SmallOptions(out);
+  o.seed = 5;
+  o.frames = 4;
+  o.width = 960;
+  o.height = 540;
+  o.markers = true;
+  o.min_height_mm = 300;
+  o.max_height_mm = 380;
+  o.max_tilt_deg = 15;
+  o.motion_blur = false;  // blur of several pixels moves edges by more than the 1 px target
+  RunSynth(o);
+  const nlohmann::json scene = ReadJson(out / "scene.json");
+  ASSERT_EQ(scene["markers"].size(), 4u);
+  const Intrinsics k = IntrinsicsFromJson(scene["intrinsics"]);
+  const auto dict = cv::aruco::getPredefinedDictionary(cv::aruco::DICT_APRILTAG_36h11);
+  auto params = cv::aruco::DetectorParameters::create();
+  params->cornerRefinementMethod = cv::aruco::CORNER_REFINE_SUBPIX;
+  int matched = 0, expected = 0;
+  double worst_px = 0;
+  for (const auto& frame : scene["frames"]) {
+    const cv::Mat img = cv::imread((out / frame["image"].get<std::string>()).string());
+    std::vector<std::vector<cv::Point2f>> corners;
+    std::vector<int> ids;
+    cv::aruco::detectMarkers(img, dict, corners, ids, params);
+    const Pose pose = PoseFromJson(frame["cam_from_world"]);
+    for (const auto& m : scene["markers"]) {
+      std::vector<Eigen::Vector2d> projected;
+      bool inside = true;
+      for (const auto& c : m["corners_world"]) {
+        const Eigen::Vector2d uv = k.Project(pose * Eigen::Vector3d(c[0], c[1], c[2]));
+        inside =
+            inside && uv.x() > 20 && uv.y() > 20 && uv.x() < k.width - 20 && uv.y() < k.height - 20;
+        projected.push_back(uv);
+      }
+      if (!inside) continue;
+      ++expected;
+      for (size_t d = 0; d < ids.size(); ++d) {
+        if (ids[d] != m["id"].get<int>()) continue;
+        ++matched;
+        for (int c = 0; c < 4; ++c) {
+          const double e =
+              std::hypot(corners[d][c].x - projected[c].x(), corners[d][c].y - projected[c].y());
+          worst_px = std::max(worst_px, e);
+          if (getenv("JOINTDQ_VERBOSE")) {
+            printf("marker %d corner %d det %.2f %.2f proj %.2f %.2f err %.3f\n", ids[d], c,
+                   corners[d][c].x, corners[d][c].y, projected[c].x(), projected[c].y(), e);
+          }
+        }
+      }
+    }
+  }
+  ASSERT_GT(expected, 0);
+  EXPECT_EQ(matched, expected);
+  EXPECT_LT(worst_px, 1.0);
+}
+
+TEST(SynthOutput, DatasetWritesIndependentFrames) {
+  const fs::path out = TempDir("dataset");
+  SynthOptions o = SmallOptions(out);
+  o.surface = "random";
+  o.dataset = 3;
+  RunSynth(o);
+  const nlohmann::json scene = ReadJson(out / "scene.json");
+  EXPECT_EQ(scene["mode"], "dataset");
+  ASSERT_EQ(scene["frames"].size(), 3u);
+  for (const auto& f : scene["frames"]) {
+    EXPECT_TRUE(fs::exists(out / f["image"].get<std::string>()));
+    EXPECT_TRUE(fs::exists(out / f["mask"].get<std::string>()));
+  }
+  const nlohmann::json coco = ReadJson(out / "annotations.coco.json");
+  EXPECT_EQ(coco["images"].size(), 3u);
+}
+
+}  // namespace
+}  // namespace jointdq::synth
