@@ -2,9 +2,12 @@ add_executable(jointdq
   main.cc
   quantify_command.cc
   synth_command.cc
+  train_command.cc
+  segment_command.cc
+  evaluate_command.cc
 )
 target_compile_definitions(jointdq PRIVATE JOINTDQ_VERSION="${PROJECT_VERSION}")
-target_link_libraries(jointdq PRIVATE jointdq_quantify jointdq_synth CLI11::CLI11 spdlog::spdlog fmt::fmt)
+target_link_libraries(jointdq PRIVATE jointdq_quantify jointdq_synth jointdq_segment CLI11::CLI11 spdlog::spdlog fmt::fmt)
 
 # End-to-end tests: run the real binary on good and bad inputs.
 jointdq_add_test(cli_test SOURCES cli_test.cc LIBS jointdq_testing)

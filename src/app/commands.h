@@ -8,5 +8,8 @@ namespace jointdq::app {
 
 void AddQuantifyCommand(CLI::App& app);
 void AddSynthCommand(CLI::App& app);
+void AddTrainCommand(CLI::App& app);
+void AddSegmentCommand(CLI::App& app);
+void AddEvaluate2dCommand(CLI::App& app);
 
 }  // namespace jointdq::app

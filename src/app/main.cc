@@ -20,6 +20,9 @@ int main(int argc, char** argv) {
   spdlog::set_pattern("%^%l%$: %v");
   jointdq::app::AddQuantifyCommand(app);
   jointdq::app::AddSynthCommand(app);
+  jointdq::app::AddTrainCommand(app);
+  jointdq::app::AddSegmentCommand(app);
+  jointdq::app::AddEvaluate2dCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,6 +1,7 @@
 add_library(jointdq_core
   atomic_file.cc
   error.cc
+  progress.cc
 )
 target_include_directories(jointdq_core PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(jointdq_core PUBLIC Eigen3::Eigen)

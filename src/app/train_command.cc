@@ -1,0 +1,68 @@
+// jointdq train DATA... --out DIR: train the damage segmenter.
+#include <fmt/core.h>
+
+#include "app/commands.h"
+#include "segment/train.h"
+
+namespace jointdq::app {
+
+void AddTrainCommand(CLI::App& app) {
+  auto o = std::make_shared<segment::TrainOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "train",
+      "Train the damage segmentation model (ResNet encoder + FPN decoder) on annotated images.\n"
+      "DATA: VIA 2 JSON, COCO JSON, a folder with images/ + masks/, or a `jointdq synth` output;\n"
+      "several may be mixed. Writes DIR/model.pt (best validation F1), DIR/checkpoint/ (every\n"
+      "epoch, for --resume), DIR/history.csv and DIR/curves.png.");
+  cmd->add_option("DATA", o->data, "Annotated datasets")->required();
+  cmd->add_option("-o,--out", o->out_dir, "Output folder")->required();
+  cmd->add_option("--encoder", o->network.encoder, "resnet18 | resnet34 | resnet50 | resnet101")
+      ->capture_default_str();
+  cmd->add_option("--width", o->network.base_width,
+                  "Channels of the first ResNet stage (64: torchvision)")
+      ->capture_default_str();
+  cmd->add_option("--fpn-channels", o->network.fpn_channels, "Channels of the pyramid levels")
+      ->capture_default_str();
+  cmd->add_option("--working-size", o->working_size, "Longer image side the model sees, px")
+      ->capture_default_str();
+  cmd->add_option("--crop", o->augment.crop_size, "Training crop size, px (multiple of 32)")
+      ->capture_default_str();
+  cmd->add_option("--epochs", o->epochs, "Epochs")->capture_default_str();
+  cmd->add_option("--batch", o->batch_size, "Crops per step")->capture_default_str();
+  cmd->add_option("--steps", o->steps_per_epoch, "Steps per epoch (0: images / batch)")
+      ->capture_default_str();
+  cmd->add_option("--optimizer", o->optimizer, "adamw | sgd (momentum 0.9, as in the paper)")
+      ->check(CLI::IsMember({"adamw", "sgd"}))
+      ->capture_default_str();
+  cmd->add_option("--lr", o->learning_rate, "Learning rate (default 2e-3 AdamW, 1e-2 SGD)");
+  cmd->add_option("--weight-decay", o->weight_decay, "Weight decay")->capture_default_str();
+  cmd->add_option(
+         "--schedule", o->schedule,
+         "cosine | constant | paper (heads, then ResNet stage 4 and up, then all at lr/10)")
+      ->check(CLI::IsMember({"cosine", "constant", "paper"}))
+      ->capture_default_str();
+  cmd->add_option("--val-fraction", o->val_fraction, "Share of images held out for validation")
+      ->capture_default_str();
+  cmd->add_option("--positive-weight", o->positive_weight, "Loss weight of damage pixels")
+      ->capture_default_str();
+  cmd->add_option("--seed", o->seed, "Seed for the split, the augmentation and the weights")
+      ->capture_default_str();
+  cmd->add_option("--threads", o->threads, "CPU threads (0: all cores)")->capture_default_str();
+  cmd->add_option("--device", o->device, "auto | cpu | cuda")->capture_default_str();
+  cmd->add_flag("--resume", o->resume, "Continue from DIR/checkpoint");
+  cmd->add_option("--init-from", o->init_from, "Start from an earlier jointdq model (fine-tuning)");
+  cmd->add_option("--max-hours", o->max_hours, "Stop after this much wall time (0: no limit)")
+      ->capture_default_str();
+  cmd->callback([o] {
+    const segment::TrainResult r = segment::Train(*o);
+    const segment::EpochRecord& last = r.history.back();
+    fmt::print(
+        "trained {} epochs{}; last epoch: loss {:.4f}, validation recall {:.1f} %, error {:.1f} %, "
+        "IoU {:.3f}\nmodel: {}\n",
+        last.epoch, r.stopped_early ? " (stopped at --max-hours; continue with --resume)" : "",
+        last.train_loss, 100 * last.val_recall, 100 * last.val_error, last.val_iou,
+        r.best_model.string());
+  });
+}
+
+}  // namespace jointdq::app

@@ -1,0 +1,21 @@
+# Stage 1-2 of the method: the deep-learning damage segmenter (libtorch) and its tools.
+add_library(jointdq_segment
+  augment.cc
+  dataset.cc
+  evaluate.cc
+  images.cc
+  model_file.cc
+  network.cc
+  predictor.cc
+  segment_images.cc
+  train.cc
+)
+target_link_libraries(jointdq_segment
+  PUBLIC jointdq_io jointdq_metrics ${TORCH_LIBRARIES} opencv_core nlohmann_json::nlohmann_json
+  PRIVATE opencv_imgproc opencv_imgcodecs opencv_plot)
+target_compile_definitions(jointdq_segment PRIVATE
+  JOINTDQ_SOURCE_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
+
+jointdq_add_test(segment_test
+  SOURCES network_test.cc images_test.cc augment_test.cc train_test.cc evaluate_test.cc
+  LIBS jointdq_segment opencv_imgproc opencv_imgcodecs)

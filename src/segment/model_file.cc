@@ -1,0 +1,168 @@
+#include "segment/model_file.h"
+
+#include <torch/serialize.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <map>
+#include <sstream>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+
+namespace jointdq::segment {
+namespace {
+
+constexpr const char* kMetaKey = "jointdq_meta";
+constexpr const char* kFormat = "jointdq.segmenter/1";
+
+std::string ShapeString(const torch::Tensor& t) {
+  std::ostringstream s;
+  s << t.sizes();
+  return s.str();
+}
+
+// Loads the archive's tensors into `net`, checking every name and shape.
+void LoadChecked(torch::serialize::InputArchive& archive, DamageSegmenter& net,
+                 const std::filesystem::path& path) {
+  std::map<std::string, std::vector<int64_t>> expected;
+  for (const auto& item : net->named_parameters())
+    expected[item.key()] = item.value().sizes().vec();
+  for (const auto& item : net->named_buffers()) expected[item.key()] = item.value().sizes().vec();
+  try {
+    net->load(archive);
+  } catch (const c10::Error& e) {
+    std::string what = e.what_without_backtrace();
+    throw FileError(path,
+                    "weights do not fit the architecture: " + what.substr(0, what.find('\n')));
+  }
+  auto check = [&](const std::string& name, const torch::Tensor& t) {
+    auto it = expected.find(name);
+    if (it != expected.end() && it->second != t.sizes().vec()) {
+      throw FileError(path, "weights do not fit the architecture: parameter '" + name +
+                                "' has shape " + ShapeString(t) + ", the network expects another");
+    }
+  };
+  for (const auto& item : net->named_parameters()) check(item.key(), item.value());
+  for (const auto& item : net->named_buffers()) check(item.key(), item.value());
+}
+
+torch::serialize::InputArchive OpenArchive(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) throw FileError(path, "no such model file");
+  torch::serialize::InputArchive archive;
+  try {
+    archive.load_from(path.string());
+  } catch (const c10::Error&) {
+    throw FileError(path, "not a jointdq model file (cannot read it as a libtorch archive)");
+  }
+  return archive;
+}
+
+ModelInfo ReadInfo(torch::serialize::InputArchive& archive, const std::filesystem::path& path) {
+  c10::IValue meta;
+  if (!archive.try_read(kMetaKey, meta) || !meta.isString()) {
+    throw FileError(path, "not a jointdq model file (no jointdq_meta)");
+  }
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(meta.toStringRef());
+  } catch (const nlohmann::json::exception&) {
+    throw FileError(path, "corrupt model description");
+  }
+  return ModelInfoFromJson(j, path);
+}
+
+}  // namespace
+
+nlohmann::json ToJson(const ModelInfo& info) {
+  return {{"format", kFormat},
+          {"encoder", info.network.encoder},
+          {"base_width", info.network.base_width},
+          {"fpn_channels", info.network.fpn_channels},
+          {"working_size", info.working_size},
+          {"probability_threshold", info.probability_threshold},
+          {"training", info.training}};
+}
+
+ModelInfo ModelInfoFromJson(const nlohmann::json& j, const std::filesystem::path& source) {
+  ModelInfo info;
+  try {
+    if (j.value("format", "") != kFormat) {
+      throw FileError(source, "unsupported model format '" + j.value("format", "") + "'");
+    }
+    info.network.encoder = j.at("encoder").get<std::string>();
+    info.network.base_width = j.at("base_width").get<int>();
+    info.network.fpn_channels = j.at("fpn_channels").get<int>();
+    info.working_size = j.at("working_size").get<int>();
+    info.probability_threshold = j.value("probability_threshold", 0.5);
+    info.training = j.value("training", nlohmann::json::object());
+  } catch (const nlohmann::json::exception& e) {
+    throw FileError(source, std::string("corrupt model description: ") + e.what());
+  }
+  try {
+    info.network.Check();
+  } catch (const InputError& e) {
+    throw FileError(source, e.what());
+  }
+  if (info.working_size < 64 || info.working_size > 8192) {
+    throw FileError(source, "working size out of range");
+  }
+  return info;
+}
+
+void SaveModel(const std::filesystem::path& path, DamageSegmenter& net, const ModelInfo& info) {
+  torch::serialize::OutputArchive archive;
+  // Save from CPU so the file loads anywhere.
+  const auto device = net->parameters().empty() ? torch::kCPU : net->parameters()[0].device();
+  net->to(torch::kCPU);
+  net->save(archive);
+  net->to(device);
+  archive.write(kMetaKey, c10::IValue(ToJson(info).dump()));
+  WriteFileAtomically(path, [&](std::ostream& out) { archive.save_to(out); });
+}
+
+LoadedModel LoadModel(const std::filesystem::path& path) {
+  torch::serialize::InputArchive archive = OpenArchive(path);
+  LoadedModel model;
+  model.info = ReadInfo(archive, path);
+  model.net = DamageSegmenter(model.info.network);
+  LoadChecked(archive, model.net, path);
+  return model;
+}
+
+void LoadWeightsInto(const std::filesystem::path& path, DamageSegmenter& net) {
+  torch::serialize::InputArchive archive = OpenArchive(path);
+  const ModelInfo info = ReadInfo(archive, path);
+  const NetworkConfig& a = info.network;
+  const NetworkConfig& b = net->config();
+  if (a.encoder != b.encoder || a.base_width != b.base_width || a.fpn_channels != b.fpn_channels) {
+    throw FileError(
+        path, "its architecture (" + a.encoder + ", width " + std::to_string(a.base_width) +
+                  ", FPN " + std::to_string(a.fpn_channels) +
+                  ") differs from the one being trained (" + b.encoder + ", width " +
+                  std::to_string(b.base_width) + ", FPN " + std::to_string(b.fpn_channels) + ")");
+  }
+  LoadChecked(archive, net, path);
+}
+
+std::filesystem::path DefaultModelPath() {
+  if (const char* env = std::getenv("JOINTDQ_MODEL"); env && *env) return env;
+  const std::filesystem::path name = "jointdq-damage.pt";
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    for (const auto& candidate : {exe.parent_path() / "../share/jointdq/models" / name,
+                                  exe.parent_path() / "../../../models" / name}) {
+      if (std::filesystem::is_regular_file(candidate, ec))
+        return std::filesystem::weakly_canonical(candidate);
+    }
+  }
+#ifdef JOINTDQ_SOURCE_MODELS_DIR
+  const std::filesystem::path in_source = std::filesystem::path(JOINTDQ_SOURCE_MODELS_DIR) / name;
+  if (std::filesystem::is_regular_file(in_source, ec)) return in_source;
+#endif
+  return std::filesystem::path("models") / name;
+}
+
+}  // namespace jointdq::segment

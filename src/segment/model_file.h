@@ -1,0 +1,45 @@
+// Model files: the network's parameters and buffers under their module names, plus a JSON
+// description ("jointdq_meta") of the architecture and the input convention, so a file alone
+// says how to build and feed its network.
+#pragma once
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "segment/network.h"
+
+namespace jointdq::segment {
+
+struct ModelInfo {
+  NetworkConfig network;
+  int working_size = 768;              // input images are resized so their longer side is this (px)
+  double probability_threshold = 0.5;  // damage when p >= this
+  nlohmann::json training;             // provenance: data, epochs, metrics (free-form)
+};
+
+[[nodiscard]] nlohmann::json ToJson(const ModelInfo& info);
+[[nodiscard]] ModelInfo ModelInfoFromJson(const nlohmann::json& j,
+                                          const std::filesystem::path& source);
+
+// Writes `net` and `info` to `path` atomically.
+void SaveModel(const std::filesystem::path& path, DamageSegmenter& net, const ModelInfo& info);
+
+struct LoadedModel {
+  DamageSegmenter net{nullptr};
+  ModelInfo info;
+};
+
+// Builds the network the file describes and loads its weights. Throws InputError naming the file
+// if it is missing, not a jointdq model, or its weights do not fit its architecture.
+[[nodiscard]] LoadedModel LoadModel(const std::filesystem::path& path);
+
+// Copies weights from `path` into `net` (transfer learning, --init-from). The architecture must
+// match; throws InputError naming the file and the first mismatching parameter otherwise.
+void LoadWeightsInto(const std::filesystem::path& path, DamageSegmenter& net);
+
+// The model used when none is given: $JOINTDQ_MODEL, else the shipped model next to the
+// installed binary or in the source tree (models/jointdq-damage.pt).
+[[nodiscard]] std::filesystem::path DefaultModelPath();
+
+}  // namespace jointdq::segment

@@ -1,0 +1,181 @@
+#include "segment/network.h"
+
+#include <torch/nn/functional.h>
+#include <torch/nn/modules/pooling.h>
+
+#include "core/error.h"
+
+namespace jointdq::segment {
+namespace F = torch::nn::functional;
+
+void NetworkConfig::Check() const {
+  if (encoder != "resnet18" && encoder != "resnet34" && encoder != "resnet50" &&
+      encoder != "resnet101") {
+    throw InputError("unknown encoder '" + encoder +
+                     "' (expected resnet18, resnet34, resnet50 or resnet101)");
+  }
+  if (base_width < 8 || base_width > 256) throw InputError("base width must be 8 to 256");
+  if (fpn_channels < 8 || fpn_channels > 512) throw InputError("FPN channels must be 8 to 512");
+}
+
+ConvBnReluImpl::ConvBnReluImpl(int in, int out, int kernel, int stride, bool relu) : relu_(relu) {
+  conv = register_module("conv", torch::nn::Conv2d(torch::nn::Conv2dOptions(in, out, kernel)
+                                                       .stride(stride)
+                                                       .padding(kernel / 2)
+                                                       .bias(false)));
+  bn = register_module("bn", torch::nn::BatchNorm2d(out));
+}
+
+torch::Tensor ConvBnReluImpl::forward(const torch::Tensor& x) {
+  torch::Tensor y = bn(conv(x));
+  return relu_ ? torch::relu(y) : y;
+}
+
+ResidualBlockImpl::ResidualBlockImpl(int in, int width, int stride, bool bottleneck) {
+  body = torch::nn::Sequential();
+  if (bottleneck) {
+    out_channels_ = width * 4;
+    body->push_back(ConvBnRelu(in, width, 1, 1));
+    body->push_back(ConvBnRelu(width, width, 3, stride));
+    body->push_back(ConvBnRelu(width, out_channels_, 1, 1, /*relu=*/false));
+  } else {
+    out_channels_ = width;
+    body->push_back(ConvBnRelu(in, width, 3, stride));
+    body->push_back(ConvBnRelu(width, width, 3, 1, /*relu=*/false));
+  }
+  register_module("body", body);
+  shortcut = torch::nn::Sequential();
+  if (stride != 1 || in != out_channels_) {
+    shortcut->push_back(ConvBnRelu(in, out_channels_, 1, stride, /*relu=*/false));
+  }
+  register_module("shortcut", shortcut);
+}
+
+torch::Tensor ResidualBlockImpl::forward(const torch::Tensor& x) {
+  torch::Tensor identity = shortcut->is_empty() ? x : shortcut->forward(x);
+  return torch::relu(body->forward(x) + identity);
+}
+
+ResNetEncoderImpl::ResNetEncoderImpl(const NetworkConfig& config) {
+  config.Check();
+  std::vector<int> blocks;
+  bool bottleneck = false;
+  if (config.encoder == "resnet18") {
+    blocks = {2, 2, 2, 2};
+  } else if (config.encoder == "resnet34") {
+    blocks = {3, 4, 6, 3};
+  } else if (config.encoder == "resnet50") {
+    blocks = {3, 4, 6, 3};
+    bottleneck = true;
+  } else {
+    blocks = {3, 4, 23, 3};
+    bottleneck = true;
+  }
+  const int w = config.base_width;
+  stem = register_module("stem", ConvBnRelu(3, w, 7, 2));
+  int in = w;
+  torch::nn::Sequential* layers[4] = {&layer1, &layer2, &layer3, &layer4};
+  for (int stage = 0; stage < 4; ++stage) {
+    torch::nn::Sequential layer;
+    const int width = w << stage;
+    for (int b = 0; b < blocks[stage]; ++b) {
+      const int stride = (b == 0 && stage > 0) ? 2 : 1;
+      ResidualBlock block(in, width, stride, bottleneck);
+      in = block->out_channels();
+      layer->push_back(block);
+    }
+    *layers[stage] = register_module("layer" + std::to_string(stage + 1), layer);
+    out_channels_.push_back(in);
+  }
+}
+
+std::vector<torch::Tensor> ResNetEncoderImpl::forward(const torch::Tensor& x) {
+  torch::Tensor y = F::max_pool2d(stem(x), F::MaxPool2dFuncOptions(3).stride(2).padding(1));
+  torch::Tensor c2 = layer1->forward(y);
+  torch::Tensor c3 = layer2->forward(c2);
+  torch::Tensor c4 = layer3->forward(c3);
+  torch::Tensor c5 = layer4->forward(c4);
+  return {c2, c3, c4, c5};
+}
+
+FpnDecoderImpl::FpnDecoderImpl(const std::vector<int>& in_channels, int channels) {
+  for (size_t i = 0; i < in_channels.size(); ++i) {
+    const std::string level = std::to_string(i + 2);
+    lateral_.push_back(
+        register_module("lateral" + level,
+                        torch::nn::Conv2d(torch::nn::Conv2dOptions(in_channels[i], channels, 1))));
+    smooth_.push_back(register_module("smooth" + level, ConvBnRelu(channels, channels, 3, 1)));
+  }
+}
+
+std::vector<torch::Tensor> FpnDecoderImpl::forward(const std::vector<torch::Tensor>& features) {
+  std::vector<torch::Tensor> out(features.size());
+  torch::Tensor top;
+  for (size_t k = features.size(); k-- > 0;) {
+    torch::Tensor lat = lateral_[k]->forward(features[k]);
+    if (top.defined()) {
+      lat = lat + F::interpolate(top, F::InterpolateFuncOptions()
+                                          .size(std::vector<int64_t>{lat.size(2), lat.size(3)})
+                                          .mode(torch::kNearest));
+    }
+    top = lat;
+    out[k] = smooth_[k]->forward(lat);
+  }
+  return out;
+}
+
+DamageHeadImpl::DamageHeadImpl(int channels) {
+  const int half = channels / 2;
+  for (int i = 0; i < 4; ++i) {
+    level_.push_back(
+        register_module("level" + std::to_string(i + 2), ConvBnRelu(channels, half, 3, 1)));
+  }
+  fuse = register_module("fuse", ConvBnRelu(half, half, 3, 1));
+  out = register_module("out", torch::nn::Conv2d(torch::nn::Conv2dOptions(half, 1, 1)));
+}
+
+torch::Tensor DamageHeadImpl::forward(const std::vector<torch::Tensor>& pyramid) {
+  const std::vector<int64_t> size = {pyramid[0].size(2), pyramid[0].size(3)};
+  torch::Tensor sum;
+  for (size_t i = 0; i < pyramid.size(); ++i) {
+    torch::Tensor y = level_[i]->forward(pyramid[i]);
+    if (i > 0) {
+      y = F::interpolate(
+          y, F::InterpolateFuncOptions().size(size).mode(torch::kBilinear).align_corners(false));
+    }
+    sum = sum.defined() ? sum + y : y;
+  }
+  return out(fuse(sum));
+}
+
+DamageSegmenterImpl::DamageSegmenterImpl(const NetworkConfig& config) : config_(config) {
+  config_.Check();
+  encoder = register_module("encoder", ResNetEncoder(config_));
+  fpn = register_module("fpn", FpnDecoder(encoder->out_channels(), config_.fpn_channels));
+  head = register_module("head", DamageHead(config_.fpn_channels));
+}
+
+torch::Tensor DamageSegmenterImpl::forward(const torch::Tensor& x) {
+  torch::Tensor logits = head(fpn(encoder(x)));
+  return F::interpolate(logits, F::InterpolateFuncOptions()
+                                    .size(std::vector<int64_t>{x.size(2), x.size(3)})
+                                    .mode(torch::kBilinear)
+                                    .align_corners(false));
+}
+
+std::vector<torch::Tensor> DamageSegmenterImpl::HeadParameters() {
+  std::vector<torch::Tensor> p = fpn->parameters();
+  for (const auto& t : head->parameters()) p.push_back(t);
+  return p;
+}
+
+std::vector<torch::Tensor> DamageSegmenterImpl::Stage4UpParameters() {
+  std::vector<torch::Tensor> p = HeadParameters();
+  for (const auto& item : encoder->named_parameters()) {
+    const std::string& name = item.key();
+    if (name.rfind("layer3.", 0) == 0 || name.rfind("layer4.", 0) == 0) p.push_back(item.value());
+  }
+  return p;
+}
+
+}  // namespace jointdq::segment

@@ -1,0 +1,70 @@
+#include "segment/network.h"
+
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include "core/error.h"
+
+namespace jointdq::segment {
+namespace {
+
+TEST(Network, OutputIsOneLogitPerPixel) {
+  NetworkConfig c;
+  c.base_width = 8;
+  c.fpn_channels = 16;
+  DamageSegmenter net(c);
+  net->eval();
+  torch::NoGradGuard g;
+  const torch::Tensor y = net->forward(torch::randn({2, 3, 96, 160}));
+  EXPECT_EQ(y.sizes(), (std::vector<int64_t>{2, 1, 96, 160}));
+}
+
+TEST(Network, EveryEncoderDepthBuilds) {
+  for (const char* encoder : {"resnet18", "resnet34", "resnet50", "resnet101"}) {
+    NetworkConfig c;
+    c.encoder = encoder;
+    c.base_width = 8;
+    c.fpn_channels = 16;
+    DamageSegmenter net(c);
+    net->eval();
+    torch::NoGradGuard g;
+    EXPECT_EQ(net->forward(torch::randn({1, 3, 64, 64})).size(1), 1) << encoder;
+  }
+  NetworkConfig bad;
+  bad.encoder = "vgg16";
+  EXPECT_THROW(bad.Check(), InputError);
+}
+
+// Parameter names are the checkpoint format: renaming a module breaks every saved model.
+TEST(Network, ParameterNamesAreStable) {
+  NetworkConfig c;
+  c.base_width = 8;
+  c.fpn_channels = 16;
+  DamageSegmenter net(c);
+  std::set<std::string> names;
+  for (const auto& item : net->named_parameters()) names.insert(item.key());
+  for (const char* expected :
+       {"encoder.stem.conv.weight", "encoder.stem.bn.weight", "encoder.layer1.0.body.0.conv.weight",
+        "encoder.layer2.0.shortcut.0.conv.weight", "encoder.layer4.1.body.1.bn.bias",
+        "fpn.lateral2.weight", "fpn.lateral5.bias", "fpn.smooth3.conv.weight",
+        "head.level2.conv.weight", "head.fuse.conv.weight", "head.out.weight", "head.out.bias"}) {
+    EXPECT_TRUE(names.count(expected)) << expected;
+  }
+  EXPECT_EQ(names.size(), 97u);  // resnet18 + FPN + head
+}
+
+TEST(Network, StagedParameterGroupsNest) {
+  NetworkConfig c;
+  c.base_width = 8;
+  c.fpn_channels = 16;
+  DamageSegmenter net(c);
+  const size_t heads = net->HeadParameters().size();
+  const size_t stage4 = net->Stage4UpParameters().size();
+  const size_t all = net->parameters().size();
+  EXPECT_GT(heads, 0u);
+  EXPECT_GT(stage4, heads);
+  EXPECT_GT(all, stage4);
+}
+
+}  // namespace
+}  // namespace jointdq::segment

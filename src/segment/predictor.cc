@@ -1,0 +1,70 @@
+#include "segment/predictor.h"
+
+#include <torch/cuda.h>
+#include <torch/utils.h>
+
+#include <opencv2/imgproc.hpp>
+#include <thread>
+
+#include "core/error.h"
+#include "segment/images.h"
+
+namespace jointdq::segment {
+
+torch::Device ResolveDevice(const std::string& name) {
+  if (name == "cpu") return torch::kCPU;
+  if (name == "cuda") {
+    if (!torch::cuda::is_available()) {
+      throw InputError("--device cuda: this jointdq build's libtorch has no usable CUDA device");
+    }
+    return torch::kCUDA;
+  }
+  if (name == "auto") return torch::cuda::is_available() ? torch::kCUDA : torch::kCPU;
+  throw InputError("--device must be auto, cpu or cuda (got '" + name + "')");
+}
+
+void SetThreads(int threads) {
+  if (threads < 0) throw InputError("--threads must be 0 (all cores) or more");
+  const int n =
+      threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  torch::set_num_threads(n);
+}
+
+DamagePredictor::DamagePredictor(DamageSegmenter net, ModelInfo info, torch::Device device)
+    : net_(std::move(net)), info_(std::move(info)), device_(device) {
+  net_->to(device_);
+  net_->eval();
+}
+
+DamagePredictor DamagePredictor::FromFile(const std::filesystem::path& model,
+                                          const std::string& device) {
+  LoadedModel loaded = LoadModel(model);
+  return DamagePredictor(loaded.net, loaded.info, ResolveDevice(device));
+}
+
+std::vector<cv::Mat> DamagePredictor::Predict(const std::vector<cv::Mat>& images) {
+  if (images.empty()) return {};
+  const cv::Size full = images.front().size();
+  const cv::Size work = WorkingSize(full, info_.working_size);
+  std::vector<cv::Mat> resized(images.size());
+  for (size_t i = 0; i < images.size(); ++i) {
+    if (images[i].size() != full) throw InputError("images in one batch must have one size");
+    cv::resize(images[i], resized[i], work, 0, 0, cv::INTER_AREA);
+  }
+  torch::NoGradGuard no_grad;
+  torch::Tensor prob = torch::sigmoid(net_->forward(ToInputTensor(resized).to(device_)))
+                           .to(torch::kCPU)
+                           .contiguous();
+  std::vector<cv::Mat> out(images.size());
+  for (size_t i = 0; i < images.size(); ++i) {
+    torch::Tensor p = prob[static_cast<int64_t>(i)][0]
+                          .narrow(0, 0, work.height)
+                          .narrow(1, 0, work.width)
+                          .contiguous();
+    cv::Mat small(work, CV_32F, p.data_ptr<float>());
+    cv::resize(small, out[i], full, 0, 0, cv::INTER_LINEAR);
+  }
+  return out;
+}
+
+}  // namespace jointdq::segment

@@ -1,0 +1,42 @@
+// Damage probability for whole images with a trained segmenter: resize to the model's working
+// resolution, run the network, map the probability back to full resolution.
+#pragma once
+
+#include <torch/types.h>
+
+#include <filesystem>
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "segment/model_file.h"
+
+namespace jointdq::segment {
+
+// "auto" (CUDA when the linked libtorch has it, else CPU), "cpu" or "cuda".
+[[nodiscard]] torch::Device ResolveDevice(const std::string& name);
+
+// Sets libtorch's intra-op threads; 0 means every core.
+void SetThreads(int threads);
+
+class DamagePredictor {
+ public:
+  DamagePredictor(DamageSegmenter net, ModelInfo info, torch::Device device);
+  [[nodiscard]] static DamagePredictor FromFile(const std::filesystem::path& model,
+                                                const std::string& device = "auto");
+
+  // Per-pixel damage probability (CV_32F in [0, 1]) for BGR images of one size.
+  [[nodiscard]] std::vector<cv::Mat> Predict(const std::vector<cv::Mat>& bgr_images);
+  [[nodiscard]] cv::Mat Predict(const cv::Mat& bgr) {
+    return Predict(std::vector<cv::Mat>{bgr})[0];
+  }
+
+  const ModelInfo& info() const { return info_; }
+
+ private:
+  DamageSegmenter net_;
+  ModelInfo info_;
+  torch::Device device_;
+};
+
+}  // namespace jointdq::segment

@@ -1,0 +1,437 @@
+#include "segment/train.h"
+
+#include <torch/nn/functional.h>
+#include <torch/optim.h>
+#include <torch/serialize.h>
+
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/plot.hpp>
+#include <random>
+#include <sstream>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/progress.h"
+#include "metrics/mask_metrics.h"
+#include "segment/dataset.h"
+#include "segment/images.h"
+#include "segment/model_file.h"
+#include "segment/predictor.h"
+
+namespace jointdq::segment {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+double DefaultLearningRate(const TrainOptions& o) {
+  if (o.learning_rate > 0) return o.learning_rate;
+  return o.optimizer == "sgd" ? 1e-2 : 2e-3;
+}
+
+// The paper's staged schedule: heads only (first 40 %), ResNet stage 4 and up (next 40 %),
+// everything at lr / 10 (last 20 %). Other schedules train everything from the start.
+int StageOf(const TrainOptions& o, int epoch) {
+  if (o.schedule != "paper") return 3;
+  if (epoch < std::lround(0.4 * o.epochs)) return 1;
+  if (epoch < std::lround(0.8 * o.epochs)) return 2;
+  return 3;
+}
+
+double LearningRateAt(const TrainOptions& o, int epoch, int step, int steps_per_epoch) {
+  const double base = DefaultLearningRate(o);
+  if (o.schedule == "paper") return StageOf(o, epoch) == 3 ? base / 10 : base;
+  if (o.schedule == "constant") return base;
+  const double t = (epoch + static_cast<double>(step) / steps_per_epoch) / o.epochs;
+  const double warmup = 0.03;
+  if (t < warmup) return base * (0.1 + 0.9 * t / warmup);
+  return base *
+         (0.02 + 0.98 * 0.5 * (1 + std::cos(3.14159265358979 * (t - warmup) / (1 - warmup))));
+}
+
+std::unique_ptr<torch::optim::Optimizer> MakeOptimizer(const TrainOptions& o, DamageSegmenter& net,
+                                                       int stage) {
+  std::vector<torch::Tensor> params;
+  if (stage == 1) {
+    params = net->HeadParameters();
+  } else if (stage == 2) {
+    params = net->Stage4UpParameters();
+  } else {
+    params = net->parameters();
+  }
+  const double lr = DefaultLearningRate(o);
+  if (o.optimizer == "sgd") {
+    return std::make_unique<torch::optim::SGD>(
+        params, torch::optim::SGDOptions(lr).momentum(o.momentum).weight_decay(o.weight_decay));
+  }
+  return std::make_unique<torch::optim::AdamW>(
+      params, torch::optim::AdamWOptions(lr).weight_decay(o.weight_decay));
+}
+
+void SetLearningRate(torch::optim::Optimizer& opt, double lr) {
+  for (auto& group : opt.param_groups()) group.options().set_lr(lr);
+}
+
+// BCE with extra weight on damage pixels, plus soft Dice over the batch; `valid` masks padding.
+torch::Tensor Loss(const torch::Tensor& logits, const torch::Tensor& target,
+                   const torch::Tensor& valid, const TrainOptions& o) {
+  const torch::Tensor weight = valid * (1.0 + (o.positive_weight - 1.0) * target);
+  const torch::Tensor bce =
+      torch::nn::functional::binary_cross_entropy_with_logits(
+          logits, target,
+          torch::nn::functional::BinaryCrossEntropyWithLogitsFuncOptions().weight(weight).reduction(
+              torch::kSum)) /
+      valid.sum().clamp_min(1.0);
+  const torch::Tensor p = torch::sigmoid(logits) * valid;
+  const torch::Tensor inter = (p * target).sum();
+  const torch::Tensor dice = 1.0 - (2.0 * inter + 1.0) / (p.sum() + target.sum() + 1.0);
+  return bce + o.dice_weight * dice;
+}
+
+struct Validation {
+  double loss = 0, recall = 0, error = 0, iou = 0, f1 = 0;
+};
+
+Validation Validate(DamageSegmenter& net, const std::vector<SegmentationSample>& samples,
+                    const TrainOptions& o, torch::Device device) {
+  Validation v;
+  if (samples.empty()) return v;
+  net->eval();
+  torch::NoGradGuard no_grad;
+  int with_damage = 0;
+  for (const SegmentationSample& s : samples) {
+    torch::Tensor x = ToInputTensor({s.bgr}).to(device);
+    torch::Tensor y = ToTargetTensor({s.mask}).to(device);
+    torch::Tensor valid = torch::zeros_like(y);
+    valid.narrow(2, 0, s.bgr.rows).narrow(3, 0, s.bgr.cols).fill_(1.0);
+    torch::Tensor logits = net->forward(x);
+    v.loss += Loss(logits, y, valid, o).item<double>();
+    torch::Tensor pred = (logits > 0)
+                             .to(torch::kU8)
+                             .to(torch::kCPU)[0][0]
+                             .narrow(0, 0, s.bgr.rows)
+                             .narrow(1, 0, s.bgr.cols)
+                             .contiguous();
+    cv::Mat truth = s.mask.isContinuous() ? s.mask : s.mask.clone();
+    const ConfusionArea c =
+        CompareMasks(std::span<const std::uint8_t>(pred.data_ptr<std::uint8_t>(), pred.numel()),
+                     std::span<const std::uint8_t>(truth.data, truth.total()));
+    const MaskScores m = Score(c);
+    v.iou += m.iou;
+    v.f1 += m.f1;
+    if (c.tp + c.fn > 0) {
+      v.recall += m.recall;
+      v.error += m.error;
+      ++with_damage;
+    }
+  }
+  const double n = static_cast<double>(samples.size());
+  v.loss /= n;
+  v.iou /= n;
+  v.f1 /= n;
+  if (with_damage > 0) {
+    v.recall /= with_damage;
+    v.error /= with_damage;
+  }
+  net->train();
+  return v;
+}
+
+std::string HistoryCsv(const std::vector<EpochRecord>& history) {
+  std::ostringstream s;
+  s << "epoch,train_loss,val_loss,val_recall,val_error,val_iou,val_f1,learning_rate,seconds\n";
+  for (const EpochRecord& e : history) {
+    s << e.epoch << ',' << e.train_loss << ',' << e.val_loss << ',' << e.val_recall << ','
+      << e.val_error << ',' << e.val_iou << ',' << e.val_f1 << ',' << e.learning_rate << ','
+      << e.seconds << '\n';
+  }
+  return s.str();
+}
+
+json HistoryJson(const std::vector<EpochRecord>& history) {
+  json j = json::array();
+  for (const EpochRecord& e : history) {
+    j.push_back({{"epoch", e.epoch},
+                 {"train_loss", e.train_loss},
+                 {"val_loss", e.val_loss},
+                 {"val_recall", e.val_recall},
+                 {"val_error", e.val_error},
+                 {"val_iou", e.val_iou},
+                 {"val_f1", e.val_f1},
+                 {"learning_rate", e.learning_rate},
+                 {"seconds", e.seconds}});
+  }
+  return j;
+}
+
+std::vector<EpochRecord> HistoryFromJson(const json& j) {
+  std::vector<EpochRecord> h;
+  for (const json& e : j) {
+    EpochRecord r;
+    r.epoch = e.at("epoch");
+    r.train_loss = e.at("train_loss");
+    r.val_loss = e.at("val_loss");
+    r.val_recall = e.at("val_recall");
+    r.val_error = e.at("val_error");
+    r.val_iou = e.at("val_iou");
+    r.val_f1 = e.at("val_f1");
+    r.learning_rate = e.at("learning_rate");
+    r.seconds = e.at("seconds");
+    h.push_back(r);
+  }
+  return h;
+}
+
+// Training curves (the paper's Fig. 4): four panels drawn with OpenCV's plot module.
+cv::Mat CurvesImage(const std::vector<EpochRecord>& history) {
+  const int w = 480, h = 300;
+  cv::Mat canvas(2 * h, 2 * w, CV_8UC3, cv::Scalar(255, 255, 255));
+  struct Panel {
+    const char* title;
+    double EpochRecord::*field;
+    cv::Scalar color;
+  };
+  const Panel panels[] = {{"training loss", &EpochRecord::train_loss, {200, 80, 0}},
+                          {"validation loss", &EpochRecord::val_loss, {0, 120, 255}},
+                          {"validation recall", &EpochRecord::val_recall, {0, 160, 0}},
+                          {"validation error (FP / GT)", &EpochRecord::val_error, {0, 0, 200}}};
+  for (int k = 0; k < 4; ++k) {
+    cv::Mat x(1, static_cast<int>(history.size()), CV_64F),
+        y(1, static_cast<int>(history.size()), CV_64F);
+    double y_max = 0;
+    for (size_t i = 0; i < history.size(); ++i) {
+      x.at<double>(0, static_cast<int>(i)) = history[i].epoch;
+      y.at<double>(0, static_cast<int>(i)) = history[i].*(panels[k].field);
+      y_max = std::max(y_max, history[i].*(panels[k].field));
+    }
+    cv::Mat panel(h, w, CV_8UC3, cv::Scalar(255, 255, 255));
+    if (history.size() >= 2) {
+      cv::Ptr<cv::plot::Plot2d> plot = cv::plot::Plot2d::create(x, y);
+      plot->setPlotSize(w, h);
+      plot->setMinY(0);
+      plot->setMaxY(std::max(1e-6, y_max * 1.1));
+      plot->setMinX(history.front().epoch);
+      plot->setMaxX(history.back().epoch);
+      plot->setPlotBackgroundColor(cv::Scalar(255, 255, 255));
+      plot->setPlotAxisColor(cv::Scalar(90, 90, 90));
+      plot->setPlotGridColor(cv::Scalar(225, 225, 225));
+      plot->setPlotTextColor(cv::Scalar(60, 60, 60));
+      plot->setPlotLineColor(panels[k].color);
+      plot->setPlotLineWidth(2);
+      plot->setInvertOrientation(true);
+      plot->setShowText(false);
+      plot->render(panel);
+      if (panel.size() != cv::Size(w, h)) cv::resize(panel, panel, cv::Size(w, h));
+    }
+    char label[96];
+    std::snprintf(label, sizeof(label), "%s (max %.3g) vs epoch", panels[k].title, y_max);
+    cv::putText(panel, label, {10, 20}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1,
+                cv::LINE_AA);
+    panel.copyTo(canvas(cv::Rect((k % 2) * w, (k / 2) * h, w, h)));
+  }
+  return canvas;
+}
+
+void WritePng(const fs::path& path, const cv::Mat& image) {
+  std::vector<std::uint8_t> buf;
+  cv::imencode(".png", image, buf);
+  WriteFileAtomically(path, [&](std::ostream& out) {
+    out.write(reinterpret_cast<const char*>(buf.data()), static_cast<std::streamsize>(buf.size()));
+  });
+}
+
+// checkpoint/ is replaced as a whole: written to checkpoint.tmp/, then renamed.
+void SaveCheckpoint(const fs::path& out_dir, DamageSegmenter& net, torch::optim::Optimizer& opt,
+                    const ModelInfo& info, int epochs_done, int stage, double best_f1,
+                    const std::vector<EpochRecord>& history) {
+  const fs::path tmp = out_dir / "checkpoint.tmp";
+  const fs::path dir = out_dir / "checkpoint";
+  const fs::path old = out_dir / "checkpoint.old";
+  fs::remove_all(tmp);
+  fs::create_directories(tmp);
+  SaveModel(tmp / "model.pt", net, info);
+  torch::serialize::OutputArchive archive;
+  opt.save(archive);
+  archive.save_to((tmp / "optimizer.pt").string());
+  const json state = {{"epochs_done", epochs_done},
+                      {"stage", stage},
+                      {"best_f1", best_f1},
+                      {"history", HistoryJson(history)}};
+  WriteTextFileAtomically(tmp / "state.json", state.dump(2));
+  fs::remove_all(old);
+  if (fs::exists(dir)) fs::rename(dir, old);
+  fs::rename(tmp, dir);
+  fs::remove_all(old);
+}
+
+}  // namespace
+
+void TrainOptions::Check() const {
+  network.Check();
+  augment.Check();
+  if (data.empty()) throw InputError("give at least one training data source");
+  if (out_dir.empty()) throw InputError("--out is required");
+  if (working_size < 64 || working_size > 8192)
+    throw InputError("--working-size must be 64 to 8192");
+  if (epochs < 1) throw InputError("--epochs must be at least 1");
+  if (batch_size < 1) throw InputError("--batch must be at least 1");
+  if (steps_per_epoch < 0) throw InputError("--steps must be 0 or more");
+  if (optimizer != "adamw" && optimizer != "sgd")
+    throw InputError("--optimizer must be adamw or sgd");
+  if (schedule != "cosine" && schedule != "constant" && schedule != "paper") {
+    throw InputError("--schedule must be cosine, constant or paper");
+  }
+  if (learning_rate < 0 || !std::isfinite(learning_rate)) throw InputError("--lr must be positive");
+  if (weight_decay < 0) throw InputError("--weight-decay must be 0 or more");
+  if (val_fraction < 0 || val_fraction >= 1) throw InputError("--val-fraction must be in [0, 1)");
+  if (threads < 0) throw InputError("--threads must be 0 (all cores) or more");
+  if (positive_weight <= 0) throw InputError("--positive-weight must be positive");
+  if (max_hours < 0) throw InputError("--max-hours must be 0 or more");
+}
+
+TrainResult Train(const TrainOptions& o) {
+  o.Check();
+  SetThreads(o.threads);
+  const torch::Device device = ResolveDevice(o.device);
+  torch::manual_seed(o.seed);
+  std::error_code ec;
+  fs::create_directories(o.out_dir, ec);
+  if (ec) throw FileError(o.out_dir, "cannot create the output folder: " + ec.message());
+
+  const SegmentationDataset data =
+      LoadSegmentationDataset(o.data, o.working_size, o.val_fraction, o.seed);
+  if (data.train.empty()) throw InputError("the training split is empty: add images");
+
+  ModelInfo info;
+  info.network = o.network;
+  info.working_size = o.working_size;
+  DamageSegmenter net(o.network);
+  int start_epoch = 0;
+  int stage = StageOf(o, 0);
+  double best_f1 = -1;
+  std::vector<EpochRecord> history;
+  json state;
+  const fs::path checkpoint = o.out_dir / "checkpoint";
+  if (o.resume) {
+    if (!fs::is_regular_file(checkpoint / "state.json")) {
+      throw FileError(checkpoint,
+                      "nothing to resume: no checkpoint/state.json in the output folder");
+    }
+    LoadWeightsInto(checkpoint / "model.pt", net);
+    std::ifstream in(checkpoint / "state.json");
+    state = json::parse(in);
+    start_epoch = state.at("epochs_done");
+    best_f1 = state.value("best_f1", -1.0);
+    history = HistoryFromJson(state.at("history"));
+  } else if (!o.init_from.empty()) {
+    LoadWeightsInto(o.init_from, net);
+  }
+  net->to(device);
+  net->train();
+  stage = StageOf(o, start_epoch);
+  std::unique_ptr<torch::optim::Optimizer> opt = MakeOptimizer(o, net, stage);
+  if (o.resume && state.value("stage", 3) == stage &&
+      fs::is_regular_file(checkpoint / "optimizer.pt")) {
+    torch::serialize::InputArchive archive;
+    archive.load_from((checkpoint / "optimizer.pt").string(), device);
+    opt->load(archive);
+  }
+
+  const int steps = o.steps_per_epoch > 0
+                        ? o.steps_per_epoch
+                        : std::max<int>(1, static_cast<int>(data.train.size()) / o.batch_size);
+  const auto t_start = std::chrono::steady_clock::now();
+  TrainResult result;
+  result.best_model = o.out_dir / "model.pt";
+  std::mt19937_64 order_rng(o.seed * 7919 + start_epoch);
+  double first_epoch_loss = history.empty() ? -1 : history.front().train_loss;
+
+  for (int epoch = start_epoch; epoch < o.epochs; ++epoch) {
+    if (StageOf(o, epoch) != stage) {
+      stage = StageOf(o, epoch);
+      opt = MakeOptimizer(o, net, stage);
+    }
+    const auto t_epoch = std::chrono::steady_clock::now();
+    Progress progress("epoch " + std::to_string(epoch + 1) + "/" + std::to_string(o.epochs), steps);
+    double loss_sum = 0;
+    double lr = 0;
+    for (int step = 0; step < steps; ++step) {
+      lr = LearningRateAt(o, epoch, step, steps);
+      SetLearningRate(*opt, lr);
+      std::vector<cv::Mat> images, masks;
+      for (int b = 0; b < o.batch_size; ++b) {
+        const size_t index = order_rng() % data.train.size();
+        const std::uint64_t seed =
+            o.seed * 1000003ULL + (static_cast<std::uint64_t>(epoch) * steps + step) * 131ULL + b;
+        AugmentedSample s = Augment(data.train[index].bgr, data.train[index].mask, o.augment, seed);
+        images.push_back(std::move(s.bgr));
+        masks.push_back(std::move(s.mask));
+      }
+      torch::Tensor x = ToInputTensor(images).to(device);
+      torch::Tensor y = ToTargetTensor(masks).to(device);
+      torch::Tensor valid = torch::ones_like(y);
+      opt->zero_grad();
+      torch::Tensor loss = Loss(net->forward(x), y, valid, o);
+      const double value = loss.item<double>();
+      if (!std::isfinite(value) || (first_epoch_loss > 0 && value > 50 * first_epoch_loss + 10)) {
+        throw TrainingDiverged("training diverged at epoch " + std::to_string(epoch + 1) +
+                               ", step " + std::to_string(step + 1) + ": the loss is " +
+                               std::to_string(value) + "; lower --lr (now " + std::to_string(lr) +
+                               ") and continue with --resume from the last checkpoint");
+      }
+      loss.backward();
+      opt->step();
+      loss_sum += value;
+      char detail[64];
+      std::snprintf(detail, sizeof(detail), "loss %.4f", loss_sum / (step + 1));
+      progress.Update(step + 1, detail);
+    }
+    EpochRecord record;
+    record.epoch = epoch + 1;
+    record.train_loss = loss_sum / steps;
+    if (first_epoch_loss < 0) first_epoch_loss = record.train_loss;
+    const Validation v = Validate(net, data.validation, o, device);
+    record.val_loss = v.loss;
+    record.val_recall = v.recall;
+    record.val_error = v.error;
+    record.val_iou = v.iou;
+    record.val_f1 = v.f1;
+    record.learning_rate = lr;
+    record.seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t_epoch).count();
+    history.push_back(record);
+    char summary[160];
+    std::snprintf(summary, sizeof(summary),
+                  "loss %.4f | val loss %.4f recall %.1f%% error %.1f%% IoU %.3f",
+                  record.train_loss, v.loss, 100 * v.recall, 100 * v.error, v.iou);
+    progress.Finish(summary);
+
+    info.training = {{"epochs", record.epoch},
+                     {"train_images", data.train.size()},
+                     {"validation_images", data.validation.size()},
+                     {"last_epoch", HistoryJson({record})[0]}};
+    const double score = data.validation.empty() ? -record.train_loss : v.f1;
+    if (score > best_f1) {
+      best_f1 = score;
+      SaveModel(result.best_model, net, info);
+    }
+    SaveCheckpoint(o.out_dir, net, *opt, info, epoch + 1, stage, best_f1, history);
+    WriteTextFileAtomically(o.out_dir / "history.csv", HistoryCsv(history));
+    WritePng(o.out_dir / "curves.png", CurvesImage(history));
+    const double hours =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count() / 3600;
+    if (o.max_hours > 0 && hours >= o.max_hours && epoch + 1 < o.epochs) {
+      result.stopped_early = true;
+      break;
+    }
+  }
+  result.history = history;
+  return result;
+}
+
+}  // namespace jointdq::segment

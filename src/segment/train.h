@@ -1,0 +1,69 @@
+// Training the damage segmenter (`jointdq train`): augmentation, class-imbalance-aware loss,
+// SGD (the paper) or AdamW, optional staged schedule, a checkpoint every epoch with --resume,
+// and per-epoch training/validation loss, recall and error in a CSV and a plot.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "core/error.h"
+#include "segment/augment.h"
+#include "segment/network_config.h"
+
+namespace jointdq::segment {
+
+struct TrainOptions {
+  std::vector<std::filesystem::path> data;  // VIA/COCO JSON, mask folders, synth outputs
+  std::filesystem::path out_dir;            // model.pt, checkpoint/, history.csv, curves.png
+  NetworkConfig network;
+  int working_size = 768;  // longer image side the model sees (px)
+  AugmentOptions augment;
+  int epochs = 30;
+  int batch_size = 8;
+  int steps_per_epoch = 0;          // 0: one pass over the training crops (images / batch)
+  std::string optimizer = "adamw";  // adamw | sgd (momentum 0.9, weight decay 1e-4: the paper)
+  double learning_rate = 0.0;       // 0: 2e-3 for AdamW, 1e-2 for SGD
+  double weight_decay = 1e-4;
+  double momentum = 0.9;
+  std::string schedule = "cosine";  // cosine | constant | paper (heads, stage 4+, all at lr/10)
+  double val_fraction = 0.1;        // the paper: 90/10
+  std::uint64_t seed = 1;
+  int threads = 0;  // 0: every core
+  std::string device = "auto";
+  bool resume = false;              // continue from out_dir/checkpoint
+  std::filesystem::path init_from;  // start from an earlier jointdq model (fine-tuning)
+  double positive_weight = 3.0;     // BCE weight of damage pixels (damage is a few % of pixels)
+  double dice_weight = 1.0;         // weight of the soft Dice term
+  double max_hours = 0.0;           // stop after this much wall time (after a checkpoint); 0: none
+
+  void Check() const;
+};
+
+struct EpochRecord {
+  int epoch = 0;
+  double train_loss = 0, val_loss = 0;
+  double val_recall = 0, val_error = 0, val_iou = 0, val_f1 = 0;  // mean per validation image
+  double learning_rate = 0;
+  double seconds = 0;
+};
+
+struct TrainResult {
+  std::vector<EpochRecord> history;
+  std::filesystem::path best_model;  // out_dir/model.pt (best validation F1)
+  bool stopped_early = false;        // max_hours reached
+};
+
+// Throws InputError for bad options or data, and TrainingDiverged when the loss becomes NaN or
+// explodes (the last good checkpoint stays on disk).
+[[nodiscard]] TrainResult Train(const TrainOptions& options);
+
+// The loss became NaN or exploded. An InputError: the user acts on it (a lower --lr, --resume).
+class TrainingDiverged : public InputError {
+ public:
+  using InputError::InputError;
+};
+
+}  // namespace jointdq::segment

@@ -1,0 +1,140 @@
+#include "segment/train.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <random>
+
+#include "core/error.h"
+#include "segment/model_file.h"
+#include "segment/predictor.h"
+
+namespace jointdq::segment {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A small mask-folder dataset: grey speckled concrete with dark reddish-brown damage blobs.
+fs::path MakeDataset(const std::string& name, int count) {
+  const fs::path dir = fs::temp_directory_path() / ("jointdq_train_test_" + name);
+  fs::remove_all(dir);
+  fs::create_directories(dir / "images");
+  fs::create_directories(dir / "masks");
+  std::mt19937 rng(5);
+  for (int i = 0; i < count; ++i) {
+    cv::Mat img(64, 96, CV_8UC3), mask = cv::Mat::zeros(64, 96, CV_8U);
+    cv::randn(img, cv::Scalar(140, 140, 135), cv::Scalar(12, 12, 12));
+    const cv::Point c(15 + static_cast<int>(rng() % 66), 12 + static_cast<int>(rng() % 40));
+    const cv::Size axes(6 + static_cast<int>(rng() % 8), 4 + static_cast<int>(rng() % 6));
+    cv::ellipse(img, c, axes, 0, 0, 360, cv::Scalar(40, 60, 90), cv::FILLED);
+    cv::ellipse(mask, c, axes, 0, 0, 360, 255, cv::FILLED);
+    char stem[16];
+    std::snprintf(stem, sizeof(stem), "%04d", i);
+    cv::imwrite((dir / "images" / (std::string(stem) + ".png")).string(), img);
+    cv::imwrite((dir / "masks" / (std::string(stem) + ".png")).string(), mask);
+  }
+  return dir;
+}
+
+TrainOptions SmallOptions(const fs::path& data, const fs::path& out) {
+  TrainOptions o;
+  o.data = {data};
+  o.out_dir = out;
+  o.network.base_width = 8;
+  o.network.fpn_channels = 16;
+  o.working_size = 96;
+  o.augment.crop_size = 64;
+  o.batch_size = 4;
+  o.steps_per_epoch = 8;
+  o.epochs = 3;
+  o.threads = 2;
+  o.val_fraction = 0.2;
+  return o;
+}
+
+TEST(Train, LearnsCheckpointsAndResumes) {
+  const fs::path data = MakeDataset("learn", 10);
+  const fs::path out = fs::temp_directory_path() / "jointdq_train_test_out";
+  fs::remove_all(out);
+  TrainOptions o = SmallOptions(data, out);
+  const TrainResult r = Train(o);
+  ASSERT_EQ(r.history.size(), 3u);
+  EXPECT_LT(r.history.back().train_loss, r.history.front().train_loss);
+  for (const char* f : {"model.pt", "history.csv", "curves.png", "checkpoint/model.pt",
+                        "checkpoint/optimizer.pt", "checkpoint/state.json"}) {
+    EXPECT_TRUE(fs::exists(out / f)) << f;
+  }
+  EXPECT_FALSE(cv::imread((out / "curves.png").string()).empty());
+
+  o.epochs = 4;
+  o.resume = true;
+  const TrainResult resumed = Train(o);
+  ASSERT_EQ(resumed.history.size(), 4u);
+  EXPECT_DOUBLE_EQ(resumed.history[0].train_loss, r.history[0].train_loss);
+
+  // The saved model loads and predicts probabilities at full resolution.
+  DamagePredictor predictor = DamagePredictor::FromFile(out / "model.pt", "cpu");
+  const cv::Mat p = predictor.Predict(cv::imread((data / "images" / "0000.png").string()));
+  EXPECT_EQ(p.size(), cv::Size(96, 64));
+  EXPECT_EQ(p.type(), CV_32F);
+
+  // Weights of another architecture are refused, naming the file.
+  NetworkConfig other;
+  other.encoder = "resnet34";
+  other.base_width = 8;
+  other.fpn_channels = 16;
+  DamageSegmenter wrong(other);
+  try {
+    LoadWeightsInto(out / "model.pt", wrong);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("model.pt"), std::string::npos);
+  }
+}
+
+TEST(Train, DivergingLossStopsWithAClearMessage) {
+  const fs::path data = MakeDataset("diverge", 6);
+  TrainOptions o = SmallOptions(data, fs::temp_directory_path() / "jointdq_train_test_diverge");
+  o.optimizer = "sgd";
+  o.schedule = "constant";
+  o.learning_rate = 1e12;
+  o.epochs = 2;
+  try {
+    (void)Train(o);
+    FAIL() << "expected divergence";
+  } catch (const TrainingDiverged& e) {
+    EXPECT_NE(std::string(e.what()).find("lower --lr"), std::string::npos);
+  }
+}
+
+TEST(Train, BadInputs) {
+  TrainOptions o = SmallOptions(fs::temp_directory_path() / "jointdq_no_such_dataset",
+                                fs::temp_directory_path() / "jointdq_train_test_bad");
+  EXPECT_THROW((void)Train(o), InputError);
+  const fs::path empty = fs::temp_directory_path() / "jointdq_train_test_empty";
+  fs::remove_all(empty);
+  fs::create_directories(empty / "images");
+  fs::create_directories(empty / "masks");
+  o.data = {empty};
+  EXPECT_THROW((void)Train(o), InputError);
+  o.data = {MakeDataset("opts", 4)};
+  o.epochs = 0;
+  EXPECT_THROW(o.Check(), InputError);
+}
+
+TEST(ModelFile, NotAModel) {
+  const fs::path p = fs::temp_directory_path() / "jointdq_not_a_model.pt";
+  std::ofstream(p) << "hello";
+  try {
+    (void)LoadModel(p);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("not a jointdq model"), std::string::npos);
+  }
+  EXPECT_THROW((void)LoadModel(fs::temp_directory_path() / "jointdq_missing.pt"), InputError);
+}
+
+}  // namespace
+}  // namespace jointdq::segment
