@@ -13,8 +13,10 @@ const SweepSetup& Setup() {
   static const SweepSetup setup = [] {
     SynthOptions o;
     o.out_dir = "unused";
-    o.seed = 1;
+    // Seed 3 with markers: a wet parking lot, the slowest of the seeds looked at.
+    o.seed = 3;
     o.frames = 50;
+    o.markers = true;
     return MakeSweep(o);
   }();
   return setup;

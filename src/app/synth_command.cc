@@ -1,5 +1,6 @@
 // jointdq synth --out DIR: synthetic joints with exact ground truth.
 #include <fmt/core.h>
+#include <spdlog/spdlog.h>
 
 #include <memory>
 
@@ -19,6 +20,7 @@ void RunSynthCommand(SynthArgs& args) {
   synth::SynthOptions& o = args.options;
   o.motion_blur = !args.no_motion_blur;
   o.Check();
+  if (args.quiet) spdlog::set_level(spdlog::level::warn);
   const synth::SynthSummary s = synth::RunSynth(o);
   if (args.quiet) return;
   fmt::print("jointdq synth: {}\n", o.out_dir.string());

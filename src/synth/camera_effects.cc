@@ -27,8 +27,51 @@ inline float HashNormal(std::uint64_t seed, std::int64_t a, std::int64_t b) {
 
 std::vector<std::uint8_t> ApplyCameraEffects(const RenderedFrame& frame, const CameraEffects& e) {
   const int w = frame.width, h = frame.height;
-  cv::Mat img(h, w, CV_32FC3, const_cast<float*>(frame.rgb.data()));
-  img = img.clone();
+  // Auto exposure: the log-average luminance maps to mid grey.
+  double log_sum = 0;
+  size_t count = 0;
+  for (int y = 0; y < h; y += 4) {
+    const float* row = frame.rgb.data() + static_cast<size_t>(y) * w * 3;
+    for (int x = 0; x < w; x += 4) {
+      const float lum = 0.2126f * row[3 * x] + 0.7152f * row[3 * x + 1] + 0.0722f * row[3 * x + 2];
+      log_sum += std::log(1e-4 + lum);
+      ++count;
+    }
+  }
+  const double key = std::exp(log_sum / std::max<size_t>(1, count));
+  const float gain = static_cast<float>(0.2 / key * e.exposure_bias);
+  const float wb[3] = {static_cast<float>(e.white_balance_r), 1.0f,
+                       static_cast<float>(e.white_balance_b)};
+  // Tone curve (highlight roll-off, then sRGB encoding) as a table over the exposed signal.
+  constexpr int kLut = 4096;
+  constexpr float kLutMax = 16.0f;
+  static const std::vector<float> lut = [] {
+    std::vector<float> t(kLut + 1);
+    for (int i = 0; i <= kLut; ++i) {
+      const float v = kLutMax * i / kLut;
+      t[i] = ToSrgb(1.25f * v * (1 + v / 16.0f) / (1 + v));
+    }
+    return t;
+  }();
+  cv::Mat img(h, w, CV_32FC3);
+  const float cx = (w - 1) / 2.0f, cy = (h - 1) / 2.0f;
+  const float inv_r2 = 1.0f / (cx * cx + cy * cy);
+#pragma omp parallel for schedule(static)
+  for (int y = 0; y < h; ++y) {
+    const float* in = frame.rgb.data() + static_cast<size_t>(y) * w * 3;
+    float* out = img.ptr<float>(y);
+    for (int x = 0; x < w; ++x) {
+      const float r2 = ((x - cx) * (x - cx) + (y - cy) * (y - cy)) * inv_r2;
+      const float vig = 1.0f - static_cast<float>(e.vignetting) * r2 * (0.6f + 0.4f * r2);
+      for (int c = 0; c < 3; ++c) {
+        const float v = std::clamp(in[3 * x + c] * gain * wb[c] * vig, 0.0f, kLutMax);
+        const float f = v * (kLut / kLutMax);
+        const int i = std::min(kLut - 1, static_cast<int>(f));
+        out[3 * x + c] = lut[i] + (lut[i + 1] - lut[i]) * (f - i);
+      }
+    }
+  }
+  // Blur after the tone curve, as the phone's processing sees it: edges stay where they are.
   if (e.optical_blur_px > 0.05) {
     cv::GaussianBlur(img, img, cv::Size(0, 0), e.optical_blur_px, e.optical_blur_px,
                      cv::BORDER_REFLECT);
@@ -47,34 +90,13 @@ std::vector<std::uint8_t> ApplyCameraEffects(const RenderedFrame& frame, const C
     kernel /= cv::sum(kernel)[0];
     cv::filter2D(img, img, -1, kernel, cv::Point(-1, -1), 0, cv::BORDER_REFLECT);
   }
-  // Auto exposure: the log-average luminance maps to mid grey.
-  double log_sum = 0;
-  size_t count = 0;
-  for (int y = 0; y < h; y += 4) {
-    const float* row = img.ptr<float>(y);
-    for (int x = 0; x < w; x += 4) {
-      const float lum = 0.2126f * row[3 * x] + 0.7152f * row[3 * x + 1] + 0.0722f * row[3 * x + 2];
-      log_sum += std::log(1e-4 + lum);
-      ++count;
-    }
-  }
-  const double key = std::exp(log_sum / std::max<size_t>(1, count));
-  const float gain = static_cast<float>(0.2 / key * e.exposure_bias);
-  const float wb[3] = {static_cast<float>(e.white_balance_r), 1.0f,
-                       static_cast<float>(e.white_balance_b)};
   std::vector<std::uint8_t> out(static_cast<size_t>(w) * h * 3);
-  const float cx = (w - 1) / 2.0f, cy = (h - 1) / 2.0f;
-  const float inv_r2 = 1.0f / (cx * cx + cy * cy);
 #pragma omp parallel for schedule(static)
   for (int y = 0; y < h; ++y) {
     const float* row = img.ptr<float>(y);
     for (int x = 0; x < w; ++x) {
-      const float r2 = ((x - cx) * (x - cx) + (y - cy) * (y - cy)) * inv_r2;
-      const float vig = 1.0f - static_cast<float>(e.vignetting) * r2 * (0.6f + 0.4f * r2);
       for (int c = 0; c < 3; ++c) {
-        float v = row[3 * x + c] * gain * wb[c] * vig;
-        v = v * (1 + v / 16.0f) / (1 + v);  // highlight roll-off
-        float s = ToSrgb(v * 1.25f);
+        float s = row[3 * x + c];
         // Shot noise grows with the signal, read noise does not.
         const float sigma =
             static_cast<float>(e.noise) * (0.4f + 0.8f * std::sqrt(std::max(0.0f, s)));

@@ -53,7 +53,10 @@ SpallSample EvaluateSpalls(const SceneSpec& spec, double x_mm, double y_mm, doub
     sample.fracture = fracture;
     // Exposed coarse aggregate: rounded particles standing out of the fracture surface.
     const double agg_mm = spec.look.coarse_aggregate_mm;
-    const CellSample c = Cellular(spec.seed + 5, x_mm, y_mm, agg_mm);
+    const double warp = 0.25 * agg_mm;
+    const CellSample c =
+        Cellular(spec.seed + 5, x_mm + warp * ValueNoise(spec.seed + 6, x_mm, y_mm, agg_mm * 0.4),
+                 y_mm + warp * ValueNoise(spec.seed + 7, x_mm, y_mm, agg_mm * 0.4), agg_mm);
     const double radius = 0.28 + 0.2 * HashUnit(c.id);
     if (HashUnit(c.id >> 7) < 0.75 && c.f1 < radius) {
       const double k = c.f1 / radius;
@@ -147,8 +150,9 @@ void FeatureIndex::Blobs(double x_mm, double y_mm, double max_r, std::vector<Blo
     double r = std::sqrt(u * u + v * v);
     if (r > 1.5) continue;
     // Irregular outlines: stains and shadows are very ragged, stones a little.
-    const double ragged =
-        b.kind == Blob::Kind::kStain || b.kind == Blob::Kind::kShadow ? 0.35 : 0.12;
+    const double ragged = b.kind == Blob::Kind::kStain || b.kind == Blob::Kind::kShadow ? 0.35
+                          : b.kind == Blob::Kind::kPebble                               ? 0.12
+                                                                                        : 0.25;
     r += ragged * Fbm(b.seed, x_mm, y_mm, b.radius_mm * 0.5, 3);
     if (r < max_r) out.push_back({&b, r});
   }

@@ -25,13 +25,13 @@ double SlabRelief(const SceneSpec& spec, double x, double y) {
   double z = 0;
   switch (spec.surface) {
     case Surface::kSidewalk:
-      z = 0.06 * Fbm(s, x, y, 3.0, 3) + 0.05 * FbmStretched(s + 1, y, x, 1.5, 12, 2);
+      z = 0.12 * Fbm(s, x, y, 3.0, 3) + 0.1 * FbmStretched(s + 1, y, x, 1.5, 12, 2);
       break;
     case Surface::kParking: {
-      z = 0.18 * Fbm(s, x, y, 2.0, 3) + 0.08 * Fbm(s + 2, x, y, 12, 2);
+      z = 0.3 * Fbm(s, x, y, 2.0, 3) + 0.12 * Fbm(s + 2, x, y, 12, 2);
       const double scaling = Fbm(s + 3, x, y, 35, 4);
       const double thr = 0.75 - 2.2 * look.scaling_fraction;
-      const double k = Smoothstep(thr, thr + 0.06, scaling);
+      const double k = Smoothstep(thr, thr + 0.15, scaling);
       if (k > 0) z -= k * (0.7 + 0.3 * Fbm(s + 4, x, y, 1.0, 2));
       break;
     }
@@ -44,7 +44,8 @@ double SlabRelief(const SceneSpec& spec, double x, double y) {
       for (std::int64_t kk = k - 1; kk <= k + 1; ++kk) {
         const std::uint64_t h = Hash3(s + 6, kk, 0);
         const double centre = (kk + 0.5 + 0.3 * (HashUnit(h) - 0.5)) * look.tine_spacing_mm;
-        const double width = look.tine_width_mm * (0.8 + 0.4 * HashUnit(Mix64(h)));
+        const double width = look.tine_width_mm * (0.8 + 0.4 * HashUnit(Mix64(h))) *
+                             (0.75 + 0.25 * ValueNoise(s + 10 + kk, 0, y, 5.0));
         const double d = std::abs(xs - centre) / (width / 2);
         if (d < 1) {
           const double depth = look.tine_depth_mm * (0.6 + 0.4 * HashUnit(Mix64(h + 1))) *

@@ -108,8 +108,21 @@ Rgb Bilinear(const std::vector<Rgb>& field, const Scene& s, int i, int j, float 
          (field[v + s.nx] * (1 - fx) + field[v + s.nx + 1] * fx) * fy;
 }
 
-float MarkerAlbedo(const MarkerSpec& m, double x, double y) {
-  const Eigen::Vector2d uv = m.ToMarker(x, y);
+// A marker with its rotation precomputed.
+struct MarkerFrame {
+  const MarkerSpec* m;
+  double cos_a, sin_a;
+  double x0, y0, x1, y1;  // bounding box of the paper, world mm
+  [[nodiscard]] Eigen::Vector2d ToMarker(double x, double y) const {
+    const double dx = x - m->center_mm.x(), dy = y - m->center_mm.y();
+    return {(dx * cos_a + dy * sin_a) / m->size_mm + 0.5,
+            (dx * sin_a - dy * cos_a) / m->size_mm + 0.5};
+  }
+};
+
+float MarkerAlbedo(const MarkerFrame& f, double x, double y) {
+  const MarkerSpec& m = *f.m;
+  const Eigen::Vector2d uv = f.ToMarker(x, y);
   const int n = m.bits_side;
   const double border = 1.0 / n;
   if (uv.x() < -border || uv.x() > 1 + border || uv.y() < -border || uv.y() > 1 + border) {
@@ -204,17 +217,14 @@ RenderedFrame Render(const Scene& s, const Intrinsics& k, const Pose& cam_from_w
   const std::uint64_t detail_seed = s.spec.seed * 7 + 5;
   const float detail_amp = s.spec.surface == Surface::kSidewalk ? 0.05f : 0.08f;
   const bool distorted = k.k1 != 0 || k.k2 != 0;
+  const Rgb groove_albedo = s.spec.look.base_albedo * (light.wet ? 0.35f : 0.6f);
 
   // Screen-space bounding boxes of the markers' paper, for antialiasing only there.
-  struct MarkerRect {
-    const MarkerSpec* m;
-    double x0, y0, x1, y1;
-  };
-  std::vector<MarkerRect> marker_rects;
+  std::vector<MarkerFrame> marker_rects;
   for (const MarkerSpec& m : s.spec.markers) {
     const double r = m.size_mm * 0.5 * (1 + 2.0 / m.bits_side) * 1.4143;
-    marker_rects.push_back(
-        {&m, m.center_mm.x() - r, m.center_mm.y() - r, m.center_mm.x() + r, m.center_mm.y() + r});
+    marker_rects.push_back({&m, std::cos(m.angle_rad), std::sin(m.angle_rad), m.center_mm.x() - r,
+                            m.center_mm.y() - r, m.center_mm.x() + r, m.center_mm.y() + r});
   }
 
   auto shade = [&](const Eigen::Vector3d& d, RayHit& hit_out) -> Rgb {
@@ -223,8 +233,25 @@ RenderedFrame Render(const Scene& s, const Intrinsics& k, const Pose& cam_from_w
     Rgb lit;
     Eigen::Vector3d p;
     if (hit.in_domain) {
-      lit = Bilinear(s.lit, s, hit.i, hit.j, hit.fx, hit.fy);
       p = o + hit.t * d;
+      const size_t v = s.Index(hit.i, hit.j);
+      const std::uint8_t l00 = s.label[v], l11 = s.label[v + s.nx + 1];
+      const std::uint8_t l3 = hit.upper ? s.label[v + s.nx] : s.label[v + 1];
+      const bool groove = l00 == kLabelGroove || l11 == kLabelGroove || l3 == kLabelGroove;
+      const bool wall =
+          groove ||
+          ((l00 == kLabelSealant) + (l11 == kLabelSealant) + (l3 == kLabelSealant)) % 3 != 0;
+      if (wall) {
+        // Sawn faces of the groove span a single cell, so vertex colours cannot shade them:
+        // light falls off with depth into the slot (the sky seen from inside it).
+        const double depth = std::max(0.0, -p.z());
+        const double w = s.spec.groove_width_mm;
+        const float ao = static_cast<float>(w / (w + 3.0 * depth));
+        lit = groove_albedo.cwiseProduct(light.sky_irradiance * ao +
+                                         light.sun_irradiance * (0.25f * ao * ao));
+      } else {
+        lit = Bilinear(s.lit, s, hit.i, hit.j, hit.fx, hit.fy);
+      }
     } else {
       // The slab beyond the heightfield: flat, its texture mirrored from inside.
       const double t = -o.z() / d.z();
@@ -243,14 +270,14 @@ RenderedFrame Render(const Scene& s, const Intrinsics& k, const Pose& cam_from_w
                    z11 = s.z_mm[v + s.nx + 1];
       const double pa = hit.upper ? z11 - z01 : z10 - z00, pb = hit.upper ? z01 - z00 : z11 - z10;
       // The water film smooths the micro relief.
-      Eigen::Vector3d n(-0.5 * pa / s.cell_mm, -0.5 * pb / s.cell_mm, 1.0);
+      Eigen::Vector3d n(-0.15 * pa / s.cell_mm, -0.15 * pb / s.cell_mm, 1.0);
       n.normalize();
       const Eigen::Vector3d view = -d.normalized();
       const double cos_v = std::max(0.0, n.dot(view));
       const double fresnel = 0.02 + 0.98 * std::pow(1 - cos_v, 5);
       const Eigen::Vector3d r = 2 * n.dot(view) * n - view;
       const float sun_vis = s.sun_visibility[v] / 255.0f;
-      const double glint = std::pow(std::max(0.0, r.dot(light.sun_direction)), 800) * 60 * sun_vis;
+      const double glint = std::pow(std::max(0.0, r.dot(light.sun_direction)), 150) * 6 * sun_vis;
       lit += (light.sky_irradiance * static_cast<float>(0.35 * (1.2 - 0.4 * std::max(0.0, r.z()))) +
               light.sun_irradiance * static_cast<float>(glint)) *
              static_cast<float>(fresnel);
@@ -273,7 +300,7 @@ RenderedFrame Render(const Scene& s, const Intrinsics& k, const Pose& cam_from_w
       if (!marker_rects.empty() && d.z() < 0) {
         const double t = -o.z() / d.z();
         const double x = o.x() + t * d.x(), y = o.y() + t * d.y();
-        for (const MarkerRect& mr : marker_rects) {
+        for (const MarkerFrame& mr : marker_rects) {
           constexpr double pad = 3.0;  // mm around the paper
           if (x < mr.x0 - pad || x > mr.x1 + pad || y < mr.y0 - pad || y > mr.y1 + pad) continue;
           // Irradiance of the paper: its vertices hold albedo 1.
@@ -282,24 +309,34 @@ RenderedFrame Render(const Scene& s, const Intrinsics& k, const Pose& cam_from_w
             const size_t v = s.Index(hit.i, hit.j);
             irradiance = s.lit[v].cwiseQuotient(s.albedo[v].cwiseMax(1e-3f));
           }
+          // Albedo at the pixel's corners: one value means no edge crosses the pixel.
+          auto albedo_at = [&](double u, double v) {
+            const Eigen::Vector2d sxy = distorted
+                                            ? k.Unproject(u, v)
+                                            : Eigen::Vector2d((u - k.cx) / k.fx, (v - k.cy) / k.fy);
+            const Eigen::Vector3d sd = R * Eigen::Vector3d(sxy.x(), sxy.y(), 1.0);
+            const double st = -o.z() / sd.z();
+            return MarkerAlbedo(mr, o.x() + st * sd.x(), o.y() + st * sd.y());
+          };
+          const float a00 = albedo_at(col - 0.5, row - 0.5), a10 = albedo_at(col + 0.5, row - 0.5);
+          const float a01 = albedo_at(col - 0.5, row + 0.5), a11 = albedo_at(col + 0.5, row + 0.5);
           Rgb sum = Rgb::Zero();
           int on_paper = 0;
           constexpr int kSub = 4;
-          for (int sy = 0; sy < kSub; ++sy) {
-            for (int sx = 0; sx < kSub; ++sx) {
-              const double u = col - 0.5 + (sx + 0.5) / kSub, v = row - 0.5 + (sy + 0.5) / kSub;
-              const Eigen::Vector2d sxy =
-                  distorted ? k.Unproject(u, v)
-                            : Eigen::Vector2d((u - k.cx) / k.fx, (v - k.cy) / k.fy);
-              const Eigen::Vector3d sd = R * Eigen::Vector3d(sxy.x(), sxy.y(), 1.0);
-              const double st = -o.z() / sd.z();
-              const float a = MarkerAlbedo(*mr.m, o.x() + st * sd.x(), o.y() + st * sd.y());
-              if (a >= 0) {
-                sum += irradiance * a;
-                ++on_paper;
-              } else {
-                RayHit sub_hit;
-                sum += shade(sd, sub_hit);
+          if (a00 >= 0 && a00 == a10 && a00 == a01 && a00 == a11) {
+            sum = irradiance * a00 * (kSub * kSub);
+            on_paper = kSub * kSub;
+          } else if (a00 >= 0 || a10 >= 0 || a01 >= 0 || a11 >= 0 || albedo_at(col, row) >= 0) {
+            for (int sy = 0; sy < kSub; ++sy) {
+              for (int sx = 0; sx < kSub; ++sx) {
+                const float a =
+                    albedo_at(col - 0.5 + (sx + 0.5) / kSub, row - 0.5 + (sy + 0.5) / kSub);
+                if (a >= 0) {
+                  sum += irradiance * a;
+                  ++on_paper;
+                } else {
+                  sum += color;  // the slab around the paper
+                }
               }
             }
           }

@@ -34,10 +34,10 @@ SurfaceLook RandomLook(Rng& rng, Surface surface) {
                               FromSrgb(176, 170, 158), FromSrgb(138, 137, 134),
                               FromSrgb(160, 152, 140), FromSrgb(125, 124, 122)};
   look.base_albedo = Jitter(rng, base_choices[rng.UniformInt(0, 5)], 0.12, 0.04);
-  look.mottling = static_cast<float>(rng.Uniform(0.05, 0.16));
-  look.grain_contrast = static_cast<float>(rng.Uniform(0.08, 0.22));
+  look.mottling = static_cast<float>(rng.Uniform(0.08, 0.2));
+  look.grain_contrast = static_cast<float>(rng.Uniform(0.14, 0.32));
   look.grain_mm = rng.Uniform(0.8, 1.8);
-  look.pore_density = static_cast<float>(rng.Uniform(0.02, 0.12));
+  look.pore_density = static_cast<float>(rng.Uniform(0.01, 0.06));
   look.weathering = static_cast<float>(rng.Uniform(0.0, 0.5));
   look.coarse_aggregate_mm = rng.Uniform(7, 16);
   switch (surface) {
@@ -59,10 +59,10 @@ SurfaceLook RandomLook(Rng& rng, Surface surface) {
       break;
   }
   // Fresh fracture paste is lighter or darker than the weathered top surface.
-  look.spall_paste_albedo = Jitter(rng, look.base_albedo, 0.2, 0.05);
-  const Rgb stones[] = {FromSrgb(180, 176, 166), FromSrgb(165, 140, 110), FromSrgb(70, 70, 72),
-                        FromSrgb(150, 120, 110), FromSrgb(120, 100, 80),  FromSrgb(200, 195, 185),
-                        FromSrgb(100, 102, 100), FromSrgb(140, 130, 115)};
+  look.spall_paste_albedo = Jitter(rng, look.base_albedo * 0.82f, 0.18, 0.05);
+  const Rgb stones[] = {FromSrgb(170, 167, 160), FromSrgb(155, 140, 120), FromSrgb(85, 85, 86),
+                        FromSrgb(145, 128, 118), FromSrgb(125, 112, 98),  FromSrgb(190, 186, 178),
+                        FromSrgb(110, 111, 109), FromSrgb(140, 132, 120)};
   for (Rgb& c : look.aggregate_palette) c = Jitter(rng, stones[rng.UniformInt(0, 7)], 0.1, 0.05);
   return look;
 }
@@ -157,7 +157,7 @@ void AddDistractors(Rng& rng, SceneSpec& spec) {
     spec.blobs.push_back(b);
   }
   // Dark coarse aggregate showing at the surface, and pebbles, grit and leaves lying on it.
-  const int num_dark = static_cast<int>(area_m2 * rng.Uniform(0, 60));
+  const int num_dark = static_cast<int>(area_m2 * rng.Uniform(0, 25));
   for (int k = 0; k < num_dark; ++k) {
     Blob b;
     b.kind = Blob::Kind::kDarkAggregate;
@@ -165,7 +165,7 @@ void AddDistractors(Rng& rng, SceneSpec& spec) {
     b.radius_mm = rng.Uniform(2, 9);
     b.aspect = rng.Uniform(0.5, 1.0);
     b.angle_rad = rng.Uniform(0, kPi);
-    b.albedo = Jitter(rng, FromSrgb(60, 58, 56), 0.3, 0.05);
+    b.albedo = Jitter(rng, FromSrgb(85, 82, 78), 0.3, 0.05);
     b.seed = rng.Seed64();
     spec.blobs.push_back(b);
   }
@@ -184,7 +184,7 @@ void AddDistractors(Rng& rng, SceneSpec& spec) {
     b.seed = rng.Seed64();
     spec.blobs.push_back(b);
   }
-  const int num_leaves = rng.Chance(0.3) ? rng.UniformInt(1, 4) : 0;
+  const int num_leaves = rng.Chance(0.15) ? rng.UniformInt(1, 3) : 0;
   for (int k = 0; k < num_leaves; ++k) {
     Blob b;
     b.kind = Blob::Kind::kLeaf;
@@ -193,7 +193,7 @@ void AddDistractors(Rng& rng, SceneSpec& spec) {
     b.aspect = rng.Uniform(0.35, 0.6);
     b.angle_rad = rng.Uniform(0, kPi);
     b.height_mm = 0.6;
-    b.albedo = Jitter(rng, FromSrgb(120, 80, 40), 0.3, 0.1);
+    b.albedo = Jitter(rng, FromSrgb(95, 70, 45), 0.3, 0.1);
     b.seed = rng.Seed64();
     spec.blobs.push_back(b);
   }

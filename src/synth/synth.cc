@@ -393,7 +393,7 @@ SweepSetup MakeSweep(const SynthOptions& o) {
   setup.scene = BuildScene(RandomSceneSpec(rng.Seed64(), so));
   // Camera effects: fixed per sweep, exposure drifting and jumping a little between frames.
   const CameraEffects base = RandomEffects(rng, o);
-  const double shutter = rng.Uniform(0.03, 0.15);  // exposure time / frame interval
+  const double shutter = rng.Uniform(0.015, 0.08);  // exposure time / frame interval
   double exposure_log = 0;
   for (size_t k = 0; k < setup.poses.size(); ++k) {
     CameraEffects e = base;

@@ -26,15 +26,15 @@ Rgb SlabAlbedo(const SceneSpec& spec, double x, double y, float z_mm) {
   Rgb a = look.base_albedo;
   // Large-scale mottling and hue drift (finishing, curing, wear).
   const float mott = 1 + look.mottling * Fbm(s, x, y, 260, 4);
-  const float mid = 1 + 0.06f * Fbm(s + 1, x, y, 30, 3);
+  const float mid = 1 + 0.07f * Fbm(s + 1, x, y, 30, 3) + 0.06f * Fbm(s + 9, x, y, 4, 3);
   const float hue = 0.035f * Fbm(s + 2, x, y, 180, 2);
   a = a.cwiseProduct(Rgb(1 + hue, 1, 1 - hue)) * (mott * mid);
   // Sand grains: each grain its own brightness; a few dark and light ones.
   const CellSample g = Cellular(s + 3, x, y, look.grain_mm);
   const float gv = HashUnit(g.id);
   float grain = 1 + look.grain_contrast * (gv - 0.5f) * 2;
-  if (gv < 0.05f) grain *= 0.6f;
-  if (gv > 0.95f) grain *= 1.25f;
+  if (gv < 0.025f) grain *= 0.72f;
+  if (gv > 0.97f) grain *= 1.2f;
   grain *= 1 - 0.06f * (1 - Smoothstepf(0.0f, 0.25f, g.f2 - g.f1));  // paste between grains
   // Coarse aggregate faintly showing through worn paste.
   const CellSample c = Cellular(s + 4, x, y, look.coarse_aggregate_mm);
@@ -43,7 +43,8 @@ Rgb SlabAlbedo(const SceneSpec& spec, double x, double y, float z_mm) {
   const CellSample p = Cellular(s + 5, x, y, 3.5);
   float pore = 1;
   if (HashUnit(p.id) < look.pore_density) pore = 0.35f + 0.65f * Smoothstepf(0.06f, 0.16f, p.f1);
-  a *= grain * coarse * pore;
+  const float grain_hue = 0.05f * (HashUnit(g.id >> 11) - 0.5f);
+  a = a.cwiseProduct(Rgb(1 + grain_hue, 1, 1 - grain_hue)) * (grain * coarse * pore);
   switch (spec.surface) {
     case Surface::kSidewalk:
       a *= 1 + 0.03f * FbmStretched(s + 6, y, x, 1.0, 15, 2);  // light broom streaks
@@ -138,7 +139,7 @@ void BuildAlbedo(Scene& scene) {
           if (b.kind != Blob::Kind::kStain || label == kLabelMarker) continue;
           const float inside = Smoothstepf(1.05f, 0.85f, static_cast<float>(h.r));
           const float rim =
-              0.4f * std::exp(-std::pow((static_cast<float>(h.r) - 0.92f) / 0.06f, 2));
+              0.12f * std::exp(-std::pow((static_cast<float>(h.r) - 0.92f) / 0.06f, 2));
           const float k =
               b.strength *
               std::min(1.0f, inside * (0.7f + 0.3f * Fbm(b.seed + 2, x, y, 15, 2)) + rim);
