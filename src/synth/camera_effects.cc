@@ -15,12 +15,14 @@ inline float ToSrgb(float c) {
   return c <= 0.0031308f ? 12.92f * c : 1.055f * std::pow(c, 1 / 2.4f) - 0.055f;
 }
 
-// Gaussian noise from a per-pixel hash: independent of thread order.
+// Nearly Gaussian noise (sum of four uniforms, unit variance) from a per-pixel hash: independent
+// of thread order.
 inline float HashNormal(std::uint64_t seed, std::int64_t a, std::int64_t b) {
   const std::uint64_t h = Hash3(seed, a, b);
-  const float u1 = (static_cast<float>(h >> 40) + 1.0f) * (1.0f / 16777217.0f);
-  const float u2 = static_cast<float>((h >> 8) & 0xffffff) * (1.0f / 16777216.0f);
-  return std::sqrt(-2.0f * std::log(u1)) * std::cos(6.2831853f * u2);
+  const float sum =
+      static_cast<float>((h & 0xffff) + ((h >> 16) & 0xffff) + ((h >> 32) & 0xffff) + (h >> 48)) *
+      (1.0f / 65536.0f);
+  return (sum - 2.0f) * 1.7320508f;
 }
 
 }  // namespace

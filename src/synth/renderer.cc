@@ -232,6 +232,7 @@ RenderedFrame Render(const Scene& s, const Intrinsics& k, const Pose& cam_from_w
     hit_out = hit;
     Rgb lit;
     Eigen::Vector3d p;
+    bool wall = false;
     if (hit.in_domain) {
       p = o + hit.t * d;
       const size_t v = s.Index(hit.i, hit.j);
@@ -264,7 +265,7 @@ RenderedFrame Render(const Scene& s, const Intrinsics& k, const Pose& cam_from_w
     }
     // Detail finer than the heightfield's cells.
     lit *= 1 + detail_amp * ValueNoise(detail_seed, p.x(), p.y(), 0.3);
-    if (wet && hit.in_domain) {
+    if (wet && hit.in_domain && !wall) {
       const size_t v = s.Index(hit.i, hit.j);
       const double z00 = s.z_mm[v], z10 = s.z_mm[v + 1], z01 = s.z_mm[v + s.nx],
                    z11 = s.z_mm[v + s.nx + 1];

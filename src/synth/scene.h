@@ -192,6 +192,7 @@ struct SceneRandomOptions {
   double cell_mm = 0.5;
   int num_markers = 0;
   bool allow_no_damage = false;  // dataset samples may show a sound joint
+  double damage_bias = 1.0;      // < 1 favours badly damaged joints (damage level^bias)
 };
 [[nodiscard]] SceneSpec RandomSceneSpec(std::uint64_t seed, const SceneRandomOptions& options);
 

@@ -67,10 +67,10 @@ SurfaceLook RandomLook(Rng& rng, Surface surface) {
   return look;
 }
 
-void AddSpalls(Rng& rng, SceneSpec& spec, bool allow_no_damage) {
+void AddSpalls(Rng& rng, SceneSpec& spec, bool allow_no_damage, double damage_bias) {
   const double x0 = spec.observed_x0_mm, x1 = x0 + spec.observed_length_mm;
   // Damage level: from a nearly sound joint to a badly spalled one.
-  const double level = rng.Uniform();
+  const double level = std::pow(rng.Uniform(), damage_bias);
   int num_spalls = static_cast<int>(std::floor(level * level * 7.0 + rng.Uniform(0, 1.5)));
   int num_chips = static_cast<int>(std::floor(rng.Uniform(0, 1) * (3 + 14 * level)));
   if (!allow_no_damage && num_spalls + num_chips == 0) num_spalls = 1;
@@ -263,7 +263,7 @@ SceneSpec RandomSceneSpec(std::uint64_t seed, const SceneRandomOptions& options)
   }
   spec.lighting = RandomLighting(rng);
   if (spec.lighting.wet) spec.look.weathering = std::min(1.0f, spec.look.weathering + 0.2f);
-  AddSpalls(rng, spec, options.allow_no_damage);
+  AddSpalls(rng, spec, options.allow_no_damage, options.damage_bias);
 
   // Markers beside the joint, clear of the damage, spread along the observed length.
   double clear_mm = spec.groove_width_mm / 2 + 8;

@@ -295,6 +295,7 @@ SynthSummary RunDataset(const SynthOptions& o, const fs::path& dir) {
     so.cell_mm = o.cell_mm > 0 ? o.cell_mm : AutoCell({pose}, k);
     so.num_markers = o.markers ? rng.UniformInt(1, 3) : 0;
     so.allow_no_damage = true;
+    so.damage_bias = 0.5;  // training frames need damage to learn from
     const Scene scene = BuildScene(RandomSceneSpec(rng.Seed64(), so));
     const GroundTruthMesh gt = BuildGroundTruthMesh(scene);
     summary.build_seconds += Seconds(start);
