@@ -151,7 +151,9 @@ TEST(SynthOutput, SameSeedGivesIdenticalBytes) {
   SynthOptions o = SmallOptions(a);
   RunSynth(o);
   o.out_dir = b;
+  o.threads = 1;  // nor does the thread count change a byte
   RunSynth(o);
+  o.threads = 2;
   size_t files = 0;
   for (const auto& entry : fs::recursive_directory_iterator(a)) {
     if (!entry.is_regular_file()) continue;

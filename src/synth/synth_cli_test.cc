@@ -1,0 +1,82 @@
+// End-to-end tests of `jointdq synth`: exit codes and messages for bad input, and a small run.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct RunResult {
+  int exit_code = -1;
+  std::string output;
+};
+
+RunResult Synth(const std::string& args) {
+  const std::string command = std::string(JOINTDQ_EXE) + " synth " + args + " 2>&1";
+  RunResult r;
+  FILE* pipe = popen(command.c_str(), "r");
+  if (!pipe) return r;
+  std::array<char, 4096> buf{};
+  size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), pipe)) > 0) r.output.append(buf.data(), n);
+  const int status = pclose(pipe);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  return r;
+}
+
+fs::path Temp(const std::string& name) {
+  const fs::path p =
+      fs::temp_directory_path() / ("jointdq_synth_cli_" + std::to_string(::getpid())) / name;
+  fs::create_directories(p.parent_path());
+  return p;
+}
+
+TEST(SynthCli, UnknownSurfaceIsAnError) {
+  const RunResult r = Synth("--out " + Temp("a").string() + " --surface gravel");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("unknown surface 'gravel'"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(Temp("a")));
+}
+
+TEST(SynthCli, NonPositiveSizesAreErrors) {
+  for (const std::string& bad : {"--width 0", "--height -5", "--frames 0", "--max-height-mm 0"}) {
+    const RunResult r = Synth("--out " + Temp("b").string() + " " + bad);
+    EXPECT_EQ(r.exit_code, 1) << bad << ": " << r.output;
+    EXPECT_NE(r.output.find("error"), std::string::npos) << r.output;
+  }
+}
+
+TEST(SynthCli, UnwritableOutputIsAnError) {
+  RunResult r = Synth("--out /nonexistent_jointdq/out --frames 1 --width 64 --height 36");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("does not exist"), std::string::npos) << r.output;
+  // A folder with other files in it is not replaced.
+  const fs::path busy = Temp("busy");
+  fs::create_directories(busy);
+  {
+    std::FILE* f = std::fopen((busy / "keep.txt").c_str(), "w");
+    std::fclose(f);
+  }
+  r = Synth("--out " + busy.string() + " --frames 1 --width 64 --height 36");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_TRUE(fs::exists(busy / "keep.txt"));
+}
+
+TEST(SynthCli, SmallRunWritesTheContract) {
+  const fs::path out = Temp("ok");
+  const RunResult r = Synth("--out " + out.string() + " --frames 2 --width 96 --height 54 -q");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const char* f :
+       {"scene.json", "gt_mesh.ply", "annotations.via.json", "annotations.coco.json",
+        "images/0000.png", "images/0001.png", "masks/0000.png", "masks/0001.png"}) {
+    EXPECT_TRUE(fs::exists(out / f)) << f;
+  }
+}
+
+}  // namespace
