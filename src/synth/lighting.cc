@@ -103,7 +103,7 @@ void BuildLighting(Scene& scene) {
         const float c1 = std::max(0.0f, b1.at<float>(j, i) - zc);
         const float c2 = std::max(0.0f, b2.at<float>(j, i) - zc);
         const float c3 = std::max(0.0f, b3.at<float>(j, i) - zc);
-        const float ao = std::exp(-(c1 / 1.2f + c2 / 5.0f + c3 / 14.0f));
+        const float ao = std::exp(-(c1 / 2.5f + c2 / 5.0f + c3 / 14.0f));
         float vis = 0.0f;
         if (sunny) {
           vis = n.dot(light.sun_direction) > 0

@@ -145,12 +145,12 @@ void AddDistractors(Rng& rng, SceneSpec& spec) {
     Blob b;
     b.kind = Blob::Kind::kStain;
     b.center_mm = RandomPoint(rng, d);
-    b.radius_mm = rng.Uniform(20, 180);
+    b.radius_mm = rng.Uniform(20, 120);
     b.aspect = rng.Uniform(0.5, 1.0);
     b.angle_rad = rng.Uniform(0, kPi);
     const int tint = rng.UniformInt(0, 2);
     b.albedo = tint == 0   ? FromSrgb(40, 38, 36)
-               : tint == 1 ? FromSrgb(120, 80, 50)
+               : tint == 1 ? FromSrgb(118, 96, 78)
                            : FromSrgb(90, 92, 95);
     b.strength = static_cast<float>(rng.Uniform(0.2, 0.7));
     b.seed = rng.Seed64();

@@ -59,7 +59,7 @@ Rgb SlabAlbedo(const SceneSpec& spec, double x, double y, float z_mm) {
     case Surface::kJpcp: {
       // Dirt collects in the tines; drag texture streaks along y.
       const float tine = Smoothstepf(-0.2f, -1.5f, z_mm);
-      a *= (1 - 0.25f * tine) * (1 + 0.04f * FbmStretched(s + 7, y, x, 2.0, 10, 2));
+      a *= (1 - 0.1f * tine) * (1 + 0.04f * FbmStretched(s + 7, y, x, 2.0, 10, 2));
       break;
     }
   }
