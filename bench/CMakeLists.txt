@@ -12,3 +12,11 @@ add_executable(synth_eval synth_eval.cc)
 target_link_libraries(synth_eval PRIVATE jointdq_synth opencv_core opencv_imgcodecs opencv_aruco)
 add_executable(synth_contact_sheet synth_contact_sheet.cc)
 target_link_libraries(synth_contact_sheet PRIVATE jointdq_synth opencv_core opencv_imgproc opencv_imgcodecs)
+
+# Segmentation inference speed at 1920x1080 on 2 threads.
+add_executable(segment_bench segment_bench.cc)
+target_link_libraries(segment_bench PRIVATE jointdq_segment benchmark::benchmark opencv_imgcodecs)
+
+# Held-out 2D evaluation of a model on new synthetic joints (the README's segmentation table).
+add_executable(segment_eval segment_eval.cc)
+target_link_libraries(segment_eval PRIVATE jointdq_segment jointdq_synth opencv_imgcodecs)

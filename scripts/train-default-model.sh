@@ -5,13 +5,13 @@
 #   2. trains the default architecture on it into out/train-default (checkpoints every epoch;
 #      re-running this script resumes an interrupted run),
 #   3. copies the best model to models/jointdq-damage.pt.
-# Needs a built tree (scripts/setup.sh). Environment: FRAMES (default 800), EPOCHS (default 24),
+# Needs a built tree (scripts/setup.sh). Environment: FRAMES (default 320), EPOCHS (default 16),
 # MAX_HOURS (default 0: no limit), THREADS (default 0: all cores).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 jointdq=build/src/app/jointdq
-frames=${FRAMES:-800}
-epochs=${EPOCHS:-24}
+frames=${FRAMES:-320}
+epochs=${EPOCHS:-16}
 data=out/train-data
 run=out/train-default
 

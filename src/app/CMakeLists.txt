@@ -13,7 +13,7 @@ target_link_libraries(jointdq PRIVATE jointdq_quantify jointdq_synth jointdq_seg
 jointdq_add_test(cli_test SOURCES cli_test.cc LIBS jointdq_testing)
 if(JOINTDQ_BUILD_TESTS)
   target_compile_definitions(cli_test PRIVATE JOINTDQ_EXE="$<TARGET_FILE:jointdq>")
-  target_link_libraries(cli_test PRIVATE nlohmann_json::nlohmann_json)
+  target_link_libraries(cli_test PRIVATE nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs)
   add_dependencies(cli_test jointdq)
 endif()
 

@@ -11,6 +11,9 @@
 #include <sstream>
 #include <string>
 
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
 #include "io/ply_writer.h"
 #include "testing/analytic_meshes.h"
 
@@ -194,6 +197,82 @@ TEST_F(CliTest, UnknownOptionIsAUsageError) {
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(RunJointdq("frobnicate").exit_code, 0);
   EXPECT_NE(RunJointdq("quantify " + WritePatchMesh() + " --rule green").exit_code, 0);
+}
+
+// A tiny mask-folder dataset for the segmentation commands.
+void MakeTinyDataset(const fs::path& dir, int count) {
+  fs::create_directories(dir / "images");
+  fs::create_directories(dir / "masks");
+  for (int i = 0; i < count; ++i) {
+    cv::Mat img(64, 96, CV_8UC3, cv::Scalar(140, 140, 135)), mask = cv::Mat::zeros(64, 96, CV_8U);
+    const cv::Point c(20 + 7 * i, 30);
+    cv::circle(img, c, 8, cv::Scalar(40, 60, 90), cv::FILLED);
+    cv::circle(mask, c, 8, 255, cv::FILLED);
+    const std::string stem = "f" + std::to_string(i);
+    cv::imwrite((dir / "images" / (stem + ".png")).string(), img);
+    cv::imwrite((dir / "masks" / (stem + ".png")).string(), mask);
+  }
+}
+
+const char* kTinyTrain =
+    " --width 8 --fpn-channels 16 --working-size 96 --crop 64 --batch 2 --steps 2 --epochs 1"
+    " --threads 1";
+
+TEST_F(CliTest, TrainSegmentEvaluate) {
+  MakeTinyDataset(dir_ / "data", 6);
+  const RunResult t = RunJointdq("train " + P("data") + " --out " + P("run") + kTinyTrain);
+  ASSERT_EQ(t.exit_code, 0) << t.output;
+  EXPECT_TRUE(fs::exists(dir_ / "run" / "model.pt"));
+  EXPECT_TRUE(fs::exists(dir_ / "run" / "history.csv"));
+  const RunResult s = RunJointdq("segment " + P("data/images") + " --out " + P("seg") +
+                                 " --model " + P("run/model.pt") + " --threads 1");
+  ASSERT_EQ(s.exit_code, 0) << s.output;
+  for (const char* sub : {"masks", "colored", "probability"}) {
+    EXPECT_TRUE(fs::exists(dir_ / "seg" / sub / "f3.png")) << sub;
+  }
+  const RunResult e = RunJointdq("evaluate-2d --pred " + P("seg") + " --gt " + P("data") +
+                                 " --json " + P("eval.json"));
+  ASSERT_EQ(e.exit_code, 0) << e.output;
+  EXPECT_NE(e.output.find("mean per image"), std::string::npos);
+  std::ifstream in(dir_ / "eval.json");
+  EXPECT_EQ(nlohmann::json::parse(in)["images_total"], 6);
+}
+
+TEST_F(CliTest, SegmentationBadInputs) {
+  // Corrupt image in a dataset.
+  MakeTinyDataset(dir_ / "corrupt", 3);
+  WriteText("corrupt/images/f1.png", "not a png");
+  RunResult r = RunJointdq("train " + P("corrupt") + " --out " + P("r1") + kTinyTrain);
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("f1.png: cannot decode"), std::string::npos) << r.output;
+  // Annotations pointing to a missing file, and a polygon outside its image.
+  MakeTinyDataset(dir_ / "via", 1);
+  WriteText("via/missing.json", R"({"a":{"filename":"images/gone.png","regions":[]}})");
+  r = RunJointdq("train " + P("via/missing.json") + " --out " + P("r2") + kTinyTrain);
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("gone.png"), std::string::npos) << r.output;
+  WriteText("via/outside.json",
+            R"({"a":{"filename":"images/f0.png","regions":[{"shape_attributes":)"
+            R"({"name":"polygon","all_points_x":[1,500,20],"all_points_y":[1,2,30]}}]}})");
+  r = RunJointdq("train " + P("via/outside.json") + " --out " + P("r3") + kTinyTrain);
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("outside the 96x64 image"), std::string::npos) << r.output;
+  // An empty dataset.
+  fs::create_directories(dir_ / "empty" / "images");
+  fs::create_directories(dir_ / "empty" / "masks");
+  r = RunJointdq("train " + P("empty") + " --out " + P("r4") + kTinyTrain);
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("no images"), std::string::npos) << r.output;
+  // A model file that is not a model, and a missing one.
+  WriteText("bad.pt", "garbage");
+  r = RunJointdq("segment " + P("corrupt/images/f0.png") + " --out " + P("seg") + " --model " +
+                 P("bad.pt"));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("bad.pt: not a jointdq model"), std::string::npos) << r.output;
+  r = RunJointdq("segment " + P("corrupt/images/f0.png") + " --out " + P("seg") + " --model " +
+                 P("none.pt"));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("none.pt: no such model file"), std::string::npos) << r.output;
 }
 
 }  // namespace
