@@ -13,10 +13,16 @@ target_link_libraries(synth_eval PRIVATE jointdq_synth opencv_core opencv_imgcod
 add_executable(synth_contact_sheet synth_contact_sheet.cc)
 target_link_libraries(synth_contact_sheet PRIVATE jointdq_synth opencv_core opencv_imgproc opencv_imgcodecs)
 
-# Segmentation inference speed at 1920x1080 on 2 threads.
-add_executable(segment_bench segment_bench.cc)
-target_link_libraries(segment_bench PRIVATE jointdq_segment benchmark::benchmark opencv_imgcodecs)
+if(JOINTDQ_SEGMENT)
+  # Segmentation inference speed at 1920x1080 on 2 threads.
+  add_executable(segment_bench segment_bench.cc)
+  target_link_libraries(segment_bench PRIVATE jointdq_segment benchmark::benchmark opencv_imgcodecs)
 
-# Held-out 2D evaluation of a model on new synthetic joints (the README's segmentation table).
-add_executable(segment_eval segment_eval.cc)
-target_link_libraries(segment_eval PRIVATE jointdq_segment jointdq_synth opencv_imgcodecs)
+  # Held-out 2D evaluation of a model on new synthetic joints (the README's segmentation table).
+  add_executable(segment_eval segment_eval.cc)
+  target_link_libraries(segment_eval PRIVATE jointdq_segment jointdq_synth opencv_imgcodecs)
+endif()
+
+# jointdq reconstruct against synth ground truth and on real photographs (docs/reconstruct.md).
+add_executable(reconstruct_eval reconstruct_eval.cc)
+target_link_libraries(reconstruct_eval PRIVATE jointdq_reconstruct nlohmann_json::nlohmann_json)

@@ -2,17 +2,20 @@ add_executable(jointdq
   main.cc
   quantify_command.cc
   synth_command.cc
-  train_command.cc
-  segment_command.cc
-  evaluate_command.cc
 )
 target_compile_definitions(jointdq PRIVATE JOINTDQ_VERSION="${PROJECT_VERSION}")
-target_link_libraries(jointdq PRIVATE jointdq_quantify jointdq_synth jointdq_segment CLI11::CLI11 spdlog::spdlog fmt::fmt)
+if(JOINTDQ_SEGMENT)
+  target_sources(jointdq PRIVATE train_command.cc segment_command.cc evaluate_command.cc)
+  target_link_libraries(jointdq PRIVATE jointdq_segment)
+  target_compile_definitions(jointdq PRIVATE JOINTDQ_HAVE_SEGMENT=1)
+endif()
+target_link_libraries(jointdq PRIVATE jointdq_quantify jointdq_synth CLI11::CLI11 spdlog::spdlog fmt::fmt)
 
 # End-to-end tests: run the real binary on good and bad inputs.
 jointdq_add_test(cli_test SOURCES cli_test.cc LIBS jointdq_testing)
 if(JOINTDQ_BUILD_TESTS)
-  target_compile_definitions(cli_test PRIVATE JOINTDQ_EXE="$<TARGET_FILE:jointdq>")
+  target_compile_definitions(cli_test PRIVATE JOINTDQ_EXE="$<TARGET_FILE:jointdq>"
+                             $<$<BOOL:${JOINTDQ_SEGMENT}>:JOINTDQ_HAVE_SEGMENT=1>)
   target_link_libraries(cli_test PRIVATE nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs)
   add_dependencies(cli_test jointdq)
 endif()

@@ -199,6 +199,7 @@ TEST_F(CliTest, UnknownOptionIsAUsageError) {
   EXPECT_NE(RunJointdq("quantify " + WritePatchMesh() + " --rule green").exit_code, 0);
 }
 
+#ifdef JOINTDQ_HAVE_SEGMENT
 // A tiny mask-folder dataset for the segmentation commands.
 void MakeTinyDataset(const fs::path& dir, int count) {
   fs::create_directories(dir / "images");
@@ -274,5 +275,7 @@ TEST_F(CliTest, SegmentationBadInputs) {
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("none.pt: no such model file"), std::string::npos) << r.output;
 }
+
+#endif  // JOINTDQ_HAVE_SEGMENT
 
 }  // namespace

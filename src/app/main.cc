@@ -20,9 +20,11 @@ int main(int argc, char** argv) {
   spdlog::set_pattern("%^%l%$: %v");
   jointdq::app::AddQuantifyCommand(app);
   jointdq::app::AddSynthCommand(app);
+#ifdef JOINTDQ_HAVE_SEGMENT
   jointdq::app::AddTrainCommand(app);
   jointdq::app::AddSegmentCommand(app);
   jointdq::app::AddEvaluate2dCommand(app);
+#endif
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,0 +1,172 @@
+// reconstruct_eval: jointdq's built-in structure from motion against ground truth.
+//
+//   reconstruct_eval synth SYNTH_DIR OUT_DIR [--max-image-size N] [--features N] [--threads T]
+//       runs RunReconstruct on SYNTH_DIR/images with the true intrinsics and per-id marker sizes
+//       of scene.json, then reports frames registered, camera position RMS (mm) and rotation
+//       error (deg) after a similarity alignment to scene.json, the metric scale error (the
+//       similarity's scale - 1), marker corner RMS, mean reprojection error and time per step.
+//   reconstruct_eval photos IMAGE_DIR K_FILE OUT_DIR [--max-image-size N] [--features N]
+//       real photographs: frames registered and mean reprojection error.
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "core/error.h"
+#include "reconstruct/geometry.h"
+#include "reconstruct/reconstruct.h"
+
+namespace fs = std::filesystem;
+using namespace jointdq::reconstruct;
+
+namespace {
+
+Pose PoseFromJson(const nlohmann::json& rows) {
+  Pose p;
+  for (int r = 0; r < 4; ++r) {
+    for (int c = 0; c < 4; ++c) p.matrix()(r, c) = rows[r][c].get<double>();
+  }
+  return p;
+}
+
+void ParseCommon(int argc, char** argv, int first, ReconstructOptions& o) {
+  for (int a = first; a + 1 < argc; a += 2) {
+    const std::string k = argv[a];
+    const double v = std::atof(argv[a + 1]);
+    if (k == "--max-image-size") {
+      o.features.max_image_size = static_cast<int>(v);
+    } else if (k == "--features") {
+      o.features.max_features = static_cast<int>(v);
+    } else if (k == "--threads") {
+      o.threads = static_cast<int>(v);
+    } else if (k == "--marker-spread") {
+      o.marker_max_spread = v;
+    } else if (k == "--exhaustive-up-to") {
+      o.exhaustive_up_to = static_cast<int>(v);
+    } else if (k == "--window") {
+      o.matching.window = static_cast<int>(v);
+    } else {
+      std::fprintf(stderr, "unknown option %s\n", k.c_str());
+      std::exit(2);
+    }
+  }
+}
+
+void PrintTimes(const ReconstructResult& r) {
+  std::printf("time (s):");
+  for (const auto& [step, s] : r.seconds) std::printf(" %s %.2f", step.c_str(), s);
+  std::printf("\n");
+}
+
+int Synth(int argc, char** argv) {
+  const fs::path dir = argv[2];
+  const nlohmann::json scene = nlohmann::json::parse(std::ifstream(dir / "scene.json"));
+  ReconstructOptions o;
+  o.input = dir / "images";
+  o.out_dir = argv[3];
+  o.intrinsics = ReadIntrinsicsFile(dir / "scene.json");
+  for (const auto& m : scene["markers"]) {
+    o.marker_mm_by_id[m["id"].get<int>()] = m["size_mm"].get<double>();
+  }
+  ParseCommon(argc, argv, 4, o);
+  const ReconstructResult r = RunReconstruct(o);
+
+  std::vector<Eigen::Vector3d> got, truth;
+  std::vector<int> index;
+  for (size_t f = 0; f < r.frames.size(); ++f) {
+    if (!r.cam_from_world[f]) continue;
+    got.push_back(CameraCenter(*r.cam_from_world[f]));
+    truth.push_back(CameraCenter(PoseFromJson(scene["frames"][f]["cam_from_world"])));
+    index.push_back(static_cast<int>(f));
+  }
+  // Camera centres on a nearly straight path leave the roll about the path free: add a point
+  // 100 mm (in the truth's units) along each optical axis.
+  const Similarity3 s0 = EstimateSimilarity(got, truth);
+  std::vector<Eigen::Vector3d> got_ax = got, truth_ax = truth;
+  for (size_t i = 0; i < got.size(); ++i) {
+    got_ax.push_back(got[i] +
+                     (100 / s0.scale) * r.cam_from_world[index[i]]->linear().row(2).transpose());
+    truth_ax.push_back(
+        truth[i] +
+        100 *
+            PoseFromJson(scene["frames"][index[i]]["cam_from_world"]).linear().row(2).transpose());
+  }
+  const Similarity3 s = EstimateSimilarity(got_ax, truth_ax);
+  double ss = 0, rot_sum = 0, rot_max = 0;
+  for (size_t i = 0; i < got.size(); ++i) {
+    ss += (s.Apply(got[i]) - truth[i]).squaredNorm();
+    const Pose aligned = s.ApplyToPose(*r.cam_from_world[index[i]]);
+    const double d = RotationDifferenceDeg(
+        aligned.linear(), PoseFromJson(scene["frames"][index[i]]["cam_from_world"]).linear());
+    rot_sum += d;
+    rot_max = std::max(rot_max, d);
+  }
+  // Marker corners of recon.json against corners_world, through the same similarity.
+  const nlohmann::json recon = nlohmann::json::parse(std::ifstream(o.out_dir / "recon.json"));
+  double css = 0;
+  int cn = 0;
+  for (const auto& m : recon["markers"]) {
+    for (const auto& gt : scene["markers"]) {
+      if (gt["id"] != m["id"]) continue;
+      for (int c = 0; c < 4; ++c) {
+        const Eigen::Vector3d p(m["corners_world"][c][0].get<double>(),
+                                m["corners_world"][c][1].get<double>(),
+                                m["corners_world"][c][2].get<double>());
+        const Eigen::Vector3d q(gt["corners_world"][c][0].get<double>(),
+                                gt["corners_world"][c][1].get<double>(),
+                                gt["corners_world"][c][2].get<double>());
+        css += (s.Apply(p) - q).squaredNorm();
+        ++cn;
+      }
+    }
+  }
+  std::printf("frames registered: %d / %d\n", r.frames_registered, r.frames_in);
+  std::printf("points: %d, mean reprojection error: %.3f px\n", r.points, r.mean_reprojection_px);
+  std::printf("camera position RMS after similarity: %.3f mm\n", std::sqrt(ss / got.size()));
+  std::printf("rotation error: mean %.4f deg, max %.4f deg\n", rot_sum / got.size(), rot_max);
+  std::printf("scale: source %s, error %.3f %% (uncertainty %.3f %%)\n", r.scale_source.c_str(),
+              100 * (s.scale - 1), 100 * r.scale_relative_uncertainty);
+  std::printf("alignment: z axis vs truth %.3f deg\n",
+              std::acos(std::clamp(s.rotation(2, 2), -1.0, 1.0)) * 180 / M_PI);
+  if (cn > 0) std::printf("marker corners: %d, RMS %.3f mm\n", cn, std::sqrt(css / cn));
+  std::printf("focal: %.2f px (true %.2f)\n", r.intrinsics.fx,
+              scene["intrinsics"]["fx"].get<double>());
+  PrintTimes(r);
+  return 0;
+}
+
+int Photos(int argc, char** argv) {
+  ReconstructOptions o;
+  o.input = argv[2];
+  o.intrinsics = ReadIntrinsicsFile(argv[3]);
+  o.out_dir = argv[4];
+  ParseCommon(argc, argv, 5, o);
+  const ReconstructResult r = RunReconstruct(o);
+  std::printf("frames registered: %d / %d\n", r.frames_registered, r.frames_in);
+  std::printf("points: %d, mean reprojection error: %.3f px\n", r.points, r.mean_reprojection_px);
+  std::printf("focal: %.2f px, k1 %.4f, k2 %.4f\n", r.intrinsics.fx, r.intrinsics.k1,
+              r.intrinsics.k2);
+  PrintTimes(r);
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    if (argc >= 4 && std::strcmp(argv[1], "synth") == 0) return Synth(argc, argv);
+    if (argc >= 5 && std::strcmp(argv[1], "photos") == 0) return Photos(argc, argv);
+  } catch (const jointdq::InputError& e) {
+    std::fprintf(stderr, "reconstruct_eval: %s\n", e.what());
+    return 1;
+  }
+  std::fprintf(stderr,
+               "usage: reconstruct_eval synth SYNTH_DIR OUT_DIR [--max-image-size N] ...\n"
+               "       reconstruct_eval photos IMAGE_DIR K_FILE OUT_DIR [...]\n");
+  return 2;
+}

@@ -1,0 +1,23 @@
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio features2d flann calib3d aruco)
+
+# Stage 3: frames -> structure from motion -> metric scale -> slab alignment.
+add_library(jointdq_reconstruct
+  alignment.cc
+  bundle_adjustment.cc
+  camera_model.cc
+  features.cc
+  frames.cc
+  geometry.cc
+  markers.cc
+  reconstruct.cc
+  sfm.cc
+)
+target_link_libraries(jointdq_reconstruct
+  PUBLIC jointdq_io Eigen3::Eigen opencv_core
+  PRIVATE opencv_imgproc opencv_imgcodecs opencv_videoio opencv_features2d opencv_flann
+          opencv_calib3d opencv_aruco Ceres::ceres nlohmann_json::nlohmann_json spdlog::spdlog
+          fmt::fmt)
+
+jointdq_add_test(reconstruct_test
+  SOURCES geometry_test.cc sfm_test.cc reconstruct_test.cc
+  LIBS jointdq_reconstruct jointdq_synth opencv_core opencv_imgcodecs nlohmann_json::nlohmann_json)

@@ -1,0 +1,111 @@
+#include "reconstruct/bundle_adjustment.h"
+
+#include <ceres/ceres.h>
+#include <ceres/rotation.h>
+
+#include <array>
+#include <vector>
+
+#include "reconstruct/sfm.h"
+
+namespace jointdq::reconstruct {
+namespace {
+
+// Residual of one observation; intrinsics block = {f, k1, k2}, fy = aspect * f.
+struct ReprojectionCost {
+  double u, v, cx, cy, aspect;
+  template <typename T>
+  bool operator()(const T* pose, const T* intr, const T* point, T* residual) const {
+    T p[3];
+    ceres::AngleAxisRotatePoint(pose, point, p);
+    p[0] += pose[3];
+    p[1] += pose[4];
+    p[2] += pose[5];
+    const T x = p[0] / p[2], y = p[1] / p[2];
+    const T r2 = x * x + y * y;
+    const T d = T(1) + intr[1] * r2 + intr[2] * r2 * r2;
+    residual[0] = intr[0] * x * d + T(cx) - T(u);
+    residual[1] = T(aspect) * intr[0] * y * d + T(cy) - T(v);
+    return true;
+  }
+};
+
+}  // namespace
+
+void BundleAdjust(Reconstruction& rec, const BundleOptions& options) {
+  const int n = static_cast<int>(rec.cam_from_world.size());
+  std::vector<std::array<double, 6>> poses(n);
+  for (int f = 0; f < n; ++f) {
+    if (!rec.cam_from_world[f]) continue;
+    const Eigen::Matrix3d r = rec.cam_from_world[f]->linear();
+    ceres::RotationMatrixToAngleAxis(ceres::ColumnMajorAdapter3x3(r.data()), poses[f].data());
+    for (int k = 0; k < 3; ++k) poses[f][3 + k] = rec.cam_from_world[f]->translation()(k);
+  }
+  CameraIntrinsics& k = rec.intrinsics;
+  std::array<double, 3> intr = {k.fx, k.k1, k.k2};
+  const double aspect = k.fy / k.fx;
+
+  ceres::Problem problem;
+  ceres::LossFunction* loss = new ceres::HuberLoss(options.huber_px);
+  std::vector<char> used_frame(n, 0);
+  for (Track& t : rec.tracks) {
+    if (!t.triangulated) continue;
+    for (size_t o = 0; o < t.observations.size(); ++o) {
+      const Observation& ob = t.observations[o];
+      if (t.rejected[o] || !rec.cam_from_world[ob.frame]) continue;
+      const Eigen::Vector2d& uv = rec.keypoints[ob.frame][ob.keypoint];
+      auto* cost = new ceres::AutoDiffCostFunction<ReprojectionCost, 2, 6, 3, 3>(
+          new ReprojectionCost{uv.x(), uv.y(), k.cx, k.cy, aspect});
+      problem.AddResidualBlock(cost, loss, poses[ob.frame].data(), intr.data(), t.xyz.data());
+      used_frame[ob.frame] = 1;
+    }
+  }
+  if (problem.NumResidualBlocks() == 0) return;
+  bool fixed_gauge = false;
+  for (int f = 0; f < n; ++f) {
+    if (!used_frame[f]) continue;
+    if (!fixed_gauge) {
+      problem.SetParameterBlockConstant(poses[f].data());
+      fixed_gauge = true;
+    }
+  }
+  if (!options.refine_focal && !options.refine_distortion) {
+    problem.SetParameterBlockConstant(intr.data());
+  } else {
+    std::vector<int> fixed;
+    if (!options.refine_focal) fixed.push_back(0);
+    if (!options.refine_distortion) {
+      fixed.push_back(1);
+      fixed.push_back(2);
+    }
+    if (!fixed.empty()) {
+      problem.SetManifold(intr.data(), new ceres::SubsetManifold(3, fixed));
+    }
+  }
+  ceres::Solver::Options so;
+  int registered = 0;
+  for (int f = 0; f < n; ++f) registered += used_frame[f];
+  so.linear_solver_type = registered <= 150 ? ceres::DENSE_SCHUR : ceres::SPARSE_SCHUR;
+  so.max_num_iterations = options.max_iterations;
+  so.num_threads = options.threads;
+  so.function_tolerance = 1e-7;
+  so.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+
+  for (int f = 0; f < n; ++f) {
+    if (!rec.cam_from_world[f] || !used_frame[f]) continue;
+    Eigen::Matrix3d r;
+    ceres::AngleAxisToRotationMatrix(poses[f].data(), ceres::ColumnMajorAdapter3x3(r.data()));
+    Pose p = Pose::Identity();
+    p.linear() = r;
+    p.translation() = Eigen::Vector3d(poses[f][3], poses[f][4], poses[f][5]);
+    rec.cam_from_world[f] = p;
+  }
+  k.fx = intr[0];
+  k.fy = aspect * intr[0];
+  k.k1 = intr[1];
+  k.k2 = intr[2];
+}
+
+}  // namespace jointdq::reconstruct

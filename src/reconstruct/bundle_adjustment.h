@@ -1,0 +1,20 @@
+// Bundle adjustment with Ceres: poses (angle-axis + translation), points, and optionally the
+// shared focal length and radial distortion k1, k2 (principal point fixed).
+#pragma once
+
+namespace jointdq::reconstruct {
+
+struct Reconstruction;
+
+struct BundleOptions {
+  bool refine_focal = false;
+  bool refine_distortion = false;
+  int max_iterations = 50;
+  double huber_px = 2.0;  // robust loss scale
+  int threads = 2;
+};
+
+// Refines `rec` in place. The first registered frame's pose is held fixed (gauge).
+void BundleAdjust(Reconstruction& rec, const BundleOptions& options);
+
+}  // namespace jointdq::reconstruct

@@ -1,0 +1,113 @@
+#include "reconstruct/camera_model.h"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <vector>
+
+#include "core/error.h"
+
+namespace jointdq::reconstruct {
+
+Eigen::Vector2d CameraIntrinsics::Project(const Eigen::Vector3d& p_cam) const {
+  const double x = p_cam.x() / p_cam.z(), y = p_cam.y() / p_cam.z();
+  const double r2 = x * x + y * y;
+  const double d = 1 + k1 * r2 + k2 * r2 * r2;
+  return {fx * x * d + cx, fy * y * d + cy};
+}
+
+Eigen::Vector2d CameraIntrinsics::Unproject(const Eigen::Vector2d& uv) const {
+  const double xd = (uv.x() - cx) / fx, yd = (uv.y() - cy) / fy;
+  double x = xd, y = yd;
+  if (k1 == 0 && k2 == 0) return {x, y};
+  for (int it = 0; it < 20; ++it) {
+    const double r2 = x * x + y * y;
+    const double d = 1 + k1 * r2 + k2 * r2 * r2;
+    x = xd / d;
+    y = yd / d;
+  }
+  return {x, y};
+}
+
+Eigen::Vector2d CameraIntrinsics::Undistort(const Eigen::Vector2d& uv) const {
+  const Eigen::Vector2d n = Unproject(uv);
+  return {fx * n.x() + cx, fy * n.y() + cy};
+}
+
+CameraIntrinsics CameraIntrinsics::Scaled(double factor) const {
+  CameraIntrinsics s = *this;
+  s.width = static_cast<int>(std::lround(width * factor));
+  s.height = static_cast<int>(std::lround(height * factor));
+  s.fx = fx * factor;
+  s.fy = fy * factor;
+  s.cx = (cx + 0.5) * factor - 0.5;
+  s.cy = (cy + 0.5) * factor - 0.5;
+  return s;
+}
+
+bool CameraIntrinsics::Valid() const {
+  return width > 0 && height > 0 && std::isfinite(fx) && std::isfinite(fy) && fx > 0 && fy > 0 &&
+         std::isfinite(cx) && std::isfinite(cy) && std::isfinite(k1) && std::isfinite(k2);
+}
+
+CameraIntrinsics GuessIntrinsics(int width, int height) {
+  CameraIntrinsics k;
+  k.width = width;
+  k.height = height;
+  k.fx = k.fy = 1.2 * std::max(width, height);
+  k.cx = width / 2.0 - 0.5;
+  k.cy = height / 2.0 - 0.5;
+  return k;
+}
+
+CameraIntrinsics ReadIntrinsicsFile(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  if (!in) throw FileError(path, "cannot read the intrinsics file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string text = ss.str();
+  CameraIntrinsics k;
+  const auto first = text.find_first_not_of(" \t\r\n");
+  if (first != std::string::npos && text[first] == '{') {
+    nlohmann::json j;
+    try {
+      j = nlohmann::json::parse(text);
+    } catch (const nlohmann::json::exception& e) {
+      throw FileError(path, std::string("not valid JSON: ") + e.what());
+    }
+    const nlohmann::json& o = j.contains("intrinsics") ? j["intrinsics"] : j;
+    try {
+      k.fx = o.at("fx").get<double>();
+      k.fy = o.at("fy").get<double>();
+      k.cx = o.at("cx").get<double>();
+      k.cy = o.at("cy").get<double>();
+      k.k1 = o.value("k1", 0.0);
+      k.k2 = o.value("k2", 0.0);
+      k.width = o.value("width", 0);
+      k.height = o.value("height", 0);
+    } catch (const nlohmann::json::exception&) {
+      throw FileError(path, "intrinsics need numbers fx, fy, cx and cy");
+    }
+  } else {
+    std::istringstream numbers(text);
+    std::vector<double> v;
+    double x = 0;
+    while (numbers >> x) v.push_back(x);
+    if (v.size() != 9 || v[1] != 0 || v[3] != 0 || v[6] != 0 || v[7] != 0 || v[8] != 1) {
+      throw FileError(path, "expected a 3x3 camera matrix 'fx 0 cx 0 fy cy 0 0 1' or JSON");
+    }
+    k.fx = v[0];
+    k.cx = v[2];
+    k.fy = v[4];
+    k.cy = v[5];
+  }
+  if (!(k.fx > 0 && k.fy > 0 && std::isfinite(k.fx) && std::isfinite(k.fy) && std::isfinite(k.cx) &&
+        std::isfinite(k.cy))) {
+    throw FileError(path, "focal lengths must be positive and all values finite");
+  }
+  return k;
+}
+
+}  // namespace jointdq::reconstruct

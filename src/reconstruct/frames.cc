@@ -1,0 +1,85 @@
+#include "reconstruct/frames.h"
+
+#include <fmt/core.h>
+#include <algorithm>
+#include <cctype>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+
+#include "core/error.h"
+
+namespace jointdq::reconstruct {
+
+std::vector<std::filesystem::path> ListImages(const std::filesystem::path& dir) {
+  std::error_code ec;
+  if (!std::filesystem::is_directory(dir, ec)) throw FileError(dir, "no such folder");
+  std::vector<std::filesystem::path> out;
+  for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
+    if (!e.is_regular_file()) continue;
+    std::string ext = e.path().extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(),
+                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    if (ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".tif" || ext == ".tiff" ||
+        ext == ".bmp") {
+      out.push_back(e.path());
+    }
+  }
+  if (ec) throw FileError(dir, "cannot list the folder: " + ec.message());
+  std::sort(out.begin(), out.end());
+  if (out.empty()) throw FileError(dir, "the folder holds no images (.png, .jpg, .tif, .bmp)");
+  return out;
+}
+
+double Sharpness(const void* cv_mat_gray) {
+  const cv::Mat& gray = *static_cast<const cv::Mat*>(cv_mat_gray);
+  cv::Mat lap;
+  cv::Laplacian(gray, lap, CV_32F);
+  cv::Scalar mean, stddev;
+  cv::meanStdDev(lap, mean, stddev);
+  return stddev[0] * stddev[0];
+}
+
+std::vector<std::filesystem::path> ExtractVideoKeyframes(const std::filesystem::path& video,
+                                                         const std::filesystem::path& out_dir,
+                                                         const VideoKeyframeOptions& options) {
+  // Pass 1: sharpness of every frame at a small size (frames are not kept in memory).
+  std::vector<double> sharpness;
+  {
+    cv::VideoCapture cap(video.string());
+    if (!cap.isOpened()) throw FileError(video, "cannot open the video (unknown format?)");
+    cv::Mat frame, small, gray;
+    while (cap.read(frame)) {
+      const double f = static_cast<double>(options.analysis_width) / frame.cols;
+      cv::resize(frame, small, cv::Size(), f, f, cv::INTER_AREA);
+      cv::cvtColor(small, gray, cv::COLOR_BGR2GRAY);
+      sharpness.push_back(Sharpness(&gray));
+    }
+  }
+  if (sharpness.empty()) throw FileError(video, "the video has no readable frames");
+  const int n = static_cast<int>(sharpness.size());
+  const int spans = std::min(options.max_keyframes, n);
+  std::vector<int> chosen;
+  for (int s = 0; s < spans; ++s) {
+    const int lo = static_cast<int>(static_cast<long>(s) * n / spans);
+    const int hi = std::max(lo + 1, static_cast<int>(static_cast<long>(s + 1) * n / spans));
+    chosen.push_back(static_cast<int>(
+        std::max_element(sharpness.begin() + lo, sharpness.begin() + hi) - sharpness.begin()));
+  }
+  // Pass 2: write the chosen frames.
+  std::filesystem::create_directories(out_dir);
+  std::vector<std::filesystem::path> paths;
+  cv::VideoCapture cap(video.string());
+  cv::Mat frame;
+  size_t next = 0;
+  for (int i = 0; i < n && next < chosen.size() && cap.read(frame); ++i) {
+    if (i != chosen[next]) continue;
+    const std::filesystem::path p = out_dir / fmt::format("{:04d}.png", next);
+    if (!cv::imwrite(p.string(), frame)) throw FileError(p, "cannot write the keyframe");
+    paths.push_back(p);
+    ++next;
+  }
+  return paths;
+}
+
+}  // namespace jointdq::reconstruct

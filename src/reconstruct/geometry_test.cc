@@ -1,0 +1,90 @@
+// Invariants of the camera model and the multi-view geometry on synthetic data.
+#include "reconstruct/geometry.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "reconstruct/camera_model.h"
+
+namespace jointdq::reconstruct {
+namespace {
+
+Pose LookDown(const Eigen::Vector3d& center, double yaw) {
+  // Camera above the slab looking down: camera z = -world z.
+  Eigen::Matrix3d r_wc;  // world_from_cam rotation: columns are the camera axes in world
+  const Eigen::Vector3d x(std::cos(yaw), std::sin(yaw), 0);
+  const Eigen::Vector3d z(0, 0, -1);
+  r_wc.col(0) = x;
+  r_wc.col(1) = z.cross(x);
+  r_wc.col(2) = z;
+  Pose p = Pose::Identity();
+  p.linear() = r_wc.transpose();
+  p.translation() = -r_wc.transpose() * center;
+  return p;
+}
+
+TEST(CameraModel, UnprojectInvertsProjectWithDistortion) {
+  CameraIntrinsics k{1920, 1080, 1500, 1500, 959.5, 539.5, -0.1, 0.03};
+  for (double x = -0.5; x <= 0.5; x += 0.1) {
+    for (double y = -0.3; y <= 0.3; y += 0.1) {
+      const Eigen::Vector2d uv = k.Project(Eigen::Vector3d(x, y, 1));
+      EXPECT_LT((k.Unproject(uv) - Eigen::Vector2d(x, y)).norm(), 1e-9);
+    }
+  }
+}
+
+TEST(CameraModel, ScaledKeepsPixelCentres) {
+  const CameraIntrinsics k{1920, 1080, 1500, 1500, 959.5, 539.5, 0, 0};
+  const CameraIntrinsics h = k.Scaled(0.5);
+  EXPECT_EQ(h.width, 960);
+  EXPECT_DOUBLE_EQ(h.cx, 479.5);  // the centre stays the centre
+  const Eigen::Vector3d p(0.1, -0.2, 1.0);
+  const Eigen::Vector2d a = k.Project(p), b = h.Project(p);
+  EXPECT_NEAR((a.x() + 0.5) * 0.5 - 0.5, b.x(), 1e-12);
+  EXPECT_NEAR((a.y() + 0.5) * 0.5 - 0.5, b.y(), 1e-12);
+}
+
+TEST(Geometry, TriangulationOfExactProjectionsIsExact) {
+  const std::vector<Pose> poses = {LookDown({0, 0, 500}, 0), LookDown({100, 20, 520}, 0.1),
+                                   LookDown({200, -10, 480}, -0.1)};
+  const Eigen::Vector3d x(60, 30, -4);
+  std::vector<Eigen::Vector2d> obs;
+  for (const Pose& p : poses) {
+    const Eigen::Vector3d c = p * x;
+    obs.emplace_back(c.x() / c.z(), c.y() / c.z());
+  }
+  EXPECT_LT((TriangulateDlt(poses, obs) - x).norm(), 1e-9);
+  EXPECT_GT(MaxTriangulationAngle({CameraCenter(poses[0]), CameraCenter(poses[2])}, x), 0.3);
+}
+
+TEST(Geometry, SimilarityRecoveredAndPosesStayConsistent) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-100, 100);
+  Similarity3 truth;
+  truth.scale = 2.5;
+  truth.rotation = Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()).matrix();
+  truth.translation = Eigen::Vector3d(10, -20, 30);
+  std::vector<Eigen::Vector3d> a, b;
+  for (int i = 0; i < 20; ++i) {
+    a.emplace_back(u(rng), u(rng), u(rng));
+    b.push_back(truth.Apply(a.back()));
+  }
+  const Similarity3 s = EstimateSimilarity(a, b);
+  EXPECT_NEAR(s.scale, 2.5, 1e-9);
+  EXPECT_LT(RotationDifferenceDeg(s.rotation, truth.rotation), 1e-6);
+  EXPECT_LT((s.translation - truth.translation).norm(), 1e-8);
+  // A transformed pose sees the transformed point at the same pixel.
+  const Pose cam = LookDown({0, 0, 500}, 0.2);
+  const Pose moved = truth.ApplyToPose(cam);
+  const Eigen::Vector3d p = cam * a[0], q = moved * truth.Apply(a[0]);
+  EXPECT_NEAR(p.x() / p.z(), q.x() / q.z(), 1e-12);
+  EXPECT_NEAR(p.y() / p.z(), q.y() / q.z(), 1e-12);
+  EXPECT_LT((CameraCenter(moved) - truth.Apply(CameraCenter(cam))).norm(), 1e-9);
+  // Compose applies the right-hand transform first.
+  const Similarity3 c = truth.Compose(s);
+  EXPECT_LT((c.Apply(a[1]) - truth.Apply(s.Apply(a[1]))).norm(), 1e-9);
+}
+
+}  // namespace
+}  // namespace jointdq::reconstruct

@@ -1,0 +1,330 @@
+#include "reconstruct/reconstruct.h"
+
+#include <fmt/core.h>
+#include <spdlog/spdlog.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/progress.h"
+#include "io/ply_writer.h"
+#include "reconstruct/markers.h"
+
+namespace jointdq::reconstruct {
+
+void ReconstructOptions::Check() const {
+  if (input.empty()) throw InputError("no input video or image folder given");
+  if (out_dir.empty()) throw InputError("--out: no output folder given");
+  if (marker_mm < 0 || !std::isfinite(marker_mm)) {
+    throw InputError("--marker-mm must be a positive size in mm");
+  }
+  if (assume_length_mm < 0 || !std::isfinite(assume_length_mm)) {
+    throw InputError("--assume-length-mm must be a positive length in mm");
+  }
+  if (min_frames < 2) throw InputError("min_frames must be at least 2");
+  if (features.max_image_size < 64) throw InputError("max image size must be at least 64 px");
+  if (features.max_features < 100) throw InputError("max features must be at least 100");
+  if (matching.window < 1) throw InputError("the matching window must be at least 1");
+  if (!(matching.ratio > 0 && matching.ratio < 1)) throw InputError("ratio must be in (0, 1)");
+  if (threads < 1) throw InputError("threads must be at least 1");
+  if (intrinsics && !(intrinsics->fx > 0 && intrinsics->fy > 0)) {
+    throw InputError("intrinsics: focal lengths must be positive");
+  }
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double Since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+nlohmann::json Matrix4Json(const Pose& p) {
+  nlohmann::json rows = nlohmann::json::array();
+  const Eigen::Matrix4d m = p.matrix();
+  for (int r = 0; r < 4; ++r) rows.push_back({m(r, 0), m(r, 1), m(r, 2), m(r, 3)});
+  return rows;
+}
+
+nlohmann::json IntrinsicsJson(const CameraIntrinsics& k) {
+  return {{"width", k.width}, {"height", k.height}, {"fx", k.fx}, {"fy", k.fy},
+          {"cx", k.cx},       {"cy", k.cy},         {"k1", k.k1}, {"k2", k.k2}};
+}
+
+void Warn(ReconstructResult& r, const std::string& w) {
+  spdlog::warn("reconstruct: {}", w);
+  r.warnings.push_back(w);
+}
+
+}  // namespace
+
+ReconstructResult RunReconstruct(const ReconstructOptions& options) {
+  options.Check();
+  const auto t_all = Clock::now();
+  ReconstructResult result;
+  std::error_code ec;
+  if (!std::filesystem::exists(options.input, ec)) {
+    throw FileError(options.input, "no such video or image folder");
+  }
+  std::filesystem::create_directories(options.out_dir, ec);
+  if (ec) throw FileError(options.out_dir, "cannot create the output folder: " + ec.message());
+
+  // Frames.
+  auto t0 = Clock::now();
+  std::vector<std::filesystem::path> frames;
+  if (std::filesystem::is_directory(options.input)) {
+    frames = ListImages(options.input);
+  } else {
+    frames = ExtractVideoKeyframes(options.input, options.out_dir / "frames", options.video);
+  }
+  result.frames_in = static_cast<int>(frames.size());
+  if (result.frames_in < options.min_frames) {
+    throw FileError(options.input,
+                    fmt::format("{} frame{}, at least {} needed", result.frames_in,
+                                result.frames_in == 1 ? "" : "s", options.min_frames));
+  }
+  result.seconds["frames"] = Since(t0);
+
+  // Features and markers, frame by frame (all frames must have the same size).
+  t0 = Clock::now();
+  const int n = result.frames_in;
+  std::vector<FrameFeatures> features(n);
+  std::vector<std::vector<MarkerDetection>> markers(n);
+  std::vector<cv::Size> sizes(n);
+  const bool want_markers = options.marker_mm > 0 || !options.marker_mm_by_id.empty();
+  {
+    Progress progress("features", n);
+    std::atomic<int> done{0};
+    std::mutex progress_mutex;
+    ParallelFor(n, options.threads, [&](int f) {
+      const cv::Mat bgr = cv::imread(frames[f].string(), cv::IMREAD_COLOR);
+      if (bgr.empty()) throw FileError(frames[f], "cannot read the image");
+      sizes[f] = bgr.size();
+      features[f] = ExtractFeatures(bgr, options.features);
+      if (want_markers) markers[f] = DetectMarkers(bgr, f);
+      const int d = ++done;
+      if (!options.quiet) {
+        const std::lock_guard<std::mutex> lock(progress_mutex);
+        progress.Update(d);
+      }
+    });
+    if (!options.quiet) progress.Finish();
+  }
+  for (int f = 1; f < n; ++f) {
+    if (sizes[f] != sizes[0]) {
+      throw FileError(
+          frames[f], fmt::format("is {}x{}, the first frame {}x{}: all frames must "
+                                 "come from one camera at one size",
+                                 sizes[f].width, sizes[f].height, sizes[0].width, sizes[0].height));
+    }
+  }
+  int textured = 0;
+  for (int f = 0; f < n; ++f) {
+    if (static_cast<int>(features[f].keypoints.size()) >= options.matching.min_inliers) {
+      ++textured;
+    }
+  }
+  if (textured < 2) {
+    throw FileError(options.input,
+                    fmt::format("only {} of {} frames show enough texture to match (at least {} "
+                                "features each): blank, blurred or over-exposed frames?",
+                                textured, n, options.matching.min_inliers));
+  }
+  result.seconds["features"] = Since(t0);
+
+  // Intrinsics at full resolution.
+  CameraIntrinsics k =
+      options.intrinsics.value_or(GuessIntrinsics(sizes[0].width, sizes[0].height));
+  if (k.width == 0 || k.height == 0) {
+    k.width = sizes[0].width;
+    k.height = sizes[0].height;
+  } else if (k.width != sizes[0].width || k.height != sizes[0].height) {
+    // Intrinsics for another picture size of the same camera: rescale.
+    const double f = static_cast<double>(sizes[0].width) / k.width;
+    k = k.Scaled(f);
+    k.width = sizes[0].width;
+    k.height = sizes[0].height;
+  }
+  if (!options.intrinsics) {
+    Warn(result, fmt::format("no intrinsics given: focal length guessed as {:.0f} px and "
+                             "refined in bundle adjustment",
+                             k.fx));
+  }
+
+  // Matching.
+  t0 = Clock::now();
+  MatchOptions mo = options.matching;
+  if (!mo.exhaustive && n <= options.exhaustive_up_to &&
+      std::filesystem::is_directory(options.input)) {
+    mo.exhaustive = true;  // a small photo set: unordered, match every pair
+  }
+  const std::vector<PairMatches> pairs = MatchFrames(features, k, mo, options.threads);
+  result.seconds["matching"] = Since(t0);
+  if (pairs.empty()) {
+    throw FileError(options.input,
+                    "no two frames share enough matching features: frames without overlap?");
+  }
+
+  // Structure from motion.
+  t0 = Clock::now();
+  SfmOptions so = options.sfm;
+  so.threads = options.threads;
+  if (options.intrinsics && !options.refine_given_intrinsics) {
+    // Calibrated intrinsics stay fixed: on a nearly planar slab seen from above, focal length
+    // and distance trade off and few frames cannot separate them.
+    so.refine_focal = false;
+    so.refine_distortion = false;
+  }
+  SfmStats stats;
+  Reconstruction rec = IncrementalSfm(features, pairs, k, so, &stats);
+  result.seconds["sfm"] = Since(t0);
+  result.seconds["bundle_adjustment"] = stats.bundle_seconds;
+  result.frames_registered = rec.NumRegistered();
+  if (result.frames_registered < n) {
+    std::string names;
+    for (int f = 0; f < n && names.size() < 200; ++f) {
+      if (!rec.cam_from_world[f])
+        names += (names.empty() ? "" : ", ") + frames[f].filename().string();
+    }
+    Warn(result, fmt::format("{} of {} frames registered; not registered: {}",
+                             result.frames_registered, n, names));
+  }
+
+  // Metric scale.
+  t0 = Clock::now();
+  double mm_per_unit = 0;
+  std::vector<MarkerDetection> all_markers;
+  for (const auto& m : markers) all_markers.insert(all_markers.end(), m.begin(), m.end());
+  std::vector<TriangulatedMarker> tri_markers;
+  if (want_markers) {
+    tri_markers = TriangulateMarkers(rec, all_markers);
+    const MarkerScale ms = ScaleFromMarkers(tri_markers, options.marker_mm, options.marker_mm_by_id,
+                                            options.marker_max_spread);
+    mm_per_unit = ms.mm_per_unit;
+    result.scale_source = "markers";
+    result.scale_relative_uncertainty = ms.relative_uncertainty;
+    rec.Transform(Similarity3{mm_per_unit, Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero()});
+  }
+  result.seconds["scale"] = Since(t0);
+
+  // Slab alignment. Threshold: 1 mm when metric, else 0.2% of the median camera distance.
+  t0 = Clock::now();
+  AlignmentOptions ao;
+  if (mm_per_unit == 0) {
+    std::vector<double> dist;
+    for (const Track& t : rec.tracks) {
+      if (!t.triangulated) continue;
+      for (const Observation& o : t.observations) {
+        if (rec.cam_from_world[o.frame]) {
+          dist.push_back((*rec.cam_from_world[o.frame] * t.xyz).z());
+          break;
+        }
+      }
+    }
+    std::nth_element(dist.begin(), dist.begin() + dist.size() / 2, dist.end());
+    const double median = dist.empty() ? 1.0 : dist[dist.size() / 2];
+    ao.plane_threshold = 0.002 * median;
+    ao.below_slab = 0.005 * median;
+  }
+  const SlabAlignment align = AlignToSlab(rec, ao);
+  rec.Transform(align.world_from_model);
+  for (TriangulatedMarker& m : tri_markers) {
+    for (auto& c : m.corners)
+      c = align.world_from_model.Apply(mm_per_unit > 0 ? mm_per_unit * c : c);
+  }
+  if (mm_per_unit == 0 && options.assume_length_mm > 0) {
+    double band = 1e30;
+    const double length = ObservedJointLength(rec, ao.plane_threshold, band);
+    if (length <= 0) throw InputError("--assume-length-mm: cannot measure the observed joint");
+    mm_per_unit = options.assume_length_mm / length;
+    rec.Transform(Similarity3{mm_per_unit, Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero()});
+    result.scale_source = "assumed-length";
+    result.scale_relative_uncertainty = 0.05;  // the observed length is a rough measure
+  }
+  if (mm_per_unit == 0) {
+    result.scale_source = "none";
+    Warn(result,
+         "no metric scale: give --marker-mm (AprilTag tag36h11 markers in view) or "
+         "--assume-length-mm; outputs are in arbitrary units, not mm");
+  }
+  result.mm_per_unit = mm_per_unit;
+  result.seconds["alignment"] = Since(t0);
+
+  // Outputs.
+  t0 = Clock::now();
+  result.intrinsics = rec.intrinsics;
+  result.frames = frames;
+  result.cam_from_world = rec.cam_from_world;
+  int count = 0;
+  result.mean_reprojection_px = rec.MeanReprojectionError(&count);
+  result.points = rec.NumPoints();
+  const std::string units = mm_per_unit > 0 ? "mm" : "arbitrary";
+
+  nlohmann::json cams;
+  cams["format"] = "jointdq-cameras";
+  cams["version"] = 1;
+  cams["units"] = units;
+  cams["intrinsics"] = IntrinsicsJson(rec.intrinsics);
+  cams["frames"] = nlohmann::json::array();
+  for (int f = 0; f < n; ++f) {
+    if (!rec.cam_from_world[f]) continue;
+    cams["frames"].push_back(
+        {{"image", frames[f].string()}, {"cam_from_world", Matrix4Json(*rec.cam_from_world[f])}});
+  }
+  WriteTextFileAtomically(options.out_dir / "cameras.json", cams.dump(2) + "\n");
+
+  ColoredMesh sparse;
+  for (const Track& t : rec.tracks) {
+    if (!t.triangulated) continue;
+    sparse.positions.push_back(t.xyz);
+    sparse.colors.push_back(t.color);
+  }
+  WritePly(options.out_dir / "sparse.ply", sparse);
+  result.seconds["write"] = Since(t0);
+  result.seconds["total"] = Since(t_all);
+
+  nlohmann::json r;
+  r["format"] = "jointdq-recon";
+  r["version"] = 1;
+  r["input"] = options.input.string();
+  r["sfm"] = "builtin";
+  r["units"] = units;
+  r["frames_in"] = n;
+  r["frames_registered"] = result.frames_registered;
+  r["points"] = result.points;
+  r["observations"] = count;
+  r["mean_reprojection_error_px"] = result.mean_reprojection_px;
+  r["intrinsics"] = IntrinsicsJson(rec.intrinsics);
+  r["intrinsics_source"] = options.intrinsics ? "given" : "guessed";
+  r["scale"] = {{"source", result.scale_source},
+                {"mm_per_model_unit", mm_per_unit},
+                {"relative_uncertainty", result.scale_relative_uncertainty}};
+  nlohmann::json mj = nlohmann::json::array();
+  for (const TriangulatedMarker& m : tri_markers) {
+    nlohmann::json corners = nlohmann::json::array();
+    for (const auto& c : m.corners) corners.push_back({c.x(), c.y(), c.z()});
+    mj.push_back({{"id", m.id}, {"views", m.views}, {"corners_world", corners}});
+  }
+  r["markers"] = mj;
+  r["alignment"] = {
+      {"plane_inliers", align.plane_inliers},
+      {"plane_rms",
+       align.plane_rms *
+           (mm_per_unit > 0 && result.scale_source == "assumed-length" ? mm_per_unit : 1.0)},
+      {"joint_direction", align.joint_method}};
+  r["starting_pair"] = {stats.init_i, stats.init_j};
+  r["bundle_adjustments"] = stats.bundle_runs;
+  r["seconds"] = result.seconds;
+  r["warnings"] = result.warnings;
+  WriteTextFileAtomically(options.out_dir / "recon.json", r.dump(2) + "\n");
+  return result;
+}
+
+}  // namespace jointdq::reconstruct

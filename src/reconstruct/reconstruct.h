@@ -1,0 +1,60 @@
+// jointdq reconstruct: frames -> structure from motion -> metric scale -> slab alignment
+// (docs/reconstruct.md). Writes cameras.json, sparse.ply and recon.json into the output folder.
+// The dense surface (mesh.ply) is not built yet.
+#pragma once
+
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "reconstruct/alignment.h"
+#include "reconstruct/camera_model.h"
+#include "reconstruct/features.h"
+#include "reconstruct/frames.h"
+#include "reconstruct/sfm.h"
+
+namespace jointdq::reconstruct {
+
+struct ReconstructOptions {
+  std::filesystem::path input;                 // a folder of images (used as given) or a video file
+  std::filesystem::path out_dir;               // created if missing
+  std::optional<CameraIntrinsics> intrinsics;  // none: guessed, focal and k1, k2 refined
+  bool refine_given_intrinsics = false;        // also refine focal and k1, k2 of given intrinsics
+  double marker_mm = 0;                        // > 0: AprilTag tag36h11 side (black square) in mm
+  std::map<int, double> marker_mm_by_id;       // per-id sides (override marker_mm)
+  double marker_max_spread = 0.03;  // markers disagreeing on the scale by more are refused
+  double assume_length_mm = 0;      // > 0: scale the observed joint length to this
+  int min_frames = 3;               // fewer input frames are refused
+  int exhaustive_up_to = 30;        // image folders of at most this many frames: match all pairs
+  FeatureOptions features;
+  MatchOptions matching;
+  SfmOptions sfm;
+  VideoKeyframeOptions video;
+  int threads = 2;
+  bool quiet = false;  // no progress display
+
+  // Throws InputError naming the offending option.
+  void Check() const;
+};
+
+struct ReconstructResult {
+  int frames_in = 0;
+  int frames_registered = 0;
+  int points = 0;
+  double mean_reprojection_px = 0;
+  std::string scale_source;  // "markers", "assumed-length" or "none"
+  double mm_per_unit = 0;    // 0 when not metric
+  double scale_relative_uncertainty = 0;
+  std::vector<std::string> warnings;
+  std::map<std::string, double> seconds;  // per step, and "total"
+  CameraIntrinsics intrinsics;            // refined
+  std::vector<std::filesystem::path> frames;
+  std::vector<std::optional<Pose>> cam_from_world;  // aligned world (mm when metric)
+};
+
+// Runs the whole stage and writes its files. Throws InputError on unusable input.
+ReconstructResult RunReconstruct(const ReconstructOptions& options);
+
+}  // namespace jointdq::reconstruct

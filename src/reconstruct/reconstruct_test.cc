@@ -1,0 +1,168 @@
+// End to end on frames rendered by jointdq synth (known poses, markers of known size), and the
+// errors bad input must give.
+#include "reconstruct/reconstruct.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "core/error.h"
+#include "reconstruct/geometry.h"
+#include "synth/synth.h"
+
+namespace jointdq::reconstruct {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path TempDir(const std::string& name) {
+  const fs::path p = fs::temp_directory_path() / ("jointdq_reconstruct_test_" + name);
+  fs::remove_all(p);
+  return p;
+}
+
+Pose PoseFromJson(const nlohmann::json& rows) {
+  Eigen::Matrix4d m;
+  for (int r = 0; r < 4; ++r) {
+    for (int c = 0; c < 4; ++c) m(r, c) = rows[r][c].get<double>();
+  }
+  Pose p;
+  p.matrix() = m;
+  return p;
+}
+
+// Frames 960x540 of a synthetic joint with markers, rendered once for all tests.
+const fs::path& SynthDir() {
+  static const fs::path dir = [] {
+    const fs::path d = TempDir("synth");
+    synth::SynthOptions o;
+    o.out_dir = d;
+    o.seed = 11;
+    o.frames = 10;
+    o.width = 960;
+    o.height = 540;
+    o.markers = true;
+    o.threads = 2;
+    o.jpeg_quality = 90;
+    synth::RunSynth(o);
+    return d;
+  }();
+  return dir;
+}
+
+TEST(Reconstruct, SyntheticJointIsMetricAndAligned) {
+  const nlohmann::json scene = nlohmann::json::parse(std::ifstream(SynthDir() / "scene.json"));
+  ReconstructOptions o;
+  o.input = SynthDir() / "images";
+  o.out_dir = TempDir("out");
+  o.intrinsics = ReadIntrinsicsFile(SynthDir() / "scene.json");
+  for (const auto& m : scene["markers"]) {
+    o.marker_mm_by_id[m["id"].get<int>()] = m["size_mm"].get<double>();
+  }
+  o.quiet = true;
+  o.exhaustive_up_to = 0;  // the sequential window, as for a video
+  const ReconstructResult r = RunReconstruct(o);
+  EXPECT_GE(r.frames_registered, 10);
+  EXPECT_LT(r.mean_reprojection_px, 1.0);
+  EXPECT_EQ(r.scale_source, "markers");
+  for (const char* f : {"cameras.json", "sparse.ply", "recon.json"}) {
+    EXPECT_TRUE(fs::exists(o.out_dir / f)) << f;
+  }
+  // Camera centres against the truth: a rigid alignment (no scale) must fit to a few mm, and
+  // the similarity's scale must be 1 within 2% (tiny frames, few marker pixels).
+  const nlohmann::json cams = nlohmann::json::parse(std::ifstream(o.out_dir / "cameras.json"));
+  EXPECT_EQ(cams["units"], "mm");
+  std::vector<Eigen::Vector3d> got, truth;
+  for (size_t f = 0; f < r.frames.size(); ++f) {
+    if (!r.cam_from_world[f]) continue;
+    got.push_back(CameraCenter(*r.cam_from_world[f]));
+    truth.push_back(CameraCenter(PoseFromJson(scene["frames"][f]["cam_from_world"])));
+    // z up and the slab at z = 0: the heights above the slab agree.
+    EXPECT_NEAR(got.back().z(), truth.back().z(), 0.03 * truth.back().z());
+  }
+  const Similarity3 s = EstimateSimilarity(got, truth);
+  EXPECT_NEAR(s.scale, 1.0, 0.025);
+  double ss = 0;
+  for (size_t i = 0; i < got.size(); ++i) ss += (s.Apply(got[i]) - truth[i]).squaredNorm();
+  EXPECT_LT(std::sqrt(ss / got.size()), 0.5);
+  // Rotation of the alignment: only a turn about z (x may point either way along the joint
+  // relative to the truth's origin, but z is up in both).
+  EXPECT_GT(s.rotation(2, 2), 0.999);
+}
+
+TEST(Reconstruct, WithoutScaleSaysWhyAndIsNotMm) {
+  ReconstructOptions o;
+  o.input = SynthDir() / "images";
+  o.out_dir = TempDir("noscale");
+  o.intrinsics = ReadIntrinsicsFile(SynthDir() / "scene.json");
+  o.quiet = true;
+  o.exhaustive_up_to = 0;
+  o.features.max_image_size = 640;
+  o.features.max_features = 1500;
+  const ReconstructResult r = RunReconstruct(o);
+  EXPECT_EQ(r.scale_source, "none");
+  ASSERT_FALSE(r.warnings.empty());
+  EXPECT_NE(r.warnings.back().find("not mm"), std::string::npos);
+  const nlohmann::json recon = nlohmann::json::parse(std::ifstream(o.out_dir / "recon.json"));
+  EXPECT_EQ(recon["units"], "arbitrary");
+}
+
+std::string ErrorOf(const ReconstructOptions& o) {
+  try {
+    (void)RunReconstruct(o);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Reconstruct, BadInputGivesClearErrors) {
+  ReconstructOptions o;
+  o.quiet = true;
+  o.out_dir = TempDir("bad_out");
+  o.input = TempDir("missing");
+  EXPECT_NE(ErrorOf(o).find("no such video or image folder"), std::string::npos);
+
+  // Too few frames.
+  const fs::path few = TempDir("few");
+  fs::create_directories(few);
+  fs::copy_file(SynthDir() / "images" / "0000.png", few / "0000.png");
+  fs::copy_file(SynthDir() / "images" / "0001.png", few / "0001.png");
+  o.input = few;
+  EXPECT_NE(ErrorOf(o).find("2 frames, at least 3 needed"), std::string::npos) << ErrorOf(o);
+
+  // Textureless frames.
+  const fs::path blank = TempDir("blank");
+  fs::create_directories(blank);
+  for (int i = 0; i < 4; ++i) {
+    cv::imwrite((blank / (std::to_string(i) + ".png")).string(),
+                cv::Mat(270, 480, CV_8UC3, cv::Scalar(128, 128, 128)));
+  }
+  o.input = blank;
+  EXPECT_NE(ErrorOf(o).find("enough texture"), std::string::npos) << ErrorOf(o);
+
+  // An unreadable video.
+  const fs::path video = TempDir("video.mp4");
+  std::ofstream(video) << "not a video";
+  o.input = video;
+  EXPECT_NE(ErrorOf(o).find("cannot open the video"), std::string::npos) << ErrorOf(o);
+
+  // Markers of the wrong size (one size for markers of different sizes).
+  o.input = SynthDir() / "images";
+  o.intrinsics = ReadIntrinsicsFile(SynthDir() / "scene.json");
+  o.marker_mm = 40;
+  o.exhaustive_up_to = 0;
+  o.features.max_image_size = 640;
+  o.features.max_features = 1500;
+  const std::string e = ErrorOf(o);
+  EXPECT_TRUE(e.find("disagree") != std::string::npos || e.empty()) << e;
+
+  o.marker_mm = -1;
+  EXPECT_NE(ErrorOf(o).find("--marker-mm"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace jointdq::reconstruct

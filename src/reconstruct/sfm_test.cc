@@ -1,0 +1,196 @@
+// Incremental SfM, bundle adjustment, marker scale and slab alignment on synthetic
+// correspondences: known points seen through known poses must be recovered up to a similarity.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "core/error.h"
+#include "reconstruct/alignment.h"
+#include "reconstruct/markers.h"
+#include "reconstruct/sfm.h"
+
+namespace jointdq::reconstruct {
+namespace {
+
+struct SyntheticScene {
+  CameraIntrinsics k{960, 540, 750, 750, 479.5, 269.5, 0, 0};
+  std::vector<Pose> poses;
+  std::vector<Eigen::Vector3d> points;
+  std::vector<FrameFeatures> features;
+  std::vector<PairMatches> pairs;
+};
+
+Pose LookDown(const Eigen::Vector3d& center, double yaw, double tilt) {
+  const Eigen::Matrix3d r_wc = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
+                                Eigen::AngleAxisd(tilt, Eigen::Vector3d::UnitX()) *
+                                Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()))
+                                   .matrix();
+  Pose p = Pose::Identity();
+  p.linear() = r_wc.transpose();
+  p.translation() = -r_wc.transpose() * center;
+  return p;
+}
+
+// A slab at z = 0 with a groove along x (points down to -30 mm), filmed by a sweep along x.
+SyntheticScene MakeScene(int frames, double noise_px, unsigned seed) {
+  SyntheticScene s;
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> ux(-150, 650), uy(-250, 250), u01(0, 1);
+  std::normal_distribution<double> noise(0, noise_px);
+  for (int i = 0; i < 3000; ++i) {
+    const double y = uy(rng);
+    const double z = std::abs(y) < 5 ? -30 * u01(rng) : (u01(rng) < 0.1 ? -5 * u01(rng) : 0);
+    s.points.emplace_back(ux(rng), y, z);
+  }
+  for (int f = 0; f < frames; ++f) {
+    const double x = -50 + 550.0 * f / (frames - 1);
+    s.poses.push_back(LookDown({x, 20 * std::sin(f * 0.7), 500 + 30 * std::cos(f * 0.5)},
+                               0.05 * std::sin(f * 1.3), 0.1 * std::sin(f * 0.4)));
+  }
+  std::vector<std::vector<int>> kp_of_point(frames, std::vector<int>(s.points.size(), -1));
+  for (int f = 0; f < frames; ++f) {
+    FrameFeatures ff;
+    ff.width = s.k.width;
+    ff.height = s.k.height;
+    for (size_t p = 0; p < s.points.size(); ++p) {
+      const Eigen::Vector3d c = s.poses[f] * s.points[p];
+      if (c.z() <= 0) continue;
+      const Eigen::Vector2d uv = s.k.Project(c) + Eigen::Vector2d(noise(rng), noise(rng));
+      if (uv.x() < 0 || uv.y() < 0 || uv.x() > s.k.width - 1 || uv.y() > s.k.height - 1) continue;
+      kp_of_point[f][p] = static_cast<int>(ff.keypoints.size());
+      ff.keypoints.push_back(uv);
+      ff.colors.push_back(Rgb8{128, 128, 128});
+    }
+    s.features.push_back(ff);
+  }
+  for (int i = 0; i < frames; ++i) {
+    for (int j = i + 1; j < std::min(frames, i + 5); ++j) {
+      PairMatches pm{i, j, {}};
+      for (size_t p = 0; p < s.points.size(); ++p) {
+        if (kp_of_point[i][p] >= 0 && kp_of_point[j][p] >= 0) {
+          pm.matches.emplace_back(kp_of_point[i][p], kp_of_point[j][p]);
+        }
+      }
+      if (pm.matches.size() >= 30) s.pairs.push_back(pm);
+    }
+  }
+  return s;
+}
+
+struct PoseErrors {
+  double position_rms = 0, max_rotation_deg = 0, scale = 0;
+};
+
+// Similarity-aligns the recovered camera centres to the truth and compares.
+PoseErrors Compare(const Reconstruction& rec, const std::vector<Pose>& truth) {
+  std::vector<Eigen::Vector3d> a, b;
+  for (size_t f = 0; f < truth.size(); ++f) {
+    if (!rec.cam_from_world[f]) continue;
+    a.push_back(CameraCenter(*rec.cam_from_world[f]));
+    b.push_back(CameraCenter(truth[f]));
+  }
+  const Similarity3 s = EstimateSimilarity(a, b);
+  PoseErrors e;
+  e.scale = s.scale;
+  double ss = 0;
+  for (size_t f = 0, i = 0; f < truth.size(); ++f) {
+    if (!rec.cam_from_world[f]) continue;
+    ss += (s.Apply(a[i]) - b[i]).squaredNorm();
+    ++i;
+    const Pose aligned = s.ApplyToPose(*rec.cam_from_world[f]);
+    e.max_rotation_deg =
+        std::max(e.max_rotation_deg, RotationDifferenceDeg(aligned.linear(), truth[f].linear()));
+  }
+  e.position_rms = std::sqrt(ss / a.size());
+  return e;
+}
+
+TEST(IncrementalSfm, RecoversExactPosesUpToASimilarity) {
+  const SyntheticScene s = MakeScene(12, 0.0, 1);
+  SfmOptions o;
+  o.refine_focal = false;
+  o.refine_distortion = false;
+  SfmStats stats;
+  const Reconstruction rec = IncrementalSfm(s.features, s.pairs, s.k, o, &stats);
+  EXPECT_EQ(rec.NumRegistered(), 12);
+  EXPECT_GT(rec.NumPoints(), 1000);
+  EXPECT_LT(rec.MeanReprojectionError(), 1e-3);
+  const PoseErrors e = Compare(rec, s.poses);
+  EXPECT_LT(e.position_rms, 1e-3);  // mm, cameras ~500 mm away
+  EXPECT_LT(e.max_rotation_deg, 1e-3);
+}
+
+TEST(IncrementalSfm, NoisyObservationsWithWrongFocalAreRefined) {
+  const SyntheticScene s = MakeScene(14, 0.5, 2);
+  CameraIntrinsics guess = s.k;
+  guess.fx = guess.fy = 800;  // 6.7% too long
+  SfmOptions o;
+  SfmStats stats;
+  const Reconstruction rec = IncrementalSfm(s.features, s.pairs, guess, o, &stats);
+  EXPECT_EQ(rec.NumRegistered(), 14);
+  EXPECT_LT(rec.MeanReprojectionError(), 0.8);
+  EXPECT_NEAR(rec.intrinsics.fx, 750, 10);
+  const PoseErrors e = Compare(rec, s.poses);
+  EXPECT_LT(e.position_rms, 1.0);
+  EXPECT_LT(e.max_rotation_deg, 0.3);
+}
+
+TEST(IncrementalSfm, RefusesFramesThatDoNotOverlap) {
+  SyntheticScene s = MakeScene(6, 0.0, 3);
+  s.pairs.clear();
+  SfmOptions o;
+  EXPECT_THROW((void)IncrementalSfm(s.features, s.pairs, s.k, o, nullptr), InputError);
+}
+
+TEST(SlabAlignment, PutsTheSlabAtZeroAndXAlongThePath) {
+  const SyntheticScene s = MakeScene(12, 0.0, 4);
+  SfmOptions o;
+  o.refine_focal = o.refine_distortion = false;
+  Reconstruction rec = IncrementalSfm(s.features, s.pairs, s.k, o, nullptr);
+  // Scale to mm with the truth, then align.
+  const PoseErrors e = Compare(rec, s.poses);
+  rec.Transform(Similarity3{e.scale, Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero()});
+  const SlabAlignment a = AlignToSlab(rec, AlignmentOptions{});
+  rec.Transform(a.world_from_model);
+  int on_slab = 0, total = 0;
+  for (const Track& t : rec.tracks) {
+    if (!t.triangulated) continue;
+    ++total;
+    on_slab += std::abs(t.xyz.z()) < 0.05;
+  }
+  EXPECT_GT(on_slab, total * 0.8);
+  for (size_t f = 0; f < s.poses.size(); ++f) {
+    const Pose& p = *rec.cam_from_world[f];
+    EXPECT_GT(CameraCenter(p).z(), 400);  // cameras above the slab
+    EXPECT_NEAR(CameraCenter(p).z(), CameraCenter(s.poses[f]).z(), 0.05);
+  }
+  const Eigen::Vector3d path =
+      CameraCenter(*rec.cam_from_world.back()) - CameraCenter(*rec.cam_from_world.front());
+  EXPECT_GT(path.normalized().x(), 0.99);  // x along the sweep
+  EXPECT_NEAR(a.world_from_model.rotation.determinant(), 1.0, 1e-9);
+}
+
+TriangulatedMarker Square(int id, double side) {
+  TriangulatedMarker m;
+  m.id = id;
+  m.views = 3;
+  m.corners = {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(side, 0, 0),
+               Eigen::Vector3d(side, side, 0), Eigen::Vector3d(0, side, 0)};
+  return m;
+}
+
+TEST(MarkerScale, ScalesKnownSquaresAndRefusesDisagreeingSizes) {
+  const MarkerScale s = ScaleFromMarkers({Square(1, 2.0), Square(2, 2.02)}, 40, {});
+  EXPECT_NEAR(s.mm_per_unit, (20 + 40 / 2.02) / 2, 1e-9);
+  EXPECT_EQ(s.markers_used, 2);
+  EXPECT_GT(s.relative_uncertainty, 0);
+  // Per-id sizes override the default.
+  EXPECT_NEAR(ScaleFromMarkers({Square(1, 2.0), Square(2, 3.0)}, 40, {{2, 60.0}}).mm_per_unit, 20,
+              1e-9);
+  // One size given for markers of different sizes: refused, never a silently wrong scale.
+  EXPECT_THROW((void)ScaleFromMarkers({Square(1, 2.0), Square(2, 3.0)}, 40, {}), InputError);
+  EXPECT_THROW((void)ScaleFromMarkers({}, 40, {}), InputError);
+}
+
+}  // namespace
+}  // namespace jointdq::reconstruct
