@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs the packages, builds everything and runs the whole test suite:
 #   1. Release build of the tool, tests and benchmarks; ctest.
-#   2. Tests built with AddressSanitizer + UndefinedBehaviorSanitizer; ctest.
+#   2. Tests built with AddressSanitizer + UndefinedBehaviorSanitizer (all stages but the
+#      libtorch segmenter); ctest.
 #   3. clang-format check of every C++ file against .clang-format.
 # Idempotent; exits non-zero on the first failure.
 set -euo pipefail
@@ -16,8 +17,10 @@ cmake --build build -j "$jobs"
 ctest --test-dir build -j "$jobs" --output-on-failure
 
 echo "== AddressSanitizer + UndefinedBehaviorSanitizer build and tests"
+# Everything but the libtorch segmentation stage (libtorch itself is not sanitizer-built; its
+# code is covered by the release tests above).
 cmake -S . -B build-sanitize -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DJOINTDQ_SANITIZE=ON \
-  -DJOINTDQ_BUILD_TESTS=ON -DJOINTDQ_BUILD_BENCH=OFF >/dev/null
+  -DJOINTDQ_SEGMENT=OFF -DJOINTDQ_BUILD_TESTS=ON -DJOINTDQ_BUILD_BENCH=OFF >/dev/null
 cmake --build build-sanitize -j "$jobs"
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 LSAN_OPTIONS=suppressions=$PWD/scripts/lsan.supp \
   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
