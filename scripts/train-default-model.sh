@@ -5,13 +5,13 @@
 #   2. trains the default architecture on it into out/train-default (checkpoints every epoch;
 #      re-running this script resumes an interrupted run),
 #   3. copies the best model to models/jointdq-damage.pt.
-# Needs a built tree (scripts/setup.sh). Environment: FRAMES (default 320), EPOCHS (default 16),
+# Needs a built tree (scripts/setup.sh). Environment: FRAMES (default 400), EPOCHS (default 12),
 # MAX_HOURS (default 0: no limit), THREADS (default 0: all cores).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 jointdq=build/src/app/jointdq
-frames=${FRAMES:-320}
-epochs=${EPOCHS:-16}
+frames=${FRAMES:-400}
+epochs=${EPOCHS:-12}
 data=out/train-data
 run=out/train-default
 
@@ -22,7 +22,7 @@ resume=()
 if [ -f "$run/checkpoint/state.json" ]; then resume=(--resume); fi
 "$jointdq" train "$data" --out "$run" "${resume[@]}" \
   --encoder resnet18 --width 32 --fpn-channels 64 --working-size 768 --crop 320 \
-  --epochs "$epochs" --batch 8 --steps 100 --optimizer adamw --lr 2e-3 --schedule cosine \
+  --epochs "$epochs" --batch 8 --steps 100 --optimizer adamw --lr 2e-3 --schedule cosine --positive-weight 2 \
   --seed 1 --threads "${THREADS:-0}" --max-hours "${MAX_HOURS:-0}"
 cp "$run/model.pt" models/jointdq-damage.pt
 echo "models/jointdq-damage.pt updated; model card: models/README.md"
