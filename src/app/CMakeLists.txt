@@ -2,6 +2,7 @@ add_executable(jointdq
   main.cc
   quantify_command.cc
   synth_command.cc
+  reconstruct_command.cc
 )
 target_compile_definitions(jointdq PRIVATE JOINTDQ_VERSION="${PROJECT_VERSION}")
 if(JOINTDQ_SEGMENT)
@@ -9,7 +10,7 @@ if(JOINTDQ_SEGMENT)
   target_link_libraries(jointdq PRIVATE jointdq_segment)
   target_compile_definitions(jointdq PRIVATE JOINTDQ_HAVE_SEGMENT=1)
 endif()
-target_link_libraries(jointdq PRIVATE jointdq_quantify jointdq_synth CLI11::CLI11 spdlog::spdlog fmt::fmt)
+target_link_libraries(jointdq PRIVATE jointdq_quantify jointdq_synth jointdq_reconstruct CLI11::CLI11 spdlog::spdlog fmt::fmt)
 
 # End-to-end tests: run the real binary on good and bad inputs.
 jointdq_add_test(cli_test SOURCES cli_test.cc LIBS jointdq_testing)

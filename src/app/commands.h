@@ -11,5 +11,6 @@ void AddSynthCommand(CLI::App& app);
 void AddTrainCommand(CLI::App& app);
 void AddSegmentCommand(CLI::App& app);
 void AddEvaluate2dCommand(CLI::App& app);
+void AddReconstructCommand(CLI::App& app);
 
 }  // namespace jointdq::app

@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
   jointdq::app::AddSegmentCommand(app);
   jointdq::app::AddEvaluate2dCommand(app);
 #endif
+  jointdq::app::AddReconstructCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

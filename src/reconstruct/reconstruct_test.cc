@@ -37,7 +37,9 @@ Pose PoseFromJson(const nlohmann::json& rows) {
 // Frames 960x540 of a synthetic joint with markers, rendered once for all tests.
 const fs::path& SynthDir() {
   static const fs::path dir = [] {
-    const fs::path d = TempDir("synth");
+    // Each test runs in its own process (gtest_discover_tests): render once, reuse after.
+    const fs::path d = fs::temp_directory_path() / "jointdq_reconstruct_test_synth_s11_960";
+    if (fs::exists(d / "scene.json")) return d;
     synth::SynthOptions o;
     o.out_dir = d;
     o.seed = 11;

@@ -1,0 +1,109 @@
+// jointdq reconstruct (VIDEO | IMAGE_DIR) --out DIR: structure from motion, metric scale and
+// slab alignment (docs/reconstruct.md).
+#include <fmt/core.h>
+#include <spdlog/spdlog.h>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "app/commands.h"
+#include "core/error.h"
+#include "reconstruct/reconstruct.h"
+
+namespace jointdq::app {
+namespace {
+
+struct ReconstructArgs {
+  reconstruct::ReconstructOptions options;
+  std::filesystem::path intrinsics;
+  std::vector<std::string> marker_sizes;  // ID:MM
+  bool exhaustive = false;
+};
+
+void RunReconstructCommand(ReconstructArgs& args) {
+  reconstruct::ReconstructOptions& o = args.options;
+  if (!args.intrinsics.empty()) o.intrinsics = reconstruct::ReadIntrinsicsFile(args.intrinsics);
+  for (const std::string& s : args.marker_sizes) {
+    const auto colon = s.find(':');
+    try {
+      if (colon == std::string::npos) throw std::invalid_argument(s);
+      const int id = std::stoi(s.substr(0, colon));
+      const double mm = std::stod(s.substr(colon + 1));
+      if (!(mm > 0)) throw std::invalid_argument(s);
+      o.marker_mm_by_id[id] = mm;
+    } catch (const std::exception&) {
+      throw InputError("--marker-size " + s + ": expected ID:MM, e.g. 16:40");
+    }
+  }
+  if (o.marker_mm > 0 && o.assume_length_mm > 0) {
+    throw InputError("give either --marker-mm or --assume-length-mm, not both");
+  }
+  o.matching.exhaustive = args.exhaustive;
+  if (o.quiet) spdlog::set_level(spdlog::level::err);
+  const reconstruct::ReconstructResult r = reconstruct::RunReconstruct(o);
+  if (o.quiet) return;
+  fmt::print("jointdq reconstruct: {}\n", o.input.string());
+  fmt::print("  frames      {} of {} registered\n", r.frames_registered, r.frames_in);
+  fmt::print("  points      {}, mean reprojection error {:.2f} px\n", r.points,
+             r.mean_reprojection_px);
+  fmt::print("  focal       {:.1f} px, k1 {:.4f}, k2 {:.4f}\n", r.intrinsics.fx, r.intrinsics.k1,
+             r.intrinsics.k2);
+  if (r.mm_per_unit > 0) {
+    fmt::print("  scale       from {} (uncertainty {:.2f} %), outputs in mm\n", r.scale_source,
+               100 * r.scale_relative_uncertainty);
+  } else {
+    fmt::print("  scale       none: outputs are NOT in mm\n");
+  }
+  fmt::print("  time        {:.1f} s (features {:.1f}, matching {:.1f}, sfm {:.1f})\n",
+             r.seconds.at("total"), r.seconds.at("features"), r.seconds.at("matching"),
+             r.seconds.at("sfm"));
+  fmt::print("  wrote       {}/cameras.json, sparse.ply, recon.json\n", o.out_dir.string());
+}
+
+}  // namespace
+
+void AddReconstructCommand(CLI::App& app) {
+  auto args = std::make_shared<ReconstructArgs>();
+  reconstruct::ReconstructOptions& o = args->options;
+  CLI::App* cmd = app.add_subcommand(
+      "reconstruct",
+      "Reconstruct the joint in 3D from a video or a folder of photos: structure from motion,\n"
+      "metric scale from AprilTag markers (or an assumed joint length), and alignment with the\n"
+      "slab (x along the joint, y across, z up, slab at z = 0, mm). Writes cameras.json,\n"
+      "sparse.ply and recon.json. The dense mesh (mesh.ply) is not built yet.");
+  cmd->add_option("INPUT", o.input,
+                  "A video (keyframes are chosen by sharpness) or a folder of images (used as "
+                  "given, in name order)")
+      ->required();
+  cmd->add_option("--out", o.out_dir, "Output folder (created if missing)")->required();
+  cmd->add_option("--marker-mm", o.marker_mm,
+                  "Side in mm of the black square of the AprilTag tag36h11 markers in view");
+  cmd->add_option("--marker-size", args->marker_sizes,
+                  "ID:MM, the side of one marker id (repeatable; overrides --marker-mm)");
+  cmd->add_option("--assume-length-mm", o.assume_length_mm,
+                  "Without markers: scale so that the observed joint length is this (mm)");
+  cmd->add_option("--intrinsics", args->intrinsics,
+                  "Camera intrinsics: K.txt (3x3 matrix) or JSON with fx, fy, cx, cy[, k1, k2] "
+                  "(e.g. a scene.json or cameras.json). Without it the focal length is guessed "
+                  "and refined");
+  cmd->add_flag("--refine-intrinsics", o.refine_given_intrinsics,
+                "Also refine the focal length and k1, k2 of --intrinsics");
+  cmd->add_option("--max-image-size", o.features.max_image_size,
+                  "Features are found on frames downscaled to this longer side (px)")
+      ->capture_default_str();
+  cmd->add_option("--features", o.features.max_features, "SIFT features per frame")
+      ->capture_default_str();
+  cmd->add_option("--window", o.matching.window,
+                  "Sequential matching: each frame is matched with the next N")
+      ->capture_default_str();
+  cmd->add_flag("--exhaustive", args->exhaustive,
+                "Match every pair of frames (automatic for folders of up to 30 images)");
+  cmd->add_option("--keyframes", o.video.max_keyframes, "Keyframes taken from a video")
+      ->capture_default_str();
+  cmd->add_option("--threads", o.threads, "Worker threads")->capture_default_str();
+  cmd->add_flag("-q,--quiet", o.quiet, "Print nothing on success");
+  cmd->callback([args] { RunReconstructCommand(*args); });
+}
+
+}  // namespace jointdq::app
