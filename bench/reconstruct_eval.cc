@@ -5,6 +5,8 @@
 //       of scene.json, then reports frames registered, camera position RMS (mm) and rotation
 //       error (deg) after a similarity alignment to scene.json, the metric scale error (the
 //       similarity's scale - 1), marker corner RMS, mean reprojection error and time per step.
+//   reconstruct_eval markers SYNTH_DIR
+//       marker corner detection against the projected ground truth (px).
 //   reconstruct_eval photos IMAGE_DIR K_FILE OUT_DIR [--max-image-size N] [--features N]
 //       real photographs: frames registered and mean reprojection error.
 #include <chrono>
@@ -15,10 +17,12 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <string>
 
 #include "core/error.h"
 #include "reconstruct/geometry.h"
+#include "reconstruct/markers.h"
 #include "reconstruct/reconstruct.h"
 
 namespace fs = std::filesystem;
@@ -42,6 +46,7 @@ void ParseCommon(int argc, char** argv, int first, ReconstructOptions& o) {
       o.features.max_image_size = static_cast<int>(v);
     } else if (k == "--features") {
       o.features.max_features = static_cast<int>(v);
+      o.exhaustive_features = static_cast<int>(v);
     } else if (k == "--threads") {
       o.threads = static_cast<int>(v);
     } else if (k == "--marker-spread") {
@@ -140,6 +145,41 @@ int Synth(int argc, char** argv) {
   return 0;
 }
 
+// Marker corners found by DetectMarkers against the projected corners_world: mean error and
+// mean outward offset (px; > 0 means the detected square is too large).
+int Markers(char** argv) {
+  const fs::path dir = argv[2];
+  const nlohmann::json scene = nlohmann::json::parse(std::ifstream(dir / "scene.json"));
+  const CameraIntrinsics k = ReadIntrinsicsFile(dir / "scene.json");
+  double err = 0, outward = 0;
+  int n = 0;
+  for (size_t f = 0; f < scene["frames"].size(); ++f) {
+    const cv::Mat bgr = cv::imread((dir / scene["frames"][f]["image"].get<std::string>()).string());
+    const Pose pose = PoseFromJson(scene["frames"][f]["cam_from_world"]);
+    for (const MarkerDetection& d : DetectMarkers(bgr, static_cast<int>(f))) {
+      for (const auto& m : scene["markers"]) {
+        if (m["id"].get<int>() != d.id) continue;
+        std::array<Eigen::Vector2d, 4> proj;
+        Eigen::Vector2d centre = Eigen::Vector2d::Zero();
+        for (int c = 0; c < 4; ++c) {
+          const Eigen::Vector3d w(m["corners_world"][c][0].get<double>(),
+                                  m["corners_world"][c][1].get<double>(), 0.0);
+          proj[c] = k.Project(pose * w);
+          centre += proj[c] / 4;
+        }
+        for (int c = 0; c < 4; ++c) {
+          err += (d.corners[c] - proj[c]).norm();
+          outward += (d.corners[c] - proj[c]).dot((proj[c] - centre).normalized());
+          ++n;
+        }
+      }
+    }
+  }
+  std::printf("marker corners: %d, mean error %.3f px, mean outward offset %.3f px\n", n,
+              n ? err / n : 0.0, n ? outward / n : 0.0);
+  return 0;
+}
+
 int Photos(int argc, char** argv) {
   ReconstructOptions o;
   o.input = argv[2];
@@ -161,6 +201,7 @@ int main(int argc, char** argv) {
   try {
     if (argc >= 4 && std::strcmp(argv[1], "synth") == 0) return Synth(argc, argv);
     if (argc >= 5 && std::strcmp(argv[1], "photos") == 0) return Photos(argc, argv);
+    if (argc >= 3 && std::strcmp(argv[1], "markers") == 0) return Markers(argv);
   } catch (const jointdq::InputError& e) {
     std::fprintf(stderr, "reconstruct_eval: %s\n", e.what());
     return 1;

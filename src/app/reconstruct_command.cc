@@ -92,7 +92,11 @@ void AddReconstructCommand(CLI::App& app) {
   cmd->add_option("--max-image-size", o.features.max_image_size,
                   "Features are found on frames downscaled to this longer side (px)")
       ->capture_default_str();
-  cmd->add_option("--features", o.features.max_features, "SIFT features per frame")
+  cmd->add_option("--features", o.features.max_features,
+                  "SIFT features per frame (sequential matching)")
+      ->capture_default_str();
+  cmd->add_option("--exhaustive-features", o.exhaustive_features,
+                  "SIFT features per frame when every pair is matched")
       ->capture_default_str();
   cmd->add_option("--window", o.matching.window,
                   "Sequential matching: each frame is matched with the next N")

@@ -95,6 +95,15 @@ ReconstructResult RunReconstruct(const ReconstructOptions& options) {
   // Features and markers, frame by frame (all frames must have the same size).
   t0 = Clock::now();
   const int n = result.frames_in;
+  MatchOptions mo = options.matching;
+  if (!mo.exhaustive && n <= options.exhaustive_up_to &&
+      std::filesystem::is_directory(options.input)) {
+    mo.exhaustive = true;  // a small photo set: unordered, match every pair
+  }
+  FeatureOptions fo = options.features;
+  if (mo.exhaustive && options.exhaustive_features > 0) {
+    fo.max_features = options.exhaustive_features;
+  }
   std::vector<FrameFeatures> features(n);
   std::vector<std::vector<MarkerDetection>> markers(n);
   std::vector<cv::Size> sizes(n);
@@ -107,7 +116,7 @@ ReconstructResult RunReconstruct(const ReconstructOptions& options) {
       const cv::Mat bgr = cv::imread(frames[f].string(), cv::IMREAD_COLOR);
       if (bgr.empty()) throw FileError(frames[f], "cannot read the image");
       sizes[f] = bgr.size();
-      features[f] = ExtractFeatures(bgr, options.features);
+      features[f] = ExtractFeatures(bgr, fo);
       if (want_markers) markers[f] = DetectMarkers(bgr, f);
       const int d = ++done;
       if (!options.quiet) {
@@ -160,11 +169,6 @@ ReconstructResult RunReconstruct(const ReconstructOptions& options) {
 
   // Matching.
   t0 = Clock::now();
-  MatchOptions mo = options.matching;
-  if (!mo.exhaustive && n <= options.exhaustive_up_to &&
-      std::filesystem::is_directory(options.input)) {
-    mo.exhaustive = true;  // a small photo set: unordered, match every pair
-  }
   const std::vector<PairMatches> pairs = MatchFrames(features, k, mo, options.threads);
   result.seconds["matching"] = Since(t0);
   if (pairs.empty()) {

@@ -28,6 +28,8 @@ struct ReconstructOptions {
   double assume_length_mm = 0;      // > 0: scale the observed joint length to this
   int min_frames = 3;               // fewer input frames are refused
   int exhaustive_up_to = 30;        // image folders of at most this many frames: match all pairs
+  int exhaustive_features = 8000;   // features per frame when all pairs are matched (photo
+                                    // sets have wide baselines); 0: features.max_features
   FeatureOptions features;
   MatchOptions matching;
   SfmOptions sfm;

@@ -74,7 +74,7 @@ TEST(Reconstruct, SyntheticJointIsMetricAndAligned) {
     EXPECT_TRUE(fs::exists(o.out_dir / f)) << f;
   }
   // Camera centres against the truth: a rigid alignment (no scale) must fit to a few mm, and
-  // the similarity's scale must be 1 within 2% (tiny frames, few marker pixels).
+  // the similarity's scale must be 1 within 1.5% (small frames, few marker pixels).
   const nlohmann::json cams = nlohmann::json::parse(std::ifstream(o.out_dir / "cameras.json"));
   EXPECT_EQ(cams["units"], "mm");
   std::vector<Eigen::Vector3d> got, truth;
@@ -86,7 +86,7 @@ TEST(Reconstruct, SyntheticJointIsMetricAndAligned) {
     EXPECT_NEAR(got.back().z(), truth.back().z(), 0.03 * truth.back().z());
   }
   const Similarity3 s = EstimateSimilarity(got, truth);
-  EXPECT_NEAR(s.scale, 1.0, 0.025);
+  EXPECT_NEAR(s.scale, 1.0, 0.015);
   double ss = 0;
   for (size_t i = 0; i < got.size(); ++i) ss += (s.Apply(got[i]) - truth[i]).squaredNorm();
   EXPECT_LT(std::sqrt(ss / got.size()), 0.5);
