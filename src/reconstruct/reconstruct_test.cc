@@ -38,7 +38,7 @@ Pose PoseFromJson(const nlohmann::json& rows) {
 const fs::path& SynthDir() {
   static const fs::path dir = [] {
     // Each test runs in its own process (gtest_discover_tests): render once, reuse after.
-    const fs::path d = fs::temp_directory_path() / "jointdq_reconstruct_test_synth_s11_960";
+    const fs::path d = fs::temp_directory_path() / "jointdq_reconstruct_test_synth_s11_960_video";
     if (fs::exists(d / "scene.json")) return d;
     synth::SynthOptions o;
     o.out_dir = d;
@@ -49,6 +49,7 @@ const fs::path& SynthDir() {
     o.markers = true;
     o.threads = 2;
     o.jpeg_quality = 90;
+    o.video = true;
     synth::RunSynth(o);
     return d;
   }();
@@ -110,6 +111,24 @@ TEST(Reconstruct, WithoutScaleSaysWhyAndIsNotMm) {
   EXPECT_NE(r.warnings.back().find("not mm"), std::string::npos);
   const nlohmann::json recon = nlohmann::json::parse(std::ifstream(o.out_dir / "recon.json"));
   EXPECT_EQ(recon["units"], "arbitrary");
+}
+
+TEST(Reconstruct, VideoKeyframesAreWrittenAndRegistered) {
+  ReconstructOptions o;
+  o.input = SynthDir() / "video.mp4";
+  o.out_dir = TempDir("video_out");
+  o.intrinsics = ReadIntrinsicsFile(SynthDir() / "scene.json");
+  o.video.max_keyframes = 6;
+  o.features.max_image_size = 640;
+  o.features.max_features = 1500;
+  o.quiet = true;
+  const ReconstructResult r = RunReconstruct(o);
+  EXPECT_EQ(r.frames_in, 6);
+  EXPECT_GE(r.frames_registered, 5);
+  EXPECT_TRUE(fs::exists(o.out_dir / "frames" / "0005.png"));
+  const nlohmann::json cams = nlohmann::json::parse(std::ifstream(o.out_dir / "cameras.json"));
+  ASSERT_FALSE(cams["frames"].empty());
+  EXPECT_TRUE(fs::exists(cams["frames"][0]["image"].get<std::string>()));
 }
 
 std::string ErrorOf(const ReconstructOptions& o) {
