@@ -9,6 +9,7 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <optional>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
@@ -109,7 +110,8 @@ ReconstructResult RunReconstruct(const ReconstructOptions& options) {
   std::vector<cv::Size> sizes(n);
   const bool want_markers = options.marker_mm > 0 || !options.marker_mm_by_id.empty();
   {
-    Progress progress("features", n);
+    std::optional<Progress> progress;
+    if (!options.quiet) progress.emplace("features", n);
     std::atomic<int> done{0};
     std::mutex progress_mutex;
     ParallelFor(n, options.threads, [&](int f) {
@@ -119,12 +121,12 @@ ReconstructResult RunReconstruct(const ReconstructOptions& options) {
       features[f] = ExtractFeatures(bgr, fo);
       if (want_markers) markers[f] = DetectMarkers(bgr, f);
       const int d = ++done;
-      if (!options.quiet) {
+      if (progress) {
         const std::lock_guard<std::mutex> lock(progress_mutex);
-        progress.Update(d);
+        progress->Update(d);
       }
     });
-    if (!options.quiet) progress.Finish();
+    if (progress) progress->Finish();
   }
   for (int f = 1; f < n; ++f) {
     if (sizes[f] != sizes[0]) {
@@ -187,7 +189,15 @@ ReconstructResult RunReconstruct(const ReconstructOptions& options) {
     so.refine_distortion = false;
   }
   SfmStats stats;
+  std::optional<Progress> sfm_progress;
+  if (!options.quiet) {
+    sfm_progress.emplace("structure from motion", n);
+    so.on_registered = [&](int registered) { sfm_progress->Update(registered); };
+  }
   Reconstruction rec = IncrementalSfm(features, pairs, k, so, &stats);
+  if (sfm_progress) {
+    sfm_progress->Finish(fmt::format("{} of {} frames registered", rec.NumRegistered(), n));
+  }
   result.seconds["sfm"] = Since(t0);
   result.seconds["bundle_adjustment"] = stats.bundle_seconds;
   result.frames_registered = rec.NumRegistered();

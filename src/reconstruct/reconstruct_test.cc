@@ -111,6 +111,15 @@ TEST(Reconstruct, WithoutScaleSaysWhyAndIsNotMm) {
   EXPECT_NE(r.warnings.back().find("not mm"), std::string::npos);
   const nlohmann::json recon = nlohmann::json::parse(std::ifstream(o.out_dir / "recon.json"));
   EXPECT_EQ(recon["units"], "arbitrary");
+
+  // --assume-length-mm: the observed joint length becomes L, outputs in mm.
+  o.assume_length_mm = 500;
+  o.out_dir = TempDir("assumed");
+  const ReconstructResult a = RunReconstruct(o);
+  EXPECT_EQ(a.scale_source, "assumed-length");
+  EXPECT_GT(a.mm_per_unit, 0);
+  const nlohmann::json cams = nlohmann::json::parse(std::ifstream(o.out_dir / "cameras.json"));
+  EXPECT_EQ(cams["units"], "mm");
 }
 
 TEST(Reconstruct, VideoKeyframesAreWrittenAndRegistered) {

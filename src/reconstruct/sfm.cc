@@ -153,6 +153,7 @@ class Mapper {
       }
       std::fill(failed.begin(), failed.end(), 0);  // new points may help a frame that failed
       TriangulateFrame(best);
+      if (options_.on_registered) options_.on_registered(rec_.NumRegistered());
       const int reg = rec_.NumRegistered();
       if (reg <= 8 || reg >= last_global * 1.25) {
         Bundle(false, 30);

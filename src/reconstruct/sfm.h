@@ -4,6 +4,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -52,6 +53,7 @@ struct SfmOptions {
   bool refine_focal = true;            // in the final bundle adjustments
   bool refine_distortion = true;       // k1, k2 in the final bundle adjustments
   int threads = 2;
+  std::function<void(int registered)> on_registered;  // progress; may be empty
 };
 
 struct SfmStats {
