@@ -1,6 +1,7 @@
 // reconstruct_eval: jointdq's built-in structure from motion against ground truth.
 //
-//   reconstruct_eval synth SYNTH_DIR OUT_DIR [--max-image-size N] [--features N] [--threads T]
+//   reconstruct_eval synth SYNTH_DIR OUT_DIR [--sfm builtin|colmap] [--max-image-size N]
+//                    [--features N] [--threads T]
 //       runs RunReconstruct on SYNTH_DIR/images with the true intrinsics and per-id marker sizes
 //       of scene.json, then reports frames registered, camera position RMS (mm) and rotation
 //       error (deg) after a similarity alignment to scene.json, the metric scale error (the
@@ -42,7 +43,9 @@ void ParseCommon(int argc, char** argv, int first, ReconstructOptions& o) {
   for (int a = first; a + 1 < argc; a += 2) {
     const std::string k = argv[a];
     const double v = std::atof(argv[a + 1]);
-    if (k == "--max-image-size") {
+    if (k == "--sfm") {
+      o.sfm_backend = argv[a + 1];
+    } else if (k == "--max-image-size") {
       o.features.max_image_size = static_cast<int>(v);
     } else if (k == "--features") {
       o.features.max_features = static_cast<int>(v);

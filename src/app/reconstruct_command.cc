@@ -55,9 +55,9 @@ void RunReconstructCommand(ReconstructArgs& args) {
   } else {
     fmt::print("  scale       none: outputs are NOT in mm\n");
   }
-  fmt::print("  time        {:.1f} s (features {:.1f}, matching {:.1f}, sfm {:.1f})\n",
+  fmt::print("  time        {:.1f} s (features {:.1f}, matching {:.1f}, sfm {:.1f}, {})\n",
              r.seconds.at("total"), r.seconds.at("features"), r.seconds.at("matching"),
-             r.seconds.at("sfm"));
+             r.seconds.at("sfm"), o.sfm_backend);
   fmt::print("  wrote       {}/cameras.json, sparse.ply, recon.json\n", o.out_dir.string());
 }
 
@@ -104,6 +104,11 @@ void AddReconstructCommand(CLI::App& app) {
   cmd->add_flag("--exhaustive", args->exhaustive,
                 "Match every pair of frames (automatic for folders of up to 30 images)");
   cmd->add_option("--keyframes", o.video.max_keyframes, "Keyframes taken from a video")
+      ->capture_default_str();
+  cmd->add_option("--sfm", o.sfm_backend,
+                  "Structure from motion: builtin, or colmap (runs Debian's colmap command line "
+                  "in DIR/colmap and imports its model)")
+      ->check(CLI::IsMember({"builtin", "colmap"}))
       ->capture_default_str();
   cmd->add_option("--threads", o.threads, "Worker threads")->capture_default_str();
   cmd->add_flag("-q,--quiet", o.quiet, "Print nothing on success");

@@ -5,6 +5,7 @@ add_library(jointdq_reconstruct
   alignment.cc
   bundle_adjustment.cc
   camera_model.cc
+  colmap_sfm.cc
   features.cc
   frames.cc
   geometry.cc
@@ -19,5 +20,5 @@ target_link_libraries(jointdq_reconstruct
           fmt::fmt)
 
 jointdq_add_test(reconstruct_test
-  SOURCES geometry_test.cc sfm_test.cc reconstruct_test.cc
+  SOURCES colmap_sfm_test.cc geometry_test.cc sfm_test.cc reconstruct_test.cc
   LIBS jointdq_reconstruct jointdq_synth opencv_core opencv_imgcodecs nlohmann_json::nlohmann_json)

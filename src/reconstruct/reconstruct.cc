@@ -15,6 +15,7 @@
 #include "core/error.h"
 #include "core/progress.h"
 #include "io/ply_writer.h"
+#include "reconstruct/colmap_sfm.h"
 #include "reconstruct/markers.h"
 
 namespace jointdq::reconstruct {
@@ -34,6 +35,9 @@ void ReconstructOptions::Check() const {
   if (matching.window < 1) throw InputError("the matching window must be at least 1");
   if (!(matching.ratio > 0 && matching.ratio < 1)) throw InputError("ratio must be in (0, 1)");
   if (threads < 1) throw InputError("threads must be at least 1");
+  if (sfm_backend != "builtin" && sfm_backend != "colmap") {
+    throw InputError("--sfm " + sfm_backend + ": expected builtin or colmap");
+  }
   if (intrinsics && !(intrinsics->fx > 0 && intrinsics->fy > 0)) {
     throw InputError("intrinsics: focal lengths must be positive");
   }
@@ -108,6 +112,7 @@ ReconstructResult RunReconstruct(const ReconstructOptions& options) {
   std::vector<FrameFeatures> features(n);
   std::vector<std::vector<MarkerDetection>> markers(n);
   std::vector<cv::Size> sizes(n);
+  const bool use_colmap = options.sfm_backend == "colmap";
   const bool want_markers = options.marker_mm > 0 || !options.marker_mm_by_id.empty();
   {
     std::optional<Progress> progress;
@@ -118,7 +123,7 @@ ReconstructResult RunReconstruct(const ReconstructOptions& options) {
       const cv::Mat bgr = cv::imread(frames[f].string(), cv::IMREAD_COLOR);
       if (bgr.empty()) throw FileError(frames[f], "cannot read the image");
       sizes[f] = bgr.size();
-      features[f] = ExtractFeatures(bgr, fo);
+      if (!use_colmap) features[f] = ExtractFeatures(bgr, fo);
       if (want_markers) markers[f] = DetectMarkers(bgr, f);
       const int d = ++done;
       if (progress) {
@@ -142,7 +147,7 @@ ReconstructResult RunReconstruct(const ReconstructOptions& options) {
       ++textured;
     }
   }
-  if (textured < 2) {
+  if (textured < 2 && !use_colmap) {
     throw FileError(options.input,
                     fmt::format("only {} of {} frames show enough texture to match (at least {} "
                                 "features each): blank, blurred or over-exposed frames?",
@@ -171,12 +176,15 @@ ReconstructResult RunReconstruct(const ReconstructOptions& options) {
 
   // Matching.
   t0 = Clock::now();
-  const std::vector<PairMatches> pairs = MatchFrames(features, k, mo, options.threads);
-  result.seconds["matching"] = Since(t0);
-  if (pairs.empty()) {
-    throw FileError(options.input,
-                    "no two frames share enough matching features: frames without overlap?");
+  std::vector<PairMatches> pairs;
+  if (!use_colmap) {
+    pairs = MatchFrames(features, k, mo, options.threads);
+    if (pairs.empty()) {
+      throw FileError(options.input,
+                      "no two frames share enough matching features: frames without overlap?");
+    }
   }
+  result.seconds["matching"] = Since(t0);
 
   // Structure from motion.
   t0 = Clock::now();
@@ -194,7 +202,19 @@ ReconstructResult RunReconstruct(const ReconstructOptions& options) {
     sfm_progress.emplace("structure from motion", n);
     so.on_registered = [&](int registered) { sfm_progress->Update(registered); };
   }
-  Reconstruction rec = IncrementalSfm(features, pairs, k, so, &stats);
+  Reconstruction rec;
+  if (use_colmap) {
+    ColmapOptions co;
+    co.exhaustive = mo.exhaustive;
+    co.overlap = mo.window;
+    co.max_image_size = options.features.max_image_size;
+    co.threads = options.threads;
+    std::optional<CameraIntrinsics> given;
+    if (options.intrinsics) given = k;
+    rec = RunColmapSfm(frames, given, options.out_dir / "colmap", co, &result.seconds);
+  } else {
+    rec = IncrementalSfm(features, pairs, k, so, &stats);
+  }
   if (sfm_progress) {
     sfm_progress->Finish(fmt::format("{} of {} frames registered", rec.NumRegistered(), n));
   }
@@ -308,7 +328,7 @@ ReconstructResult RunReconstruct(const ReconstructOptions& options) {
   r["format"] = "jointdq-recon";
   r["version"] = 1;
   r["input"] = options.input.string();
-  r["sfm"] = "builtin";
+  r["sfm"] = options.sfm_backend;
   r["units"] = units;
   r["frames_in"] = n;
   r["frames_registered"] = result.frames_registered;

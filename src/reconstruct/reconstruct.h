@@ -34,6 +34,7 @@ struct ReconstructOptions {
   MatchOptions matching;
   SfmOptions sfm;
   VideoKeyframeOptions video;
+  std::string sfm_backend = "builtin";  // builtin, or colmap (Debian's colmap command line)
   int threads = 2;
   bool quiet = false;  // no progress display
 

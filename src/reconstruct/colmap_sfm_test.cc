@@ -1,0 +1,58 @@
+// Import of COLMAP text models: poses, intrinsics and keypoints in OpenCV's pixel convention.
+#include "reconstruct/colmap_sfm.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "core/error.h"
+
+namespace jointdq::reconstruct {
+namespace {
+
+namespace fs = std::filesystem;
+
+TEST(ColmapModel, ReadsTextModelIntoOpenCvConventions) {
+  const fs::path dir = fs::temp_directory_path() / "jointdq_colmap_model_test";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::ofstream(dir / "cameras.txt")
+      << "# comment\n1 OPENCV 960 540 750 751 480 270 -0.1 0.02 0 0\n";
+  // Image 7 = frame b.png, rotated 90 deg about z (qw = qz = sqrt(1/2)); image 9 = a.png.
+  std::ofstream(dir / "images.txt") << "# Image list\n"
+                                    << "7 0.70710678118 0 0 0.70710678118 1 2 3 1 b.png\n"
+                                    << "100.5 200.5 5 300.5 400.5 -1\n"
+                                    << "9 1 0 0 0 0 0 0 1 a.png\n"
+                                    << "10.5 20.5 5\n";
+  std::ofstream(dir / "points3D.txt") << "# points\n5 1 2 3 255 0 10 0.3 7 0 9 0\n";
+  const Reconstruction rec = ReadColmapTextModel(dir, {"/x/a.png", "/x/b.png", "/x/c.png"});
+  EXPECT_DOUBLE_EQ(rec.intrinsics.fx, 750);
+  EXPECT_DOUBLE_EQ(rec.intrinsics.fy, 751);
+  EXPECT_DOUBLE_EQ(rec.intrinsics.cx, 479.5);  // COLMAP's pixel centres are at +0.5
+  EXPECT_DOUBLE_EQ(rec.intrinsics.k1, -0.1);
+  EXPECT_EQ(rec.NumRegistered(), 2);
+  EXPECT_FALSE(rec.cam_from_world[2].has_value());
+  const Pose& b = *rec.cam_from_world[1];
+  EXPECT_NEAR(b.linear()(1, 0), 1.0, 1e-9);  // x axis to y: 90 deg about z
+  EXPECT_NEAR(b.translation().z(), 3.0, 1e-12);
+  ASSERT_EQ(rec.keypoints[1].size(), 2u);
+  EXPECT_DOUBLE_EQ(rec.keypoints[1][0].x(), 100.0);
+  ASSERT_EQ(rec.tracks.size(), 1u);
+  EXPECT_EQ(rec.tracks[0].observations.size(), 2u);
+  EXPECT_EQ(rec.tracks[0].color.r, 255);
+  EXPECT_EQ(rec.tracks[0].observations[0].frame, 1);
+
+  fs::remove(dir / "points3D.txt");
+  EXPECT_THROW((void)ReadColmapTextModel(dir, {"/x/a.png"}), InputError);
+}
+
+TEST(ColmapModel, MissingColmapProgramIsAnInputError) {
+  ColmapOptions o;
+  o.executable = "/nonexistent/colmap";
+  EXPECT_THROW((void)RunColmapSfm({"/x/a.png", "/x/b.png"}, std::nullopt,
+                                  fs::temp_directory_path() / "jointdq_colmap_missing", o, nullptr),
+               InputError);
+}
+
+}  // namespace
+}  // namespace jointdq::reconstruct
