@@ -2,7 +2,10 @@
 // errors bad input must give.
 #include "reconstruct/reconstruct.h"
 
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sys/file.h>
+#include <unistd.h>
 
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -39,7 +42,13 @@ const fs::path& SynthDir() {
   static const fs::path dir = [] {
     // Each test runs in its own process (gtest_discover_tests): render once, reuse after.
     const fs::path d = fs::temp_directory_path() / "jointdq_reconstruct_test_synth_s11_960_video";
-    if (fs::exists(d / "scene.json")) return d;
+    // Tests may run in parallel processes: one renders, the others wait on the lock.
+    const int lock = ::open((d.string() + ".lock").c_str(), O_CREAT | O_RDWR, 0644);
+    if (lock >= 0) ::flock(lock, LOCK_EX);
+    if (fs::exists(d / "scene.json")) {
+      if (lock >= 0) ::close(lock);
+      return d;
+    }
     synth::SynthOptions o;
     o.out_dir = d;
     o.seed = 11;
@@ -51,6 +60,7 @@ const fs::path& SynthDir() {
     o.jpeg_quality = 90;
     o.video = true;
     synth::RunSynth(o);
+    if (lock >= 0) ::close(lock);  // releases the lock
     return d;
   }();
   return dir;
