@@ -6,6 +6,9 @@
 //       of scene.json, then reports frames registered, camera position RMS (mm) and rotation
 //       error (deg) after a similarity alignment to scene.json, the metric scale error (the
 //       similarity's scale - 1), marker corner RMS, mean reprojection error and time per step.
+//   reconstruct_eval compare SYNTH_DIR OUT_DIR [options]
+//       the synth evaluation with the built-in SfM and with --sfm colmap on the same frames, and
+//       the speed ratio of the sparse stage.
 //   reconstruct_eval markers SYNTH_DIR
 //       marker corner detection against the projected ground truth (px).
 //   reconstruct_eval photos IMAGE_DIR K_FILE OUT_DIR [--max-image-size N] [--features N]
@@ -71,18 +74,22 @@ void PrintTimes(const ReconstructResult& r) {
   std::printf("\n");
 }
 
-int Synth(int argc, char** argv) {
+int Synth(int argc, char** argv, const char* backend = nullptr, const fs::path& out = {},
+          ReconstructResult* result = nullptr) {
   const fs::path dir = argv[2];
   const nlohmann::json scene = nlohmann::json::parse(std::ifstream(dir / "scene.json"));
   ReconstructOptions o;
   o.input = dir / "images";
-  o.out_dir = argv[3];
+  o.out_dir = out.empty() ? fs::path(argv[3]) : out;
   o.intrinsics = ReadIntrinsicsFile(dir / "scene.json");
   for (const auto& m : scene["markers"]) {
     o.marker_mm_by_id[m["id"].get<int>()] = m["size_mm"].get<double>();
   }
   ParseCommon(argc, argv, 4, o);
+  if (backend) o.sfm_backend = backend;
   const ReconstructResult r = RunReconstruct(o);
+  if (result) *result = r;
+  std::printf("== %s\n", o.sfm_backend.c_str());
 
   std::vector<Eigen::Vector3d> got, truth;
   std::vector<int> index;
@@ -183,6 +190,23 @@ int Markers(char** argv) {
   return 0;
 }
 
+// Both backends on the same frames, one after the other, and the speed ratio.
+int Compare(int argc, char** argv) {
+  ReconstructResult builtin, colmap;
+  Synth(argc, argv, "builtin", fs::path(argv[3]) / "builtin", &builtin);
+  Synth(argc, argv, "colmap", fs::path(argv[3]) / "colmap", &colmap);
+  std::printf("registered: builtin %d, colmap %d of %d\n", builtin.frames_registered,
+              colmap.frames_registered, builtin.frames_in);
+  std::printf(
+      "sparse stage (features + matching + sfm): builtin %.1f s, colmap %.1f s, "
+      "builtin is %.1fx faster\n",
+      builtin.seconds["features"] + builtin.seconds["matching"] + builtin.seconds["sfm"],
+      colmap.seconds["features"] + colmap.seconds["matching"] + colmap.seconds["sfm"],
+      (colmap.seconds["features"] + colmap.seconds["matching"] + colmap.seconds["sfm"]) /
+          (builtin.seconds["features"] + builtin.seconds["matching"] + builtin.seconds["sfm"]));
+  return 0;
+}
+
 int Photos(int argc, char** argv) {
   ReconstructOptions o;
   o.input = argv[2];
@@ -203,6 +227,7 @@ int Photos(int argc, char** argv) {
 int main(int argc, char** argv) {
   try {
     if (argc >= 4 && std::strcmp(argv[1], "synth") == 0) return Synth(argc, argv);
+    if (argc >= 4 && std::strcmp(argv[1], "compare") == 0) return Compare(argc, argv);
     if (argc >= 5 && std::strcmp(argv[1], "photos") == 0) return Photos(argc, argv);
     if (argc >= 3 && std::strcmp(argv[1], "markers") == 0) return Markers(argv);
   } catch (const jointdq::InputError& e) {
