@@ -43,10 +43,11 @@ double Sharpness(const void* cv_mat_gray) {
 std::vector<std::filesystem::path> ExtractVideoKeyframes(const std::filesystem::path& video,
                                                          const std::filesystem::path& out_dir,
                                                          const VideoKeyframeOptions& options) {
-  // Pass 1: sharpness of every frame at a small size (frames are not kept in memory).
+  // Pass 1: sharpness of every frame at a small size (frames are not kept in memory). FFmpeg
+  // only: the GStreamer and camera backends probe devices and leak at exit.
   std::vector<double> sharpness;
   {
-    cv::VideoCapture cap(video.string());
+    cv::VideoCapture cap(video.string(), cv::CAP_FFMPEG);
     if (!cap.isOpened()) throw FileError(video, "cannot open the video (unknown format?)");
     cv::Mat frame, small, gray;
     while (cap.read(frame)) {
@@ -69,7 +70,7 @@ std::vector<std::filesystem::path> ExtractVideoKeyframes(const std::filesystem::
   // Pass 2: write the chosen frames.
   std::filesystem::create_directories(out_dir);
   std::vector<std::filesystem::path> paths;
-  cv::VideoCapture cap(video.string());
+  cv::VideoCapture cap(video.string(), cv::CAP_FFMPEG);
   cv::Mat frame;
   size_t next = 0;
   for (int i = 0; i < n && next < chosen.size() && cap.read(frame); ++i) {
