@@ -24,5 +24,6 @@ if [ -f "$run/checkpoint/state.json" ]; then resume=(--resume); fi
   --encoder resnet18 --width 32 --fpn-channels 64 --working-size 768 --crop 320 \
   --epochs "$epochs" --batch 8 --steps 100 --optimizer adamw --lr 2e-3 --schedule cosine --positive-weight 2 \
   --seed 1 --threads "${THREADS:-0}" --max-hours "${MAX_HOURS:-0}"
+mkdir -p models
 cp "$run/model.pt" models/jointdq-damage.pt
-echo "models/jointdq-damage.pt updated; model card: models/README.md"
+echo "models/jointdq-damage.pt updated"

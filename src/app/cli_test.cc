@@ -1,6 +1,5 @@
 // End-to-end tests of the jointdq binary: exit codes, messages, and files written or not.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <array>
 #include <cstdio>
@@ -16,27 +15,16 @@
 
 #include "io/ply_writer.h"
 #include "testing/analytic_meshes.h"
+#include "testing/run_command.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 
-struct RunResult {
-  int exit_code = -1;
-  std::string output;  // stdout and stderr
-};
+using RunResult = jointdq::testing::CommandResult;
 
 RunResult RunJointdq(const std::string& args) {
-  const std::string command = std::string(JOINTDQ_EXE) + " " + args + " 2>&1";
-  RunResult r;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) return r;
-  std::array<char, 4096> buf{};
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), pipe)) > 0) r.output.append(buf.data(), n);
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  return r;
+  return jointdq::testing::RunCommand(std::string(JOINTDQ_EXE) + " " + args);
 }
 
 class CliTest : public ::testing::Test {

@@ -29,7 +29,7 @@ jointdq_add_test(synth_test
   LIBS jointdq_synth jointdq_quantify opencv_core opencv_imgcodecs opencv_aruco)
 
 # End-to-end: the jointdq binary (defined in src/app) on bad and good input.
-jointdq_add_test(synth_cli_test SOURCES synth_cli_test.cc LIBS)
+jointdq_add_test(synth_cli_test SOURCES synth_cli_test.cc LIBS jointdq_testing)
 if(JOINTDQ_BUILD_TESTS)
   target_compile_definitions(synth_cli_test PRIVATE JOINTDQ_EXE="$<TARGET_FILE:jointdq>")
   add_dependencies(synth_cli_test jointdq)

@@ -1,6 +1,5 @@
 // End-to-end tests of `jointdq synth`: exit codes and messages for bad input, and a small run.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <array>
@@ -8,26 +7,16 @@
 #include <filesystem>
 #include <string>
 
+#include "testing/run_command.h"
+
 namespace {
 
 namespace fs = std::filesystem;
 
-struct RunResult {
-  int exit_code = -1;
-  std::string output;
-};
+using RunResult = jointdq::testing::CommandResult;
 
 RunResult Synth(const std::string& args) {
-  const std::string command = std::string(JOINTDQ_EXE) + " synth " + args + " 2>&1";
-  RunResult r;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) return r;
-  std::array<char, 4096> buf{};
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), pipe)) > 0) r.output.append(buf.data(), n);
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  return r;
+  return jointdq::testing::RunCommand(std::string(JOINTDQ_EXE) + " synth " + args);
 }
 
 fs::path Temp(const std::string& name) {

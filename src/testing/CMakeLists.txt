@@ -1,5 +1,5 @@
 # Analytic meshes with known answers, for tests, benchmarks and the shipped sample mesh.
-add_library(jointdq_testing analytic_meshes.cc)
+add_library(jointdq_testing analytic_meshes.cc run_command.cc)
 target_link_libraries(jointdq_testing PUBLIC jointdq_io)
 
 # Regenerates data/sample/joint_sample.ply (a test checks the shipped file matches).
