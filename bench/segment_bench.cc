@@ -48,6 +48,12 @@ void BM_SegmentCommandPerFrame(benchmark::State& state) {
   SegmentOptions options;
   options.out_dir = dir / "out";
   options.threads = 2;
+  if (!std::filesystem::is_regular_file(DefaultModelPath())) {
+    ModelInfo info;  // no shipped model: the default architecture with random weights
+    DamageSegmenter net(info.network);
+    SaveModel(dir / "random.pt", net, info);
+    options.model = dir / "random.pt";
+  }
   const int frames = 4;
   std::vector<std::filesystem::path> images(frames, image);
   for (int i = 1; i < frames; ++i) {
