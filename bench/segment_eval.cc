@@ -69,6 +69,7 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[i], "--out")) out = argv[i + 1];
   }
   try {
+    fs::create_directories(out);
     segment::SetThreads(threads);
     segment::DamagePredictor predictor = segment::DamagePredictor::FromFile(model, "cpu");
     std::printf("model %s, %d held-out frames per surface at 1920x1080, seeds from %llu\n\n",

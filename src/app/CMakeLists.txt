@@ -22,3 +22,4 @@ if(JOINTDQ_BUILD_TESTS)
 endif()
 
 install(TARGETS jointdq RUNTIME DESTINATION bin)
+install(FILES ${PROJECT_SOURCE_DIR}/models/jointdq-damage.pt DESTINATION share/jointdq/models OPTIONAL)
