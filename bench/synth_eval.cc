@@ -17,35 +17,15 @@
 #include "io/mesh_io.h"
 #include "synth/camera.h"
 #include "synth/mask_eval.h"
+#include "synth/scene_json.h"
 
 namespace fs = std::filesystem;
 using jointdq::synth::Intrinsics;
+using jointdq::synth::IntrinsicsFromJson;
 using jointdq::synth::Pose;
+using jointdq::synth::PoseFromJson;
 
-namespace {
-
-Pose PoseFromJson(const nlohmann::json& m) {
-  Pose p;
-  for (int r = 0; r < 4; ++r) {
-    for (int c = 0; c < 4; ++c) p.matrix()(r, c) = m[r][c].get<double>();
-  }
-  return p;
-}
-
-Intrinsics IntrinsicsFromJson(const nlohmann::json& j) {
-  Intrinsics k;
-  k.width = j["width"];
-  k.height = j["height"];
-  k.fx = j["fx"];
-  k.fy = j["fy"];
-  k.cx = j["cx"];
-  k.cy = j["cy"];
-  k.k1 = j["k1"];
-  k.k2 = j["k2"];
-  return k;
-}
-
-}  // namespace
+namespace {}  // namespace
 
 int main(int argc, char** argv) {
   if (argc != 2) {

@@ -15,6 +15,7 @@ add_library(jointdq_synth
   renderer.cc
   scene.cc
   scene_random.cc
+  scene_json.cc
   synth.cc
   textures.cc
   video.cc

@@ -1,5 +1,7 @@
 #include "synth/synth.h"
 
+#include "synth/scene_json.h"
+
 #include <omp.h>
 #include <spdlog/spdlog.h>
 #include <unistd.h>
@@ -76,22 +78,6 @@ void SetMotionBlur(Rng& rng, const Intrinsics& k, const Pose& a, const Pose& b, 
   const Eigen::Vector2d du = (ub - ua) * shutter * speed_scale;
   e.motion_blur_px = du.norm() * rng.Uniform(0.7, 1.3);
   e.motion_angle_rad = std::atan2(du.y(), du.x());
-}
-
-json Matrix4(const Pose& p) {
-  json rows = json::array();
-  const Eigen::Matrix4d m = p.matrix();
-  for (int r = 0; r < 4; ++r) {
-    json row = json::array();
-    for (int c = 0; c < 4; ++c) row.push_back(m(r, c));
-    rows.push_back(row);
-  }
-  return rows;
-}
-
-json IntrinsicsJson(const Intrinsics& k) {
-  return {{"width", k.width}, {"height", k.height}, {"fx", k.fx}, {"fy", k.fy},
-          {"cx", k.cx},       {"cy", k.cy},         {"k1", k.k1}, {"k2", k.k2}};
 }
 
 json GroundTruthJson(const GroundTruth& t, const std::string& mesh) {
@@ -244,12 +230,12 @@ SynthSummary RunSweep(const SynthOptions& o, const fs::path& dir) {
   doc["units"] = "mm";
   doc["seed"] = o.seed;
   doc["surface"] = std::string(SurfaceName(scene.spec.surface));
-  doc["intrinsics"] = IntrinsicsJson(setup.intrinsics);
+  doc["intrinsics"] = IntrinsicsToJson(setup.intrinsics);
   json jframes = json::array();
   for (size_t k = 0; k < frames.size(); ++k) {
     jframes.push_back({{"image", frames[k].image},
                        {"mask", frames[k].mask},
-                       {"cam_from_world", Matrix4(setup.poses[k])}});
+                       {"cam_from_world", PoseToJson(setup.poses[k])}});
   }
   doc["frames"] = jframes;
   doc["ground_truth"] = GroundTruthJson(gt.truth, "gt_mesh.ply");
@@ -311,8 +297,8 @@ SynthSummary RunDataset(const SynthOptions& o, const fs::path& dir) {
     frames.push_back(WriteFrame(dir, n, frame, e));
     jframes.push_back({{"image", frames.back().image},
                        {"mask", frames.back().mask},
-                       {"cam_from_world", Matrix4(pose)},
-                       {"intrinsics", IntrinsicsJson(k)},
+                       {"cam_from_world", PoseToJson(pose)},
+                       {"intrinsics", IntrinsicsToJson(k)},
                        {"sample_seed", sample_seed},
                        {"surface", std::string(SurfaceName(scene.spec.surface))},
                        {"ground_truth", GroundTruthJson(gt.truth, "")},
@@ -328,7 +314,7 @@ SynthSummary RunDataset(const SynthOptions& o, const fs::path& dir) {
   doc["units"] = "mm";
   doc["seed"] = o.seed;
   doc["surface"] = o.surface;
-  doc["intrinsics"] = IntrinsicsJson(PhoneIntrinsics(o.width, o.height));
+  doc["intrinsics"] = IntrinsicsToJson(PhoneIntrinsics(o.width, o.height));
   doc["frames"] = jframes;
   doc["annotations"] = {{"via", "annotations.via.json"}, {"coco", "annotations.coco.json"}};
   WriteTextFileAtomically(dir / "scene.json", doc.dump(2) + "\n");

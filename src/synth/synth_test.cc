@@ -18,6 +18,7 @@
 #include "synth/ground_truth.h"
 #include "synth/mask_eval.h"
 #include "synth/renderer.h"
+#include "synth/scene_json.h"
 
 namespace jointdq::synth {
 namespace {
@@ -38,29 +39,6 @@ std::string ReadAll(const fs::path& p) {
 }
 
 nlohmann::json ReadJson(const fs::path& p) { return nlohmann::json::parse(ReadAll(p)); }
-
-Pose PoseFromJson(const nlohmann::json& m) {
-  Eigen::Matrix4d mat;
-  for (int r = 0; r < 4; ++r) {
-    for (int c = 0; c < 4; ++c) mat(r, c) = m[r][c].get<double>();
-  }
-  Pose p;
-  p.matrix() = mat;
-  return p;
-}
-
-Intrinsics IntrinsicsFromJson(const nlohmann::json& j) {
-  Intrinsics k;
-  k.width = j["width"];
-  k.height = j["height"];
-  k.fx = j["fx"];
-  k.fy = j["fy"];
-  k.cx = j["cx"];
-  k.cy = j["cy"];
-  k.k1 = j["k1"];
-  k.k2 = j["k2"];
-  return k;
-}
 
 SynthOptions SmallOptions(const fs::path& out) {
   SynthOptions o;
