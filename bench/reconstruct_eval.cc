@@ -6,6 +6,13 @@
 //       of scene.json, then reports frames registered, camera position RMS (mm) and rotation
 //       error (deg) after a similarity alignment to scene.json, the metric scale error (the
 //       similarity's scale - 1), marker corner RMS, mean reprojection error and time per step.
+//       With a mesh, also the surface distance of mesh.ply to gt_mesh.ply after the same
+//       similarity: accuracy (every mesh vertex over the ground truth's extent to the true
+//       surface; median, 90th percentile) and completeness (true vertices in the mesh's extent
+//       within 1 mm of the mesh).
+//   reconstruct_eval dense SYNTH_DIR RECON_DIR [--cell C] [--sweep-views N] [--window W]
+//       only the dense stage, from RECON_DIR's cameras.json and sparse.ply (a finished run),
+//       with the surface distance as above (for tuning the sweep without re-running SfM).
 //   reconstruct_eval compare SYNTH_DIR OUT_DIR [options]
 //       the synth evaluation with the built-in SfM and with --sfm colmap on the same frames, and
 //       the speed ratio of the sparse stage.
@@ -22,9 +29,14 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <string>
 
 #include "core/error.h"
+#include "io/ply_reader.h"
+#include "io/ply_writer.h"
+#include "metrics/surface_distance.h"
+#include "reconstruct/dense.h"
 #include "reconstruct/geometry.h"
 #include "reconstruct/markers.h"
 #include "reconstruct/reconstruct.h"
@@ -66,6 +78,141 @@ void ParseCommon(int argc, char** argv, int first, ReconstructOptions& o) {
       std::exit(2);
     }
   }
+}
+
+// Similarity from the reconstruction's world to the truth's, fitted on camera centres plus a
+// point 100 mm along each optical axis (camera centres on a nearly straight path leave the roll
+// about the path free).
+Similarity3 AlignToTruth(const std::vector<std::optional<Pose>>& cam_from_world,
+                         const nlohmann::json& scene) {
+  std::vector<Eigen::Vector3d> got, truth;
+  std::vector<int> index;
+  for (size_t f = 0; f < cam_from_world.size(); ++f) {
+    if (!cam_from_world[f]) continue;
+    got.push_back(CameraCenter(*cam_from_world[f]));
+    truth.push_back(CameraCenter(PoseFromJson(scene["frames"][f]["cam_from_world"])));
+    index.push_back(static_cast<int>(f));
+  }
+  const Similarity3 s0 = EstimateSimilarity(got, truth);
+  std::vector<Eigen::Vector3d> got_ax = got, truth_ax = truth;
+  for (size_t i = 0; i < got.size(); ++i) {
+    got_ax.push_back(got[i] +
+                     (100 / s0.scale) * cam_from_world[index[i]]->linear().row(2).transpose());
+    truth_ax.push_back(
+        truth[i] +
+        100 *
+            PoseFromJson(scene["frames"][index[i]]["cam_from_world"]).linear().row(2).transpose());
+  }
+  return EstimateSimilarity(got_ax, truth_ax);
+}
+
+// Surface distance of `mesh` (reconstruction world) to dir/gt_mesh.ply through `s`.
+void EvaluateSurface(const jointdq::ColoredMesh& mesh, const Similarity3& s, const fs::path& dir) {
+  using namespace jointdq;
+  const ColoredMesh gt = ReadPly(dir / "gt_mesh.ply");
+  const MeshDistance to_gt(gt, 10.0);
+  ColoredMesh aligned = mesh;
+  for (auto& p : aligned.positions) p = s.Apply(p);
+  std::vector<double> accuracy;
+  const double inset = 2.0;
+  for (const auto& p : aligned.positions) {
+    if (p.x() < to_gt.lower().x() + inset || p.x() > to_gt.upper().x() - inset ||
+        p.y() < to_gt.lower().y() + inset || p.y() > to_gt.upper().y() - inset) {
+      continue;
+    }
+    accuracy.push_back(to_gt.Distance(p));
+  }
+  const DistanceSummary a = Summarize(accuracy);
+  const MeshDistance to_mesh(aligned, 10.0);
+  std::vector<double> completeness;
+  for (size_t i = 0; i < gt.positions.size(); i += 3) {
+    const auto& p = gt.positions[i];
+    if (p.x() < to_mesh.lower().x() + inset || p.x() > to_mesh.upper().x() - inset ||
+        p.y() < to_mesh.lower().y() + inset || p.y() > to_mesh.upper().y() - inset) {
+      continue;
+    }
+    completeness.push_back(to_mesh.Distance(p));
+  }
+  int within = 0;
+  for (double d : completeness) within += d <= 1.0;
+  const DistanceSummary c = Summarize(completeness);
+  std::printf("mesh: %zu vertices, %zu faces\n", mesh.num_vertices(), mesh.num_triangles());
+  std::printf(
+      "surface accuracy (mesh -> truth, %d vertices): median %.3f mm, p90 %.3f mm, mean %.3f mm\n",
+      a.count, a.median, a.p90, a.mean);
+  std::printf(
+      "surface completeness (truth -> mesh, %d vertices): %.1f %% within 1 mm, median %.3f mm, "
+      "p90 %.3f mm\n",
+      c.count, c.count ? 100.0 * within / c.count : 0.0, c.median, c.p90);
+}
+
+int Dense(int argc, char** argv) {
+  const fs::path dir = argv[2], recon_dir = argv[3];
+  const nlohmann::json scene = nlohmann::json::parse(std::ifstream(dir / "scene.json"));
+  const nlohmann::json cams = nlohmann::json::parse(std::ifstream(recon_dir / "cameras.json"));
+  DenseInput in;
+  in.intrinsics = ReadIntrinsicsFile(recon_dir / "cameras.json");
+  std::map<std::string, Pose> by_image;
+  for (const auto& f : cams["frames"]) {
+    by_image[fs::path(f["image"].get<std::string>()).filename().string()] =
+        PoseFromJson(f["cam_from_world"]);
+  }
+  for (const auto& f : scene["frames"]) {
+    const fs::path image = dir / f["image"].get<std::string>();
+    in.frames.push_back(image);
+    auto it = by_image.find(image.filename().string());
+    in.cam_from_world.push_back(it == by_image.end() ? std::optional<Pose>() : it->second);
+  }
+  for (const auto& p : jointdq::ReadPly(recon_dir / "sparse.ply").positions) {
+    in.sparse_points.push_back(p);
+  }
+  DenseOptions o;
+  o.band = 100;
+  o.max_depth = 60;
+  for (int a = 4; a + 1 < argc; a += 2) {
+    const std::string k = argv[a];
+    const double v = std::atof(argv[a + 1]);
+    if (k == "--cell")
+      o.cell = v;
+    else if (k == "--sweep-views")
+      o.sweep_views = static_cast<int>(v);
+    else if (k == "--window")
+      o.window = static_cast<int>(v);
+    else if (k == "--min-ncc")
+      o.min_ncc = v;
+    else if (k == "--image-size")
+      o.sweep_image_size = static_cast<int>(v);
+    else if (k == "--z-step")
+      o.z_step = v;
+    else if (k == "--threads")
+      o.threads = static_cast<int>(v);
+    else {
+      std::fprintf(stderr, "unknown option %s\n", k.c_str());
+      return 2;
+    }
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  const DenseResult r = BuildDenseSurface(in, o);
+  std::printf(
+      "dense: cell %.3f, grid %dx%d, z %.1f..%.1f step %.3f, %d valid + %d filled cells, "
+      "%d sweep views, %d colour views, %.1f s (",
+      r.cell, r.grid_width, r.grid_height, r.z_min, r.z_max, r.z_step, r.valid_cells,
+      r.filled_cells, r.sweep_views, r.color_views,
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  for (const auto& [k, v] : r.seconds) std::printf(" %s %.2f", k.c_str(), v);
+  std::printf(" )\n");
+  if (!r.warning.empty()) std::printf("warning: %s\n", r.warning.c_str());
+  if (r.mesh.triangles.empty()) return 1;
+  EvaluateSurface(r.mesh, AlignToTruth(in.cam_from_world, scene), dir);
+  jointdq::WritePly(recon_dir / "mesh_eval.ply", r.mesh);
+  cv::Mat h8, s8;
+  cv::Mat h = r.height.clone();
+  cv::patchNaNs(h, 10);
+  h.convertTo(h8, CV_8U, 255.0 / 40, 255.0 * 35 / 40);  // -35..+5 mm
+  r.score.convertTo(s8, CV_8U, 255, 0);
+  cv::imwrite((recon_dir / "dense_height.png").string(), h8);
+  cv::imwrite((recon_dir / "dense_score.png").string(), s8);
+  return 0;
 }
 
 void PrintTimes(const ReconstructResult& r) {
@@ -148,10 +295,20 @@ int Synth(int argc, char** argv, const char* backend = nullptr, const fs::path& 
               100 * (s.scale - 1), 100 * r.scale_relative_uncertainty);
   std::printf("alignment: z axis vs truth %.3f deg\n",
               std::acos(std::clamp(s.rotation(2, 2), -1.0, 1.0)) * 180 / M_PI);
+  {
+    // The truth's joint runs along x with the groove at y = 0: compare our x axis and y = 0.
+    const Eigen::Vector3d x_axis = s.rotation.col(0);
+    const Eigen::Vector3d mid = s.Apply(Eigen::Vector3d(250 / s.scale, 0, 0));
+    std::printf("joint line: x axis vs truth %.3f deg, y = 0 lies at truth y %.2f mm\n",
+                std::atan2(x_axis.y(), x_axis.x()) * 180 / M_PI, mid.y());
+  }
   if (cn > 0) std::printf("marker corners: %d, RMS %.3f mm\n", cn, std::sqrt(css / cn));
   std::printf("focal: %.2f px (true %.2f)\n", r.intrinsics.fx,
               scene["intrinsics"]["fx"].get<double>());
   PrintTimes(r);
+  if (fs::exists(o.out_dir / "mesh.ply")) {
+    EvaluateSurface(jointdq::ReadPly(o.out_dir / "mesh.ply"), s, dir);
+  }
   return 0;
 }
 
@@ -230,6 +387,7 @@ int main(int argc, char** argv) {
     if (argc >= 4 && std::strcmp(argv[1], "compare") == 0) return Compare(argc, argv);
     if (argc >= 5 && std::strcmp(argv[1], "photos") == 0) return Photos(argc, argv);
     if (argc >= 3 && std::strcmp(argv[1], "markers") == 0) return Markers(argv);
+    if (argc >= 4 && std::strcmp(argv[1], "dense") == 0) return Dense(argc, argv);
   } catch (const jointdq::InputError& e) {
     std::fprintf(stderr, "reconstruct_eval: %s\n", e.what());
     return 1;

@@ -1,5 +1,5 @@
-// jointdq reconstruct (VIDEO | IMAGE_DIR) --out DIR: structure from motion, metric scale and
-// slab alignment (docs/reconstruct.md).
+// jointdq reconstruct (VIDEO | IMAGE_DIR) --out DIR: structure from motion, metric scale, slab
+// alignment and the dense surface (docs/reconstruct.md).
 #include <fmt/core.h>
 #include <spdlog/spdlog.h>
 
@@ -19,6 +19,7 @@ struct ReconstructArgs {
   std::filesystem::path intrinsics;
   std::vector<std::string> marker_sizes;  // ID:MM
   bool exhaustive = false;
+  bool no_dense = false;
 };
 
 void RunReconstructCommand(ReconstructArgs& args) {
@@ -40,6 +41,7 @@ void RunReconstructCommand(ReconstructArgs& args) {
     throw InputError("give either --marker-mm or --assume-length-mm, not both");
   }
   o.matching.exhaustive = args.exhaustive;
+  o.dense = !args.no_dense;
   if (o.quiet) spdlog::set_level(spdlog::level::err);
   const reconstruct::ReconstructResult r = reconstruct::RunReconstruct(o);
   if (o.quiet) return;
@@ -58,7 +60,12 @@ void RunReconstructCommand(ReconstructArgs& args) {
   fmt::print("  time        {:.1f} s (features {:.1f}, matching {:.1f}, sfm {:.1f}, {})\n",
              r.seconds.at("total"), r.seconds.at("features"), r.seconds.at("matching"),
              r.seconds.at("sfm"), o.sfm_backend);
-  fmt::print("  wrote       {}/cameras.json, sparse.ply, recon.json\n", o.out_dir.string());
+  if (r.mesh_faces > 0) {
+    fmt::print("  mesh        {} vertices, {} faces in {:.1f} s\n", r.mesh_vertices, r.mesh_faces,
+               r.seconds.at("dense"));
+  }
+  fmt::print("  wrote       {}/cameras.json, sparse.ply, {}recon.json\n", o.out_dir.string(),
+             r.mesh_faces > 0 ? "mesh.ply, " : "");
 }
 
 }  // namespace
@@ -70,8 +77,9 @@ void AddReconstructCommand(CLI::App& app) {
       "reconstruct",
       "Reconstruct the joint in 3D from a video or a folder of photos: structure from motion,\n"
       "metric scale from AprilTag markers (or an assumed joint length), and alignment with the\n"
-      "slab (x along the joint, y across, z up, slab at z = 0, mm). Writes cameras.json,\n"
-      "sparse.ply and recon.json. The dense mesh (mesh.ply) is not built yet.");
+      "slab (x along the joint, y across, z up, slab at z = 0, mm), then the dense surface by a\n"
+      "plane sweep. Writes mesh.ply (vertex colours, and `damage` with --probability),\n"
+      "cameras.json, sparse.ply and recon.json.");
   cmd->add_option("INPUT", o.input,
                   "A video (keyframes are chosen by sharpness) or a folder of images (used as "
                   "given, in name order)")
@@ -109,6 +117,25 @@ void AddReconstructCommand(CLI::App& app) {
                   "Structure from motion: builtin, or colmap (runs Debian's colmap command line "
                   "in DIR/colmap and imports its model)")
       ->check(CLI::IsMember({"builtin", "colmap"}))
+      ->capture_default_str();
+  cmd->add_option("--colors", o.colors_dir,
+                  "Colour-masked frames (jointdq segment's DIR/colored, <frame stem>.png): the "
+                  "mesh's vertex colours come from them, so damage stays red");
+  cmd->add_option("--probability", o.probability_dir,
+                  "Damage probability maps (jointdq segment's DIR/probability): fused into the "
+                  "mesh's per-vertex `damage` (0 to 1) by multi-view voting");
+  cmd->add_flag("--no-dense", args->no_dense, "Stop after the sparse model (no mesh.ply)");
+  cmd->add_option("--cell-mm", o.dense_options.cell,
+                  "Mesh grid spacing (0: 0.75 x the ground pixel of the sweep images)")
+      ->capture_default_str();
+  cmd->add_option("--band-mm", o.band_mm,
+                  "Keep the band |y| <= this around the joint (metric runs; 0: all)")
+      ->capture_default_str();
+  cmd->add_option("--max-depth-mm", o.max_depth_mm,
+                  "Deepest surface searched below the slab (metric runs)")
+      ->capture_default_str();
+  cmd->add_option("--sweep-views", o.dense_options.sweep_views,
+                  "Frames used by the dense plane sweep, spread over the registered ones")
       ->capture_default_str();
   cmd->add_option("--threads", o.threads, "Worker threads")->capture_default_str();
   cmd->add_flag("-q,--quiet", o.quiet, "Print nothing on success");

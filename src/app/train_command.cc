@@ -23,6 +23,11 @@ void AddTrainCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--fpn-channels", o->network.fpn_channels, "Channels of the pyramid levels")
       ->capture_default_str();
+  cmd->add_option("--head-stride", o->network.head_stride,
+                  "2: refine the logits to half the working resolution with the stem's "
+                  "features; 4: Panoptic FPN head only")
+      ->check(CLI::IsMember({2, 4}))
+      ->capture_default_str();
   cmd->add_option("--working-size", o->working_size, "Longer image side the model sees, px")
       ->capture_default_str();
   cmd->add_option("--crop", o->augment.crop_size, "Training crop size, px (multiple of 32)")

@@ -10,6 +10,7 @@ add_library(jointdq_reconstruct
   frames.cc
   geometry.cc
   markers.cc
+  dense.cc
   reconstruct.cc
   sfm.cc
 )
@@ -21,4 +22,5 @@ target_link_libraries(jointdq_reconstruct
 
 jointdq_add_test(reconstruct_test
   SOURCES colmap_sfm_test.cc geometry_test.cc sfm_test.cc reconstruct_test.cc
-  LIBS jointdq_reconstruct jointdq_synth opencv_core opencv_imgcodecs nlohmann_json::nlohmann_json)
+  LIBS jointdq_reconstruct jointdq_synth jointdq_metrics jointdq_quantify opencv_core
+       opencv_imgcodecs nlohmann_json::nlohmann_json)

@@ -41,6 +41,15 @@ void ReconstructOptions::Check() const {
   if (intrinsics && !(intrinsics->fx > 0 && intrinsics->fy > 0)) {
     throw InputError("intrinsics: focal lengths must be positive");
   }
+  if (!(band_mm >= 0) || !(max_depth_mm >= 0)) {
+    throw InputError("--band-mm and --max-depth-mm must be >= 0");
+  }
+  if (!dense && (!colors_dir.empty() || !probability_dir.empty())) {
+    throw InputError("--colors and --probability need the dense surface (drop --no-dense)");
+  }
+  DenseOptions d = dense_options;
+  d.threads = threads;
+  d.Check();
 }
 
 namespace {
@@ -94,6 +103,13 @@ ReconstructResult RunReconstruct(const ReconstructOptions& options) {
     throw FileError(options.input,
                     fmt::format("{} frame{}, at least {} needed", result.frames_in,
                                 result.frames_in == 1 ? "" : "s", options.min_frames));
+  }
+  // Colour-masked frames and probability maps, matched by stem, checked before the long steps.
+  std::vector<std::filesystem::path> colors, probability;
+  if (!options.colors_dir.empty())
+    colors = MatchByStem(frames, options.colors_dir, "colour-masked");
+  if (!options.probability_dir.empty()) {
+    probability = MatchByStem(frames, options.probability_dir, "probability");
   }
   result.seconds["frames"] = Since(t0);
 
@@ -291,6 +307,65 @@ ReconstructResult RunReconstruct(const ReconstructOptions& options) {
   result.mm_per_unit = mm_per_unit;
   result.seconds["alignment"] = Since(t0);
 
+  // Dense surface.
+  t0 = Clock::now();
+  std::optional<DenseResult> dense;
+  JointLine joint_line;
+  std::string joint_method = align.joint_method;
+  if (options.dense) {
+    DenseInput di;
+    di.intrinsics = rec.intrinsics;
+    di.frames = frames;
+    di.cam_from_world = rec.cam_from_world;
+    for (const Track& t : rec.tracks) {
+      if (t.triangulated) di.sparse_points.push_back(t.xyz);
+    }
+    di.colors = colors;
+    di.probability = probability;
+    DenseOptions dopt = options.dense_options;
+    dopt.threads = options.threads;
+    // The sweep covers a wider band: the groove line found in it turns the frame a little.
+    double band = 0;
+    if (mm_per_unit > 0) {
+      band = dopt.band > 0 ? dopt.band : options.band_mm;
+      if (band > 0) dopt.band = band + 40;
+      if (dopt.max_depth == 0) dopt.max_depth = options.max_depth_mm;
+    }
+    std::optional<Progress> progress;
+    if (!options.quiet) progress.emplace("dense surface", 1);
+    dense = BuildDenseSurface(di, dopt);
+    if (!dense->warning.empty()) Warn(result, dense->warning);
+    if (!dense->mesh.triangles.empty()) {
+      // x along the sawcut groove, y = 0 on it (groove: 5 mm below the slab when metric).
+      joint_line = DetectJointLine(*dense, mm_per_unit > 0 ? 5.0 : 10 * dense->cell);
+      if (joint_line.found) {
+        const double angle = std::atan(joint_line.slope);
+        const Eigen::Matrix3d R =
+            Eigen::AngleAxisd(-angle, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+        const Eigen::Vector3d on_line = R * Eigen::Vector3d(0, joint_line.offset, 0);
+        const Similarity3 turn{1.0, R, Eigen::Vector3d(0, -on_line.y(), 0)};
+        rec.Transform(turn);
+        for (TriangulatedMarker& m : tri_markers) {
+          for (auto& c : m.corners) c = turn.Apply(c);
+        }
+        for (auto& p : dense->mesh.positions) p = turn.Apply(p);
+        joint_method = fmt::format(
+            "sawcut groove in the dense surface ({} of {} grid columns, turned by {:.2f} deg)",
+            joint_line.support, joint_line.candidates, angle * 180 / M_PI);
+      } else {
+        Warn(result,
+             "no sawcut groove found in the dense surface: x follows the camera path instead");
+      }
+      if (band > 0) CropToBand(dense->mesh, band);
+    }
+    if (progress) {
+      progress->Finish(fmt::format("{} vertices, {} faces", dense->mesh.num_vertices(),
+                                   dense->mesh.num_triangles()));
+    }
+    for (const auto& [step, sec] : dense->seconds) result.seconds["dense_" + step] = sec;
+  }
+  result.seconds["dense"] = Since(t0);
+
   // Outputs.
   t0 = Clock::now();
   result.intrinsics = rec.intrinsics;
@@ -321,6 +396,13 @@ ReconstructResult RunReconstruct(const ReconstructOptions& options) {
     sparse.colors.push_back(t.color);
   }
   WritePly(options.out_dir / "sparse.ply", sparse);
+  if (dense && !dense->mesh.triangles.empty()) {
+    WritePly(options.out_dir / "mesh.ply", dense->mesh);
+    result.mesh_vertices = static_cast<int>(dense->mesh.num_vertices());
+    result.mesh_faces = static_cast<int>(dense->mesh.num_triangles());
+  } else {
+    std::filesystem::remove(options.out_dir / "mesh.ply", ec);  // never leave an older run's mesh
+  }
   result.seconds["write"] = Since(t0);
   result.seconds["total"] = Since(t_all);
 
@@ -352,7 +434,23 @@ ReconstructResult RunReconstruct(const ReconstructOptions& options) {
       {"plane_rms",
        align.plane_rms *
            (mm_per_unit > 0 && result.scale_source == "assumed-length" ? mm_per_unit : 1.0)},
-      {"joint_direction", align.joint_method}};
+      {"joint_direction", joint_method}};
+  if (dense) {
+    r["dense"] = {{"mesh", result.mesh_faces > 0 ? "mesh.ply" : ""},
+                  {"vertices", result.mesh_vertices},
+                  {"faces", result.mesh_faces},
+                  {"cell", dense->cell},
+                  {"grid", {dense->grid_width, dense->grid_height}},
+                  {"origin_xy", {dense->x0, dense->y0}},
+                  {"z_range", {dense->z_min, dense->z_max}},
+                  {"z_step", dense->z_step},
+                  {"valid_cells", dense->valid_cells},
+                  {"filled_cells", dense->filled_cells},
+                  {"sweep_views", dense->sweep_views},
+                  {"color_views", dense->color_views},
+                  {"colors", colors.empty() ? "frames" : "colour-masked frames"},
+                  {"damage", probability.empty() ? "none" : "probability maps"}};
+  }
   r["starting_pair"] = {stats.init_i, stats.init_j};
   r["bundle_adjustments"] = stats.bundle_runs;
   r["seconds"] = result.seconds;

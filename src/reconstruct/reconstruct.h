@@ -1,6 +1,6 @@
-// jointdq reconstruct: frames -> structure from motion -> metric scale -> slab alignment
-// (docs/reconstruct.md). Writes cameras.json, sparse.ply and recon.json into the output folder.
-// The dense surface (mesh.ply) is not built yet.
+// jointdq reconstruct: frames -> structure from motion -> metric scale -> slab alignment ->
+// dense surface (docs/reconstruct.md). Writes cameras.json, sparse.ply, mesh.ply and recon.json
+// into the output folder.
 #pragma once
 
 #include <filesystem>
@@ -11,6 +11,7 @@
 
 #include "reconstruct/alignment.h"
 #include "reconstruct/camera_model.h"
+#include "reconstruct/dense.h"
 #include "reconstruct/features.h"
 #include "reconstruct/frames.h"
 #include "reconstruct/sfm.h"
@@ -34,7 +35,13 @@ struct ReconstructOptions {
   MatchOptions matching;
   SfmOptions sfm;
   VideoKeyframeOptions video;
-  std::string sfm_backend = "builtin";  // builtin, or colmap (Debian's colmap command line)
+  bool dense = true;                      // build mesh.ply
+  DenseOptions dense_options;             // band and depth in mm; ignored without a metric scale
+  double band_mm = 100;                   // metric runs keep |y| <= this (0: everything seen)
+  double max_depth_mm = 60;               // metric runs sweep no deeper than this below the slab
+  std::filesystem::path colors_dir;       // colour-masked frames (<stem>.png), for vertex colours
+  std::filesystem::path probability_dir;  // damage probability maps (<stem>.png), for `damage`
+  std::string sfm_backend = "builtin";    // builtin, or colmap (Debian's colmap command line)
   int threads = 2;
   bool quiet = false;  // no progress display
 
@@ -55,6 +62,7 @@ struct ReconstructResult {
   CameraIntrinsics intrinsics;            // refined
   std::vector<std::filesystem::path> frames;
   std::vector<std::optional<Pose>> cam_from_world;  // aligned world (mm when metric)
+  int mesh_vertices = 0, mesh_faces = 0;            // 0 when no mesh was written
 };
 
 // Runs the whole stage and writes its files. Throws InputError on unusable input.

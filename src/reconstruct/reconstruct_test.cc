@@ -13,6 +13,9 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "core/error.h"
+#include "io/ply_reader.h"
+#include "metrics/surface_distance.h"
+#include "quantify/quantify.h"
 #include "reconstruct/geometry.h"
 #include "synth/synth.h"
 
@@ -77,11 +80,23 @@ TEST(Reconstruct, SyntheticJointIsMetricAndAligned) {
   }
   o.quiet = true;
   o.exhaustive_up_to = 0;  // the sequential window, as for a video
+  // Colour-masked frames (true damage painted red) and the true masks as probability maps.
+  const fs::path colored = TempDir("colored");
+  fs::create_directories(colored);
+  for (const auto& f : scene["frames"]) {
+    cv::Mat image = cv::imread((SynthDir() / f["image"].get<std::string>()).string());
+    const cv::Mat mask =
+        cv::imread((SynthDir() / f["mask"].get<std::string>()).string(), cv::IMREAD_GRAYSCALE);
+    image.setTo(cv::Scalar(0, 0, 255), mask > 127);
+    cv::imwrite((colored / fs::path(f["image"].get<std::string>()).filename()).string(), image);
+  }
+  o.colors_dir = colored;
+  o.probability_dir = SynthDir() / "masks";
   const ReconstructResult r = RunReconstruct(o);
   EXPECT_GE(r.frames_registered, 10);
   EXPECT_LT(r.mean_reprojection_px, 1.0);
   EXPECT_EQ(r.scale_source, "markers");
-  for (const char* f : {"cameras.json", "sparse.ply", "recon.json"}) {
+  for (const char* f : {"cameras.json", "sparse.ply", "recon.json", "mesh.ply"}) {
     EXPECT_TRUE(fs::exists(o.out_dir / f)) << f;
   }
   // Camera centres against the truth: a rigid alignment (no scale) must fit to a few mm, and
@@ -104,6 +119,50 @@ TEST(Reconstruct, SyntheticJointIsMetricAndAligned) {
   // Rotation of the alignment: only a turn about z (x may point either way along the joint
   // relative to the truth's origin, but z is up in both).
   EXPECT_GT(s.rotation(2, 2), 0.999);
+  // x along the joint, found from the groove in the dense surface: within 0.5 degrees of the
+  // truth's x, and y = 0 on the groove within 2.5 mm (the groove is 3-10 mm wide and seen
+  // obliquely by these few frames).
+  const nlohmann::json recon = nlohmann::json::parse(std::ifstream(o.out_dir / "recon.json"));
+  EXPECT_NE(recon["alignment"]["joint_direction"].get<std::string>().find("sawcut groove"),
+            std::string::npos);
+  EXPECT_LT(std::abs(s.rotation(1, 0)), std::sin(0.5 * M_PI / 180));
+  EXPECT_NEAR(s.Apply(Eigen::Vector3d(250, 0, 0)).y(), 0.0, 2.5);
+
+  // The dense surface against gt_mesh.ply: median and 90th percentile distances of the mesh's
+  // vertices over the true surface (960x540 frames: looser than the 1080p benchmark).
+  ColoredMesh mesh = ReadPly(o.out_dir / "mesh.ply");
+  ASSERT_EQ(mesh.damage.size(), mesh.positions.size());
+  const ColoredMesh gt = ReadPly(SynthDir() / "gt_mesh.ply");
+  const MeshDistance to_gt(gt, 10.0);
+  std::vector<double> d;
+  for (const auto& p : mesh.positions) {
+    const Eigen::Vector3d q = s.Apply(p);
+    if (q.x() < to_gt.lower().x() + 2 || q.x() > to_gt.upper().x() - 2 ||
+        q.y() < to_gt.lower().y() + 2 || q.y() > to_gt.upper().y() - 2) {
+      continue;
+    }
+    d.push_back(to_gt.Distance(q));
+  }
+  const DistanceSummary ds = Summarize(d);
+  EXPECT_GT(ds.count, 10000);
+  EXPECT_LT(ds.median, 0.6);
+  EXPECT_LT(ds.p90, 2.0);
+
+  // Damage carried into 3D: the red rule on the colours, and the fused probability > 0.5, both
+  // find the true damaged area within 30% (10 frames of 960x540; the 1080p benchmark is the
+  // measure of accuracy).
+  const double truth_area = scene["ground_truth"]["damage_area_mm2"].get<double>();
+  ASSERT_GT(truth_area, 100);
+  QuantifyOptions qo;
+  const QuantifyResult red = Quantify(mesh, qo);
+  EXPECT_NEAR(red.damage_area_mm2, truth_area, 0.3 * truth_area);
+  for (size_t i = 0; i < mesh.colors.size(); ++i) {
+    mesh.colors[i] = mesh.damage[i] > 0.5f ? Rgb8{255, 0, 0} : Rgb8{128, 128, 128};
+  }
+  const QuantifyResult fused = Quantify(mesh, qo);
+  std::printf("damage area: truth %.1f mm2, red rule %.1f mm2, fused probability %.1f mm2\n",
+              truth_area, red.damage_area_mm2, fused.damage_area_mm2);
+  EXPECT_NEAR(fused.damage_area_mm2, truth_area, 0.3 * truth_area);
 }
 
 TEST(Reconstruct, WithoutScaleSaysWhyAndIsNotMm) {

@@ -80,6 +80,7 @@ nlohmann::json ToJson(const ModelInfo& info) {
           {"encoder", info.network.encoder},
           {"base_width", info.network.base_width},
           {"fpn_channels", info.network.fpn_channels},
+          {"head_stride", info.network.head_stride},
           {"working_size", info.working_size},
           {"probability_threshold", info.probability_threshold},
           {"training", info.training}};
@@ -94,6 +95,7 @@ ModelInfo ModelInfoFromJson(const nlohmann::json& j, const std::filesystem::path
     info.network.encoder = j.at("encoder").get<std::string>();
     info.network.base_width = j.at("base_width").get<int>();
     info.network.fpn_channels = j.at("fpn_channels").get<int>();
+    info.network.head_stride = j.value("head_stride", 4);  // files before the refine decoder
     info.working_size = j.at("working_size").get<int>();
     info.probability_threshold = j.value("probability_threshold", 0.5);
     info.training = j.value("training", nlohmann::json::object());
@@ -136,12 +138,14 @@ void LoadWeightsInto(const std::filesystem::path& path, DamageSegmenter& net) {
   const ModelInfo info = ReadInfo(archive, path);
   const NetworkConfig& a = info.network;
   const NetworkConfig& b = net->config();
-  if (a.encoder != b.encoder || a.base_width != b.base_width || a.fpn_channels != b.fpn_channels) {
-    throw FileError(
-        path, "its architecture (" + a.encoder + ", width " + std::to_string(a.base_width) +
-                  ", FPN " + std::to_string(a.fpn_channels) +
-                  ") differs from the one being trained (" + b.encoder + ", width " +
-                  std::to_string(b.base_width) + ", FPN " + std::to_string(b.fpn_channels) + ")");
+  auto describe = [](const NetworkConfig& c) {
+    return c.encoder + ", width " + std::to_string(c.base_width) + ", FPN " +
+           std::to_string(c.fpn_channels) + ", head stride " + std::to_string(c.head_stride);
+  };
+  if (a.encoder != b.encoder || a.base_width != b.base_width || a.fpn_channels != b.fpn_channels ||
+      a.head_stride != b.head_stride) {
+    throw FileError(path, "its architecture (" + describe(a) +
+                              ") differs from the one being trained (" + describe(b) + ")");
   }
   LoadChecked(archive, net, path);
 }

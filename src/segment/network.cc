@@ -16,6 +16,7 @@ void NetworkConfig::Check() const {
   }
   if (base_width < 8 || base_width > 256) throw InputError("base width must be 8 to 256");
   if (fpn_channels < 8 || fpn_channels > 512) throw InputError("FPN channels must be 8 to 512");
+  if (head_stride != 2 && head_stride != 4) throw InputError("head stride must be 2 or 4");
 }
 
 ConvBnReluImpl::ConvBnReluImpl(int in, int out, int kernel, int stride, bool relu) : relu_(relu) {
@@ -73,6 +74,7 @@ ResNetEncoderImpl::ResNetEncoderImpl(const NetworkConfig& config) {
   }
   const int w = config.base_width;
   stem = register_module("stem", ConvBnRelu(3, w, 7, 2));
+  out_channels_.push_back(w);
   int in = w;
   torch::nn::Sequential* layers[4] = {&layer1, &layer2, &layer3, &layer4};
   for (int stage = 0; stage < 4; ++stage) {
@@ -90,12 +92,13 @@ ResNetEncoderImpl::ResNetEncoderImpl(const NetworkConfig& config) {
 }
 
 std::vector<torch::Tensor> ResNetEncoderImpl::forward(const torch::Tensor& x) {
-  torch::Tensor y = F::max_pool2d(stem(x), F::MaxPool2dFuncOptions(3).stride(2).padding(1));
-  torch::Tensor c2 = layer1->forward(y);
+  torch::Tensor c1 = stem(x);
+  torch::Tensor c2 =
+      layer1->forward(F::max_pool2d(c1, F::MaxPool2dFuncOptions(3).stride(2).padding(1)));
   torch::Tensor c3 = layer2->forward(c2);
   torch::Tensor c4 = layer3->forward(c3);
   torch::Tensor c5 = layer4->forward(c4);
-  return {c2, c3, c4, c5};
+  return {c1, c2, c3, c4, c5};
 }
 
 FpnDecoderImpl::FpnDecoderImpl(const std::vector<int>& in_channels, int channels) {
@@ -124,14 +127,14 @@ std::vector<torch::Tensor> FpnDecoderImpl::forward(const std::vector<torch::Tens
   return out;
 }
 
-DamageHeadImpl::DamageHeadImpl(int channels) {
+DamageHeadImpl::DamageHeadImpl(int channels, bool logits) {
   const int half = channels / 2;
   for (int i = 0; i < 4; ++i) {
     level_.push_back(
         register_module("level" + std::to_string(i + 2), ConvBnRelu(channels, half, 3, 1)));
   }
   fuse = register_module("fuse", ConvBnRelu(half, half, 3, 1));
-  out = register_module("out", torch::nn::Conv2d(torch::nn::Conv2dOptions(half, 1, 1)));
+  if (logits) out = register_module("out", torch::nn::Conv2d(torch::nn::Conv2dOptions(half, 1, 1)));
 }
 
 torch::Tensor DamageHeadImpl::forward(const std::vector<torch::Tensor>& pyramid) {
@@ -145,18 +148,47 @@ torch::Tensor DamageHeadImpl::forward(const std::vector<torch::Tensor>& pyramid)
     }
     sum = sum.defined() ? sum + y : y;
   }
-  return out(fuse(sum));
+  torch::Tensor features = fuse(sum);
+  return out.is_empty() ? features : out(features);
+}
+
+RefineDecoderImpl::RefineDecoderImpl(int head_channels, int stem_channels) {
+  const int mid = std::max(8, head_channels / 2);
+  stem_lateral = register_module("stem_lateral", ConvBnRelu(stem_channels, mid, 1, 1));
+  half = register_module("half", ConvBnRelu(head_channels + mid, mid, 3, 1));
+  out = register_module("out", torch::nn::Conv2d(torch::nn::Conv2dOptions(mid, 1, 1)));
+}
+
+torch::Tensor RefineDecoderImpl::forward(const torch::Tensor& head_features,
+                                         const torch::Tensor& stem_features) {
+  torch::Tensor s2 = stem_lateral(stem_features);
+  torch::Tensor up =
+      F::interpolate(head_features, F::InterpolateFuncOptions()
+                                        .size(std::vector<int64_t>{s2.size(2), s2.size(3)})
+                                        .mode(torch::kNearest));
+  return out(half(torch::cat({up, s2}, 1)));
 }
 
 DamageSegmenterImpl::DamageSegmenterImpl(const NetworkConfig& config) : config_(config) {
   config_.Check();
   encoder = register_module("encoder", ResNetEncoder(config_));
-  fpn = register_module("fpn", FpnDecoder(encoder->out_channels(), config_.fpn_channels));
-  head = register_module("head", DamageHead(config_.fpn_channels));
+  const std::vector<int> channels = encoder->out_channels();
+  fpn = register_module("fpn", FpnDecoder(std::vector<int>(channels.begin() + 1, channels.end()),
+                                          config_.fpn_channels));
+  const bool refined = config_.head_stride == 2;
+  head = register_module("head", DamageHead(config_.fpn_channels, /*logits=*/!refined));
+  if (refined) {
+    refine = register_module("refine",
+                             RefineDecoder(config_.fpn_channels / 2, encoder->out_channels()[0]));
+  }
 }
 
 torch::Tensor DamageSegmenterImpl::forward(const torch::Tensor& x) {
-  torch::Tensor logits = head(fpn(encoder(x)));
+  std::vector<torch::Tensor> features = encoder(x);
+  const torch::Tensor c1 = features.front();
+  features.erase(features.begin());
+  torch::Tensor logits = head(fpn(features));
+  if (!refine.is_empty()) logits = refine(logits, c1);
   return F::interpolate(logits, F::InterpolateFuncOptions()
                                     .size(std::vector<int64_t>{x.size(2), x.size(3)})
                                     .mode(torch::kBilinear)
@@ -166,6 +198,9 @@ torch::Tensor DamageSegmenterImpl::forward(const torch::Tensor& x) {
 std::vector<torch::Tensor> DamageSegmenterImpl::HeadParameters() {
   std::vector<torch::Tensor> p = fpn->parameters();
   for (const auto& t : head->parameters()) p.push_back(t);
+  if (!refine.is_empty()) {
+    for (const auto& t : refine->parameters()) p.push_back(t);
+  }
   return p;
 }
 

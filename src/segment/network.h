@@ -47,7 +47,7 @@ TORCH_MODULE(ResidualBlock);
 class ResNetEncoderImpl : public torch::nn::Module {
  public:
   explicit ResNetEncoderImpl(const NetworkConfig& config);
-  // Feature maps at strides 4, 8, 16, 32.
+  // Feature maps at strides 2 (the stem), 4, 8, 16, 32.
   std::vector<torch::Tensor> forward(const torch::Tensor& x);
   std::vector<int> out_channels() const { return out_channels_; }
 
@@ -72,10 +72,11 @@ class FpnDecoderImpl : public torch::nn::Module {
 TORCH_MODULE(FpnDecoder);
 
 // Semantic head (as in Panoptic FPN): every level to stride 4, summed, one logit per pixel.
+// Without logits it returns the fused stride-4 features (channels / 2) for a RefineDecoder.
 class DamageHeadImpl : public torch::nn::Module {
  public:
-  explicit DamageHeadImpl(int channels);
-  torch::Tensor forward(const std::vector<torch::Tensor>& pyramid);  // logits at stride 4
+  DamageHeadImpl(int channels, bool logits);
+  torch::Tensor forward(const std::vector<torch::Tensor>& pyramid);  // stride 4
 
  private:
   std::vector<ConvBnRelu> level_;
@@ -83,6 +84,22 @@ class DamageHeadImpl : public torch::nn::Module {
   torch::nn::Conv2d out{nullptr};
 };
 TORCH_MODULE(DamageHead);
+
+// Brings the stride-4 head features to stride 2 with the stem's features (a U-Net-style skip).
+// Spall outlines are ragged and the sawcut groove between two spalls is only a few pixels wide:
+// stride-4 logits blur both. (A further full-resolution stage tripled the training time on a
+// CPU for little gain.)
+class RefineDecoderImpl : public torch::nn::Module {
+ public:
+  RefineDecoderImpl(int head_channels, int stem_channels);
+  torch::Tensor forward(const torch::Tensor& head_features,
+                        const torch::Tensor& stem_features);  // logits at stride 2
+
+ private:
+  ConvBnRelu stem_lateral{nullptr}, half{nullptr};
+  torch::nn::Conv2d out{nullptr};
+};
+TORCH_MODULE(RefineDecoder);
 
 class DamageSegmenterImpl : public torch::nn::Module {
  public:
@@ -100,6 +117,7 @@ class DamageSegmenterImpl : public torch::nn::Module {
   ResNetEncoder encoder{nullptr};
   FpnDecoder fpn{nullptr};
   DamageHead head{nullptr};
+  RefineDecoder refine{nullptr};  // when head_stride is 2
 };
 TORCH_MODULE(DamageSegmenter);
 

@@ -9,6 +9,10 @@ struct NetworkConfig {
   std::string encoder = "resnet18";  // resnet18 | resnet34 | resnet50 | resnet101
   int base_width = 32;               // channels of the first ResNet stage (64 = torchvision)
   int fpn_channels = 64;             // channels of every pyramid level
+  // Resolution of the damage logits before the final resize: 4 = the Panoptic FPN head alone
+  // (logits at 1/4 of the working size); 2 = plus a refinement decoder that brings the stem's
+  // stride-2 features in, for sharper spall outlines.
+  int head_stride = 2;
   // Throws InputError for an unknown encoder or widths out of range.
   void Check() const;
 };

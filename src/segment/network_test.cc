@@ -40,6 +40,7 @@ TEST(Network, ParameterNamesAreStable) {
   NetworkConfig c;
   c.base_width = 8;
   c.fpn_channels = 16;
+  c.head_stride = 4;
   DamageSegmenter net(c);
   std::set<std::string> names;
   for (const auto& item : net->named_parameters()) names.insert(item.key());
@@ -51,6 +52,30 @@ TEST(Network, ParameterNamesAreStable) {
     EXPECT_TRUE(names.count(expected)) << expected;
   }
   EXPECT_EQ(names.size(), 97u);  // resnet18 + FPN + head
+}
+
+TEST(Network, RefinedHeadNamesAreStable) {
+  NetworkConfig c;
+  c.base_width = 8;
+  c.fpn_channels = 16;
+  c.head_stride = 2;
+  DamageSegmenter net(c);
+  std::set<std::string> names;
+  for (const auto& item : net->named_parameters()) names.insert(item.key());
+  for (const char* expected : {"head.fuse.conv.weight", "refine.stem_lateral.conv.weight",
+                               "refine.half.bn.bias", "refine.out.weight", "refine.out.bias"}) {
+    EXPECT_TRUE(names.count(expected)) << expected;
+  }
+  EXPECT_FALSE(names.count("head.out.weight"));
+  EXPECT_EQ(names.size(), 95u + 8u);  // the stride-4 network without head.out, plus refine
+  // Both heads give one logit per input pixel.
+  net->eval();
+  torch::NoGradGuard g;
+  EXPECT_EQ(net->forward(torch::randn({1, 3, 64, 96})).sizes(),
+            (std::vector<int64_t>{1, 1, 64, 96}));
+  NetworkConfig bad = c;
+  bad.head_stride = 1;
+  EXPECT_THROW(bad.Check(), InputError);
 }
 
 TEST(Network, StagedParameterGroupsNest) {

@@ -1,0 +1,101 @@
+// Dense surface of the slab-aligned reconstruction: a plane sweep in the slab frame.
+//
+// After alignment the slab is z = 0 and the cameras look down on it, so the joint's surface is a
+// height field z(x, y) seen from above (the synthetic ground truth is one too). For every height
+// hypothesis z = h of the sweep, each selected view is warped onto the horizontal plane z = h by
+// the homography of that plane (undistorted, downscaled frames); a cell's photo-consistency is
+// the mean normalised cross-correlation (window of `window` cells) of the views against their
+// mean. The best height per cell is refined by a parabola through the neighbouring hypotheses;
+// cells seen by too few views, or whose best correlation is weak, are dropped; a 3x3 median
+// removes isolated outliers and small holes are filled from their neighbours. The valid cells
+// become a triangle mesh (two triangles per grid square).
+//
+// Colours and damage: every vertex is projected into every registered frame where a ray march
+// over the height field says it is visible; its colour is the per-channel median of those views
+// (nearest pixel) (taken from the colour-masked frames when given, so the paper's red rule works on
+// the mesh), and its `damage` the mean of the views' damage probabilities (multi-view voting).
+#pragma once
+
+#include <Eigen/Core>
+#include <filesystem>
+#include <map>
+#include <opencv2/core.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "io/colored_mesh.h"
+#include "reconstruct/camera_model.h"
+#include "reconstruct/geometry.h"
+
+namespace jointdq::reconstruct {
+
+struct DenseOptions {
+  double cell = 0;             // grid cell in world units; 0: 0.75 x the sweep images' ground pixel
+  double band = 0;             // > 0: keep |y| <= band (the inspected band around the joint)
+  double z_step = 0;           // height step of the sweep; 0: cell
+  double z_margin = 0;         // added below and above the sparse points' height range; 0: 8 cells
+  double max_depth = 0;        // > 0: the sweep goes no deeper than -max_depth
+  int sweep_views = 12;        // frames used by the sweep, spread evenly over the registered ones
+  int sweep_image_size = 960;  // longer side of the frames during the sweep, px
+  int window = 7;              // NCC window, cells (odd)
+  int min_views = 3;           // a cell needs this many views inside their pictures
+  double min_ncc = 0.2;        // weaker best correlations are dropped
+  int fill_passes = 4;         // hole filling: cells with >= 5 valid neighbours, this many passes
+  int color_views = 0;         // frames sampled for colours and damage; 0: all registered
+  int threads = 2;
+
+  void Check() const;  // throws InputError
+};
+
+struct DenseInput {
+  CameraIntrinsics intrinsics;                      // full-resolution frames
+  std::vector<std::filesystem::path> frames;        // the frames of the reconstruction
+  std::vector<std::optional<Pose>> cam_from_world;  // per frame, aligned world; empty: unused
+  std::vector<Eigen::Vector3d> sparse_points;       // aligned world, for the extent and heights
+  // Optional, per frame (empty vectors when not given): colour-masked frames and damage
+  // probability maps (8- or 16-bit grey), the same size as the frames.
+  std::vector<std::filesystem::path> colors;
+  std::vector<std::filesystem::path> probability;
+};
+
+struct DenseResult {
+  ColoredMesh mesh;  // world units; `damage` filled when probability maps were given
+  double cell = 0, z_min = 0, z_max = 0, z_step = 0;
+  int grid_width = 0, grid_height = 0;  // cells along x and y
+  double x0 = 0, y0 = 0;                // world position of cell (0, 0)
+  int valid_cells = 0, filled_cells = 0;
+  int sweep_views = 0, color_views = 0;
+  std::map<std::string, double> seconds;  // "sweep", "surface", "colors"
+  std::string warning;                    // set, with an empty mesh, when nothing matched
+  cv::Mat height;  // CV_32F per cell, row = y, column = x; NaN where there is no surface
+  cv::Mat score;   // CV_32F best photo-consistency per cell (-2: too few views)
+};
+
+// Throws InputError when fewer than 2 registered frames or 10 sparse points are given, or a
+// colour or probability picture is unreadable or has the wrong size (naming it). When no cell
+// is matched well enough the mesh is empty and `warning` says so.
+[[nodiscard]] DenseResult BuildDenseSurface(const DenseInput& input, const DenseOptions& options);
+
+// The sawcut groove in the height map: per grid column the deepest cell more than `depth` below
+// the slab, widened to the run of cells around it in the deeper half of its depth (the groove,
+// not the shallower spalls beside it), whose centre is the column's groove point; a RANSAC line
+// (tolerance 4 cells) through those points, refitted by least squares. Found when at least 30% of
+// the columns with such a cell (and at least 20) agree.
+struct JointLine {
+  bool found = false;
+  double slope = 0, offset = 0;  // y = slope * x + offset, world units
+  int support = 0, candidates = 0;
+};
+[[nodiscard]] JointLine DetectJointLine(const DenseResult& dense, double depth);
+
+// Keeps the vertices with |y| <= band (and the triangles between them).
+void CropToBand(ColoredMesh& mesh, double band);
+
+// Colour and probability pictures for `frames` in `dir`, matched by file stem (any image
+// extension: <stem>.png, .jpg, ...). Throws FileError naming the first frame without one.
+[[nodiscard]] std::vector<std::filesystem::path> MatchByStem(
+    const std::vector<std::filesystem::path>& frames, const std::filesystem::path& dir,
+    const std::string& what);
+
+}  // namespace jointdq::reconstruct
