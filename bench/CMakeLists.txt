@@ -25,4 +25,4 @@ endif()
 
 # jointdq reconstruct against synth ground truth and on real photographs (docs/reconstruct.md).
 add_executable(reconstruct_eval reconstruct_eval.cc)
-target_link_libraries(reconstruct_eval PRIVATE jointdq_reconstruct jointdq_metrics nlohmann_json::nlohmann_json opencv_imgcodecs)
+target_link_libraries(reconstruct_eval PRIVATE jointdq_reconstruct jointdq_metrics jointdq_quantify nlohmann_json::nlohmann_json opencv_imgcodecs)

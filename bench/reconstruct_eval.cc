@@ -36,6 +36,7 @@
 #include "io/ply_reader.h"
 #include "io/ply_writer.h"
 #include "metrics/surface_distance.h"
+#include "quantify/quantify.h"
 #include "reconstruct/dense.h"
 #include "reconstruct/geometry.h"
 #include "reconstruct/markers.h"
@@ -73,6 +74,12 @@ void ParseCommon(int argc, char** argv, int first, ReconstructOptions& o) {
       o.exhaustive_up_to = static_cast<int>(v);
     } else if (k == "--window") {
       o.matching.window = static_cast<int>(v);
+    } else if (k == "--no-dense") {
+      o.dense = v == 0;
+    } else if (k == "--colors") {
+      o.colors_dir = argv[a + 1];
+    } else if (k == "--probability") {
+      o.probability_dir = argv[a + 1];
     } else {
       std::fprintf(stderr, "unknown option %s\n", k.c_str());
       std::exit(2);
@@ -203,7 +210,20 @@ int Dense(int argc, char** argv) {
   std::printf(" )\n");
   if (!r.warning.empty()) std::printf("warning: %s\n", r.warning.c_str());
   if (r.mesh.triangles.empty()) return 1;
-  EvaluateSurface(r.mesh, AlignToTruth(in.cam_from_world, scene), dir);
+  const Similarity3 truth_from_recon = AlignToTruth(in.cam_from_world, scene);
+  EvaluateSurface(r.mesh, truth_from_recon, dir);
+  const JointLine line = DetectJointLine(r, 3.0, 12.0);
+  if (line.found) {
+    const Eigen::Vector3d a = truth_from_recon.Apply(Eigen::Vector3d(0, line.offset, 0));
+    const Eigen::Vector3d b =
+        truth_from_recon.Apply(Eigen::Vector3d(500, 500 * line.slope + line.offset, 0));
+    std::printf(
+        "joint line: %d of %d columns, in the truth's frame from y %.2f to %.2f mm over "
+        "x %.0f..%.0f\n",
+        line.support, line.candidates, a.y(), b.y(), a.x(), b.x());
+  } else {
+    std::printf("joint line: not found (%d candidate columns)\n", line.candidates);
+  }
   jointdq::WritePly(recon_dir / "mesh_eval.ply", r.mesh);
   cv::Mat h8, s8;
   cv::Mat h = r.height.clone();
@@ -233,6 +253,21 @@ int Synth(int argc, char** argv, const char* backend = nullptr, const fs::path& 
     o.marker_mm_by_id[m["id"].get<int>()] = m["size_mm"].get<double>();
   }
   ParseCommon(argc, argv, 4, o);
+  if (o.colors_dir == "truth") {
+    // Perfect 2D segmentation: the true masks painted red into the frames, and the masks as
+    // probability maps. What the 3D stage itself loses of the damage.
+    o.colors_dir = o.out_dir / "truth_colored";
+    o.probability_dir = dir / "masks";
+    fs::create_directories(o.colors_dir);
+    for (const auto& f : scene["frames"]) {
+      cv::Mat image = cv::imread((dir / f["image"].get<std::string>()).string());
+      const cv::Mat mask =
+          cv::imread((dir / f["mask"].get<std::string>()).string(), cv::IMREAD_GRAYSCALE);
+      image.setTo(cv::Scalar(0, 0, 255), mask > 127);
+      cv::imwrite((o.colors_dir / fs::path(f["image"].get<std::string>()).filename()).string(),
+                  image);
+    }
+  }
   if (backend) o.sfm_backend = backend;
   const ReconstructResult r = RunReconstruct(o);
   if (result) *result = r;
@@ -307,7 +342,27 @@ int Synth(int argc, char** argv, const char* backend = nullptr, const fs::path& 
               scene["intrinsics"]["fx"].get<double>());
   PrintTimes(r);
   if (fs::exists(o.out_dir / "mesh.ply")) {
-    EvaluateSurface(jointdq::ReadPly(o.out_dir / "mesh.ply"), s, dir);
+    jointdq::ColoredMesh mesh = jointdq::ReadPly(o.out_dir / "mesh.ply");
+    EvaluateSurface(mesh, s, dir);
+    if (!o.colors_dir.empty()) {
+      // Damage in 3D against the truth's area (the red rule on the colours; the fused
+      // probability > 0.5 when there is one).
+      const double truth = scene["ground_truth"]["damage_area_mm2"].get<double>();
+      jointdq::QuantifyOptions qo;
+      const double red = jointdq::Quantify(mesh, qo).damage_area_mm2;
+      double fused = NAN;
+      if (!mesh.damage.empty()) {
+        for (size_t i = 0; i < mesh.colors.size(); ++i) {
+          mesh.colors[i] =
+              mesh.damage[i] > 0.5f ? jointdq::Rgb8{255, 0, 0} : jointdq::Rgb8{128, 128, 128};
+        }
+        fused = jointdq::Quantify(mesh, qo).damage_area_mm2;
+      }
+      std::printf(
+          "damage area: truth %.1f mm2, red rule %.1f mm2 (%+.1f %%), fused "
+          "probability %.1f mm2 (%+.1f %%)\n",
+          truth, red, 100 * (red / truth - 1), fused, 100 * (fused / truth - 1));
+    }
   }
   return 0;
 }

@@ -4,6 +4,12 @@
 // recall and error per image) with IoU and F1, per surface and overall, plus inference time.
 //
 // Usage: segment_eval [--model PATH] [--frames N] [--seed S] [--threads T] [--out DIR]
+//                     [--calibrate OUT_MODEL]
+//
+// --calibrate first renders a calibration set (seeds from 800000, distinct from the held-out
+// seeds, `--frames` per surface), picks the probability threshold with the best pooled F1
+// (0.20 to 0.80 in steps of 0.05), writes the model with that threshold to OUT_MODEL and then
+// evaluates OUT_MODEL on the held-out frames.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -24,34 +30,122 @@ using namespace jointdq;
 
 namespace {
 
+// Per-image means (the paper's Table 1) over the frames whose true damage covers at least
+// kMinDamageFraction of the picture: FP/GT is meaningless when GT is a handful of pixels (one
+// such frame dominated the mean at 6500 %). Frames with less (sound joints, a chip at the edge)
+// are scored by their false positives as a share of the picture. Pooled recall and error
+// (all pixels of all frames) are printed beside the means.
+constexpr double kMinDamageFraction = 0.0005;  // 0.05 %: about 1000 px of a 1920x1080 frame
+
 struct Tally {
-  double recall = 0, error = 0, iou = 0, f1 = 0;
-  int images = 0, with_damage = 0;
-  void Add(const ConfusionArea& c) {
-    const MaskScores s = Score(c);
-    iou += s.iou;
-    f1 += s.f1;
+  double recall = 0, error = 0, iou = 0, f1 = 0, sound_fp = 0;
+  double tp = 0, fp = 0, fn = 0;
+  int images = 0, scored = 0, sound = 0;
+  void Add(const ConfusionArea& c, double pixels) {
+    tp += c.tp;
+    fp += c.fp;
+    fn += c.fn;
     ++images;
-    if (c.tp + c.fn > 0) {
+    if (c.tp + c.fn >= kMinDamageFraction * pixels) {
+      const MaskScores s = Score(c);
       recall += s.recall;
       error += s.error;
-      ++with_damage;
+      iou += s.iou;
+      f1 += s.f1;
+      ++scored;
+    } else {
+      sound_fp += c.fp / pixels;
+      ++sound;
     }
   }
+  double PooledRecall() const { return tp + fn > 0 ? tp / (tp + fn) : NAN; }
+  double PooledError() const { return tp + fn > 0 ? fp / (tp + fn) : NAN; }
   nlohmann::json Json() const {
     return {{"images", images},
-            {"images_with_damage", with_damage},
-            {"mean_recall", with_damage ? recall / with_damage : NAN},
-            {"mean_error", with_damage ? error / with_damage : NAN},
-            {"mean_iou", iou / images},
-            {"mean_f1", f1 / images}};
+            {"images_scored", scored},
+            {"min_damage_fraction", kMinDamageFraction},
+            {"mean_recall", scored ? recall / scored : NAN},
+            {"mean_error", scored ? error / scored : NAN},
+            {"mean_iou", scored ? iou / scored : NAN},
+            {"mean_f1", scored ? f1 / scored : NAN},
+            {"pooled_recall", PooledRecall()},
+            {"pooled_error", PooledError()},
+            {"images_little_damage", sound},
+            {"little_damage_mean_fp_fraction", sound ? sound_fp / sound : NAN}};
   }
   void Print(const char* name) const {
-    std::printf("%-10s %6d %8.1f%% %8.1f%% %8.3f %8.3f\n", name, images,
-                with_damage ? 100 * recall / with_damage : NAN,
-                with_damage ? 100 * error / with_damage : NAN, iou / images, f1 / images);
+    std::printf("%-10s %6d %6d %8.1f%% %8.1f%% %7.3f %7.3f %8.1f%% %8.1f%% %5d %8.3f%%\n", name,
+                images, scored, scored ? 100 * recall / scored : NAN,
+                scored ? 100 * error / scored : NAN, scored ? iou / scored : NAN,
+                scored ? f1 / scored : NAN, 100 * PooledRecall(), 100 * PooledError(), sound,
+                sound ? 100 * sound_fp / sound : NAN);
   }
 };
+
+// Renders `frames` dataset frames per surface from `seed` into dir/<surface>.
+std::vector<fs::path> RenderSet(const fs::path& dir, std::uint64_t seed, int frames, int threads) {
+  std::vector<fs::path> sets;
+  int k = 0;
+  for (const char* surface : {"sidewalk", "parking", "jpcp", "random"}) {
+    synth::SynthOptions o;
+    o.out_dir = dir / surface;
+    o.seed = seed + 1000 * k++;
+    o.surface = surface;
+    o.dataset = frames;
+    o.threads = threads;
+    synth::RunSynth(o);
+    sets.push_back(o.out_dir);
+  }
+  return sets;
+}
+
+// The threshold with the best pooled F1 on a calibration set; writes the model with it.
+fs::path Calibrate(const fs::path& model, const fs::path& out_model, int frames, int threads,
+                   const fs::path& dir) {
+  const std::vector<fs::path> sets = RenderSet(dir, 800000, frames, threads);
+  segment::DamagePredictor predictor = segment::DamagePredictor::FromFile(model, "cpu");
+  std::vector<double> thresholds;
+  for (int t = 20; t <= 80; t += 5) thresholds.push_back(t / 100.0);
+  std::vector<ConfusionArea> sums(thresholds.size());
+  for (const fs::path& set : sets) {
+    for (int f = 0; f < frames; ++f) {
+      char name[16];
+      std::snprintf(name, sizeof(name), "%04d.png", f);
+      const cv::Mat image = cv::imread((set / "images" / name).string(), cv::IMREAD_COLOR);
+      const cv::Mat truth = cv::imread((set / "masks" / name).string(), cv::IMREAD_GRAYSCALE);
+      const cv::Mat probability = predictor.Predict(image);
+      for (size_t t = 0; t < thresholds.size(); ++t) {
+        const cv::Mat pred = probability >= thresholds[t];
+        const ConfusionArea c =
+            CompareMasks(std::span<const std::uint8_t>(pred.data, pred.total()),
+                         std::span<const std::uint8_t>(truth.data, truth.total()));
+        sums[t].tp += c.tp;
+        sums[t].fp += c.fp;
+        sums[t].fn += c.fn;
+      }
+    }
+  }
+  size_t best = 0;
+  std::printf("calibration (%d frames per surface, seeds from 800000): threshold, pooled recall, "
+              "pooled error, F1\n",
+              frames);
+  for (size_t t = 0; t < thresholds.size(); ++t) {
+    const MaskScores sc = Score(sums[t]);
+    std::printf("  %.2f  %6.1f%%  %6.1f%%  %.3f\n", thresholds[t], 100 * sc.recall,
+                100 * sc.error, sc.f1);
+    if (sc.f1 > Score(sums[best]).f1) best = t;
+  }
+  segment::LoadedModel loaded = segment::LoadModel(model);
+  loaded.info.probability_threshold = thresholds[best];
+  loaded.info.training["calibrated_threshold"] = {
+      {"threshold", thresholds[best]},
+      {"criterion", "best pooled F1"},
+      {"frames_per_surface", frames},
+      {"seed", 800000}};
+  segment::SaveModel(out_model, loaded.net, loaded.info);
+  std::printf("threshold %.2f written to %s\n\n", thresholds[best], out_model.string().c_str());
+  return out_model;
+}
 
 }  // namespace
 
@@ -61,8 +155,22 @@ int main(int argc, char** argv) {
   std::uint64_t seed = 900000;
   int threads = 2;
   fs::path out = fs::temp_directory_path() / "jointdq_segment_eval";
+  fs::path calibrated;
+  for (int i = 1; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--help") || !std::strcmp(argv[i], "-h")) {
+      std::printf(
+          "usage: segment_eval [--model PATH] [--frames N] [--seed S] [--threads T] [--out DIR] "
+          "[--calibrate OUT_MODEL]\n");
+      return 0;
+    }
+  }
+  if (argc % 2 == 0) {
+    std::fprintf(stderr, "segment_eval: every option takes a value (see --help)\n");
+    return 2;
+  }
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--model")) model = argv[i + 1];
+    if (!std::strcmp(argv[i], "--calibrate")) calibrated = argv[i + 1];
     if (!std::strcmp(argv[i], "--frames")) frames = std::atoi(argv[i + 1]);
     if (!std::strcmp(argv[i], "--seed")) seed = std::strtoull(argv[i + 1], nullptr, 10);
     if (!std::strcmp(argv[i], "--threads")) threads = std::atoi(argv[i + 1]);
@@ -71,10 +179,14 @@ int main(int argc, char** argv) {
   try {
     fs::create_directories(out);
     segment::SetThreads(threads);
+    if (!calibrated.empty()) {
+      model = Calibrate(model, calibrated, frames, threads, out / "calibration");
+    }
     segment::DamagePredictor predictor = segment::DamagePredictor::FromFile(model, "cpu");
     std::printf("model %s, %d held-out frames per surface at 1920x1080, seeds from %llu\n\n",
                 model.string().c_str(), frames, static_cast<unsigned long long>(seed));
-    std::printf("%-10s %6s %9s %9s %8s %8s\n", "surface", "images", "recall", "error", "IoU", "F1");
+    std::printf("%-10s %6s %6s %9s %9s %7s %7s %9s %9s %5s %9s\n", "surface", "images", "scored",
+                "recall", "error", "IoU", "F1", "pooled R", "pooled E", "other", "other FP");
     Tally all;
     nlohmann::json report;
     double predict_seconds = 0;
@@ -104,8 +216,8 @@ int main(int argc, char** argv) {
         const ConfusionArea c =
             CompareMasks(std::span<const std::uint8_t>(pred.data, pred.total()),
                          std::span<const std::uint8_t>(truth.data, truth.total()));
-        tally.Add(c);
-        all.Add(c);
+        tally.Add(c, static_cast<double>(truth.total()));
+        all.Add(c, static_cast<double>(truth.total()));
       }
       tally.Print(surface);
       report[surface] = tally.Json();

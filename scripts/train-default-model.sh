@@ -5,7 +5,9 @@
 #      500 frames at 1920x1080 into out/train-data-hd (phone video size),
 #   2. trains the default architecture on both into out/train-default (checkpoints every epoch;
 #      re-running this script resumes an interrupted run),
-#   3. copies the best model to models/jointdq-damage.pt.
+#   3. calibrates the best model's probability threshold (best pooled F1 on synthetic frames of
+#      all surfaces, seeds from 800000) into models/jointdq-damage.pt, and evaluates that on the
+#      held-out frames of the model card (seeds from 900000, 1920x1080), with bench/segment_eval.
 # Needs a built tree (scripts/setup.sh). Environment: EPOCHS (default 40), MAX_HOURS (default
 # 0: no limit), THREADS (default 0: all cores), JOINTDQ (the binary, default build/src/app/jointdq).
 set -euo pipefail
@@ -28,5 +30,6 @@ if [ -f "$run/checkpoint/state.json" ]; then resume=(--resume); fi
   --positive-weight 2 --val-fraction 0.05 --seed 1 --threads "${THREADS:-0}" \
   --max-hours "${MAX_HOURS:-0}"
 mkdir -p models
-cp "$run/model.pt" models/jointdq-damage.pt
+"${SEGMENT_EVAL:-$(dirname "$jointdq")/../../bench/segment_eval}" --model "$run/model.pt" \
+  --calibrate models/jointdq-damage.pt --frames 6 --out out/segment-eval | tee out/segment-eval.txt
 echo "models/jointdq-damage.pt updated"

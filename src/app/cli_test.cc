@@ -267,3 +267,36 @@ TEST_F(CliTest, SegmentationBadInputs) {
 #endif  // JOINTDQ_HAVE_SEGMENT
 
 }  // namespace
+
+namespace {
+
+// Synthetic frames to a metric mesh through the binary, then quantify on that mesh: the chain
+// a user runs by hand (segment is replaced by the true masks so the test needs no model).
+TEST_F(CliTest, ReconstructWritesAMeshThatQuantifies) {
+  ASSERT_EQ(RunJointdq("synth --frames 8 --width 640 --height 360 --seed 21 -q --out " + P("joint"))
+                .exit_code,
+            0);
+  const RunResult bad = RunJointdq("reconstruct " + P("joint/images") + " --out " + P("rec") +
+                                   " --assume-length-mm 500 --colors " + P("missing"));
+  EXPECT_EQ(bad.exit_code, 1) << bad.output;
+  EXPECT_NE(bad.output.find("no such folder of colour-masked"), std::string::npos) << bad.output;
+  EXPECT_FALSE(fs::exists(P("rec/mesh.ply")));
+
+  const RunResult r = RunJointdq(
+      "reconstruct " + P("joint/images") + " --out " + P("rec") + " --intrinsics " +
+      P("joint/scene.json") + " --assume-length-mm 500 --probability " + P("joint/masks") + " -q");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const char* f : {"mesh.ply", "cameras.json", "sparse.ply", "recon.json"}) {
+    EXPECT_TRUE(fs::exists(P(std::string("rec/") + f))) << f;
+  }
+  const nlohmann::json recon = nlohmann::json::parse(std::ifstream(P("rec/recon.json")));
+  EXPECT_EQ(recon["units"], "mm");
+  EXPECT_GT(recon["dense"]["faces"].get<int>(), 1000);
+  EXPECT_EQ(recon["dense"]["damage"], "probability maps");
+  const RunResult q = RunJointdq("quantify " + P("rec/mesh.ply") + " --json " + P("q.json"));
+  EXPECT_EQ(q.exit_code, 0) << q.output;
+  const nlohmann::json j = nlohmann::json::parse(std::ifstream(P("q.json")));
+  EXPECT_GT(j["surface_area_mm2"].get<double>(), 10000.0);
+}
+
+}  // namespace

@@ -1,4 +1,6 @@
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio features2d flann calib3d aruco)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(EXIV2 REQUIRED IMPORTED_TARGET exiv2)
 
 # Stage 3: frames -> structure from motion -> metric scale -> slab alignment.
 add_library(jointdq_reconstruct
@@ -11,16 +13,17 @@ add_library(jointdq_reconstruct
   geometry.cc
   markers.cc
   dense.cc
+  exif.cc
   reconstruct.cc
   sfm.cc
 )
 target_link_libraries(jointdq_reconstruct
   PUBLIC jointdq_io Eigen3::Eigen opencv_core
   PRIVATE opencv_imgproc opencv_imgcodecs opencv_videoio opencv_features2d opencv_flann
-          opencv_calib3d opencv_aruco Ceres::ceres nlohmann_json::nlohmann_json spdlog::spdlog
+          opencv_calib3d opencv_aruco PkgConfig::EXIV2 Ceres::ceres nlohmann_json::nlohmann_json spdlog::spdlog
           fmt::fmt)
 
 jointdq_add_test(reconstruct_test
-  SOURCES colmap_sfm_test.cc geometry_test.cc sfm_test.cc reconstruct_test.cc
+  SOURCES colmap_sfm_test.cc exif_test.cc geometry_test.cc sfm_test.cc reconstruct_test.cc
   LIBS jointdq_reconstruct jointdq_synth jointdq_metrics jointdq_quantify opencv_core
-       opencv_imgcodecs nlohmann_json::nlohmann_json)
+       opencv_imgcodecs PkgConfig::EXIV2 nlohmann_json::nlohmann_json)

@@ -305,7 +305,11 @@ DenseResult BuildDenseSurface(const DenseInput& in, const DenseOptions& o) {
   r.z_step = o.z_step > 0 ? o.z_step : cell;
   r.z_min = Percentile(zs, 0.002) - margin;
   r.z_max = Percentile(zs, 0.998) + margin;
-  if (o.max_depth > 0) r.z_min = std::max(r.z_min, -o.max_depth);
+  if (o.max_depth > 0) r.z_min = -o.max_depth;  // the sparse points rarely reach a groove's bottom
+  // A slab seen from above: outliers among the sparse points must not stretch the sweep (at
+  // 0.5 mm cells: 60 mm down, 20 mm up).
+  r.z_min = std::max(r.z_min, -120 * cell);
+  r.z_max = std::min(r.z_max, 40 * cell);
   if (r.z_max <= r.z_min) r.z_max = r.z_min + 4 * r.z_step;
   const int planes =
       std::min(2000, static_cast<int>(std::ceil((r.z_max - r.z_min) / r.z_step)) + 1);
@@ -533,7 +537,7 @@ DenseResult BuildDenseSurface(const DenseInput& in, const DenseOptions& o) {
   return r;
 }
 
-JointLine DetectJointLine(const DenseResult& dense, double depth) {
+JointLine DetectJointLine(const DenseResult& dense, double depth, double max_width) {
   JointLine line;
   std::vector<Eigen::Vector2d> points;
   const cv::Mat& h = dense.height;
@@ -548,16 +552,20 @@ JointLine DetectJointLine(const DenseResult& dense, double depth) {
       }
     }
     if (at < 0) continue;
-    // The groove's centre in this column: the run of cells around the deepest one that lie in
-    // the deeper half of its depth (spalls beside the groove are shallower).
-    const float half = deepest / 2;
-    int lo = at, hi = at;
-    auto deep = [&](int y) {
+    // The groove's centre in this column: half-way between its rims, the nearest cells on
+    // either side of the deepest one that are back at slab level (within depth / 2 of z = 0).
+    // Cells in between may be missing: a deep, narrow groove hides a wall from most views.
+    const float rim = static_cast<float>(-depth / 2);
+    auto below_rim = [&](int y) {
       const float v = h.at<float>(y, x);
-      return !std::isnan(v) && v < half;
+      return std::isnan(v) || v < rim;
     };
-    while (lo > 0 && deep(lo - 1)) --lo;
-    while (hi + 1 < h.rows && deep(hi + 1)) ++hi;
+    int lo = at, hi = at;
+    while (lo > 0 && below_rim(lo - 1)) --lo;
+    while (hi + 1 < h.rows && below_rim(hi + 1)) ++hi;
+    if (lo == 0 || hi + 1 == h.rows) continue;  // no rim inside the grid
+    // Wider than a sawcut: a spall runs into the groove here and would pull the centre aside.
+    if ((hi - lo + 1) * dense.cell > max_width) continue;
     points.emplace_back(dense.x0 + x * dense.cell, dense.y0 + 0.5 * (lo + hi) * dense.cell);
   }
   line.candidates = static_cast<int>(points.size());

@@ -78,16 +78,18 @@ struct DenseResult {
 [[nodiscard]] DenseResult BuildDenseSurface(const DenseInput& input, const DenseOptions& options);
 
 // The sawcut groove in the height map: per grid column the deepest cell more than `depth` below
-// the slab, widened to the run of cells around it in the deeper half of its depth (the groove,
-// not the shallower spalls beside it), whose centre is the column's groove point; a RANSAC line
-// (tolerance 4 cells) through those points, refitted by least squares. Found when at least 30% of
-// the columns with such a cell (and at least 20) agree.
+// the slab; the groove's rims are the nearest cells on either side of it back at slab level
+// (within depth / 2), missing cells in between allowed (a narrow groove hides a wall from most
+// views), and the column's groove point is half-way between the rims unless they are more than
+// `max_width` apart (a spall joins the groove there). A RANSAC line (tolerance 4 cells) through
+// those points, refitted by least squares; found when at least 30% of the columns with a
+// point (and at least 20) agree.
 struct JointLine {
   bool found = false;
   double slope = 0, offset = 0;  // y = slope * x + offset, world units
   int support = 0, candidates = 0;
 };
-[[nodiscard]] JointLine DetectJointLine(const DenseResult& dense, double depth);
+[[nodiscard]] JointLine DetectJointLine(const DenseResult& dense, double depth, double max_width);
 
 // Keeps the vertices with |y| <= band (and the triangles between them).
 void CropToBand(ColoredMesh& mesh, double band);

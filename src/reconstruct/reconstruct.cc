@@ -16,6 +16,7 @@
 #include "core/progress.h"
 #include "io/ply_writer.h"
 #include "reconstruct/colmap_sfm.h"
+#include "reconstruct/exif.h"
 #include "reconstruct/markers.h"
 
 namespace jointdq::reconstruct {
@@ -172,8 +173,12 @@ ReconstructResult RunReconstruct(const ReconstructOptions& options) {
   result.seconds["features"] = Since(t0);
 
   // Intrinsics at full resolution.
-  CameraIntrinsics k =
-      options.intrinsics.value_or(GuessIntrinsics(sizes[0].width, sizes[0].height));
+  std::string intrinsics_source = options.intrinsics ? "given" : "guessed";
+  std::optional<ExifFocal> exif;
+  if (!options.intrinsics) exif = FocalFromExif(frames[0], sizes[0].width, sizes[0].height);
+  CameraIntrinsics k = options.intrinsics.value_or(
+      exif ? exif->intrinsics : GuessIntrinsics(sizes[0].width, sizes[0].height));
+  if (exif) intrinsics_source = "exif: " + exif->source;
   if (k.width == 0 || k.height == 0) {
     k.width = sizes[0].width;
     k.height = sizes[0].height;
@@ -184,9 +189,12 @@ ReconstructResult RunReconstruct(const ReconstructOptions& options) {
     k.width = sizes[0].width;
     k.height = sizes[0].height;
   }
-  if (!options.intrinsics) {
-    Warn(result, fmt::format("no intrinsics given: focal length guessed as {:.0f} px and "
-                             "refined in bundle adjustment",
+  if (exif) {
+    spdlog::info("reconstruct: focal length {:.0f} px from {} of {}, refined in bundle adjustment",
+                 k.fx, exif->source, frames[0].filename().string());
+  } else if (!options.intrinsics) {
+    Warn(result, fmt::format("no intrinsics given and no EXIF focal length: focal length guessed "
+                             "as {:.0f} px and refined in bundle adjustment",
                              k.fx));
   }
 
@@ -337,7 +345,9 @@ ReconstructResult RunReconstruct(const ReconstructOptions& options) {
     if (!dense->warning.empty()) Warn(result, dense->warning);
     if (!dense->mesh.triangles.empty()) {
       // x along the sawcut groove, y = 0 on it (groove: 5 mm below the slab when metric).
-      joint_line = DetectJointLine(*dense, mm_per_unit > 0 ? 5.0 : 10 * dense->cell);
+      // Sawcuts are a few mm wide (3-10 mm in synth); the groove or its sealant lies >= 3 mm low.
+      joint_line = mm_per_unit > 0 ? DetectJointLine(*dense, 3.0, 12.0)
+                                   : DetectJointLine(*dense, 6 * dense->cell, 24 * dense->cell);
       if (joint_line.found) {
         const double angle = std::atan(joint_line.slope);
         const Eigen::Matrix3d R =
@@ -418,7 +428,7 @@ ReconstructResult RunReconstruct(const ReconstructOptions& options) {
   r["observations"] = count;
   r["mean_reprojection_error_px"] = result.mean_reprojection_px;
   r["intrinsics"] = IntrinsicsJson(rec.intrinsics);
-  r["intrinsics_source"] = options.intrinsics ? "given" : "guessed";
+  r["intrinsics_source"] = intrinsics_source;
   r["scale"] = {{"source", result.scale_source},
                 {"mm_per_model_unit", mm_per_unit},
                 {"relative_uncertainty", result.scale_relative_uncertainty}};

@@ -174,8 +174,10 @@ TEST(Reconstruct, WithoutScaleSaysWhyAndIsNotMm) {
   o.exhaustive_up_to = 0;
   o.features.max_image_size = 640;
   o.features.max_features = 1500;
+  o.dense = false;  // the dense stage is covered above; this test is about units
   const ReconstructResult r = RunReconstruct(o);
   EXPECT_EQ(r.scale_source, "none");
+  EXPECT_FALSE(fs::exists(o.out_dir / "mesh.ply"));
   ASSERT_FALSE(r.warnings.empty());
   EXPECT_NE(r.warnings.back().find("not mm"), std::string::npos);
   const nlohmann::json recon = nlohmann::json::parse(std::ifstream(o.out_dir / "recon.json"));
@@ -200,6 +202,7 @@ TEST(Reconstruct, VideoKeyframesAreWrittenAndRegistered) {
   o.features.max_image_size = 640;
   o.features.max_features = 1500;
   o.quiet = true;
+  o.dense = false;
   const ReconstructResult r = RunReconstruct(o);
   EXPECT_EQ(r.frames_in, 6);
   EXPECT_GE(r.frames_registered, 5);
@@ -253,6 +256,7 @@ TEST(Reconstruct, BadInputGivesClearErrors) {
   o.input = SynthDir() / "images";
   o.intrinsics = ReadIntrinsicsFile(SynthDir() / "scene.json");
   o.marker_mm = 40;
+  o.dense = false;
   o.exhaustive_up_to = 0;
   o.features.max_image_size = 640;
   o.features.max_features = 1500;
@@ -261,6 +265,21 @@ TEST(Reconstruct, BadInputGivesClearErrors) {
 
   o.marker_mm = -1;
   EXPECT_NE(ErrorOf(o).find("--marker-mm"), std::string::npos);
+  o.marker_mm = 0;
+
+  // Colour-masked frames: a missing folder, or one without a picture for every frame, is
+  // refused before any work starts, naming the folder and the frame.
+  o.dense = true;
+  o.colors_dir = TempDir("no_colors");
+  EXPECT_NE(ErrorOf(o).find("no such folder of colour-masked"), std::string::npos) << ErrorOf(o);
+  fs::create_directories(o.colors_dir);
+  fs::copy_file(SynthDir() / "images" / "0000.png", o.colors_dir / "0000.png");
+  EXPECT_NE(ErrorOf(o).find("has no colour-masked picture for frame 0001.png"), std::string::npos)
+      << ErrorOf(o);
+  o.colors_dir.clear();
+  o.dense = false;
+  o.probability_dir = SynthDir() / "masks";
+  EXPECT_NE(ErrorOf(o).find("need the dense surface"), std::string::npos) << ErrorOf(o);
 }
 
 }  // namespace
