@@ -126,22 +126,22 @@ fs::path Calibrate(const fs::path& model, const fs::path& out_model, int frames,
     }
   }
   size_t best = 0;
-  std::printf("calibration (%d frames per surface, seeds from 800000): threshold, pooled recall, "
-              "pooled error, F1\n",
-              frames);
+  std::printf(
+      "calibration (%d frames per surface, seeds from 800000): threshold, pooled recall, "
+      "pooled error, F1\n",
+      frames);
   for (size_t t = 0; t < thresholds.size(); ++t) {
     const MaskScores sc = Score(sums[t]);
-    std::printf("  %.2f  %6.1f%%  %6.1f%%  %.3f\n", thresholds[t], 100 * sc.recall,
-                100 * sc.error, sc.f1);
+    std::printf("  %.2f  %6.1f%%  %6.1f%%  %.3f\n", thresholds[t], 100 * sc.recall, 100 * sc.error,
+                sc.f1);
     if (sc.f1 > Score(sums[best]).f1) best = t;
   }
   segment::LoadedModel loaded = segment::LoadModel(model);
   loaded.info.probability_threshold = thresholds[best];
-  loaded.info.training["calibrated_threshold"] = {
-      {"threshold", thresholds[best]},
-      {"criterion", "best pooled F1"},
-      {"frames_per_surface", frames},
-      {"seed", 800000}};
+  loaded.info.training["calibrated_threshold"] = {{"threshold", thresholds[best]},
+                                                  {"criterion", "best pooled F1"},
+                                                  {"frames_per_surface", frames},
+                                                  {"seed", 800000}};
   segment::SaveModel(out_model, loaded.net, loaded.info);
   std::printf("threshold %.2f written to %s\n\n", thresholds[best], out_model.string().c_str());
   return out_model;
