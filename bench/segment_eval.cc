@@ -102,6 +102,7 @@ std::vector<fs::path> RenderSet(const fs::path& dir, std::uint64_t seed, int fra
 // The threshold with the best pooled F1 on a calibration set; writes the model with it.
 fs::path Calibrate(const fs::path& model, const fs::path& out_model, int frames, int threads,
                    const fs::path& dir) {
+  fs::create_directories(dir);
   const std::vector<fs::path> sets = RenderSet(dir, 800000, frames, threads);
   segment::DamagePredictor predictor = segment::DamagePredictor::FromFile(model, "cpu");
   std::vector<double> thresholds;
