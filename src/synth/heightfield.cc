@@ -130,8 +130,8 @@ void BuildGeometry(Scene& scene) {
           if (sp.inside) {
             label = kLabelDamage;
             z = std::min(slab, 0.0) - sp.depth_mm;
-            material =
-                sp.stone ? static_cast<std::uint8_t>(kMatStone0 + sp.stone_palette) : kMatFracture;
+            material = sp.stone ? static_cast<std::uint8_t>(kMatStone0 + sp.stone_palette)
+                                : static_cast<std::uint8_t>(kMatFracture);
           }
         }
         // Markers: flat paper on the slab.

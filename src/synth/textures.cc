@@ -98,7 +98,7 @@ void BuildAlbedo(Scene& scene) {
         } else if (label == kLabelGroove) {
           // Sawn faces: smooth, slurry-darkened; fades deeper down.
           a = look.base_albedo * (0.65f + 0.08f * Fbm(s + 1, x, y, 4, 2));
-        } else if (material == kMatFracture || material >= kMatStone0 && material < kMatPebble) {
+        } else if (material == kMatFracture || (material >= kMatStone0 && material < kMatPebble)) {
           const CellSample g = Cellular(s + 2, x, y, look.grain_mm * 1.3);
           const float grain = 1 + 0.3f * (HashUnit(g.id) - 0.5f) * 2;
           if (material == kMatFracture) {
