@@ -281,19 +281,7 @@ int Synth(int argc, char** argv, const char* backend = nullptr, const fs::path& 
     truth.push_back(CameraCenter(PoseFromJson(scene["frames"][f]["cam_from_world"])));
     index.push_back(static_cast<int>(f));
   }
-  // Camera centres on a nearly straight path leave the roll about the path free: add a point
-  // 100 mm (in the truth's units) along each optical axis.
-  const Similarity3 s0 = EstimateSimilarity(got, truth);
-  std::vector<Eigen::Vector3d> got_ax = got, truth_ax = truth;
-  for (size_t i = 0; i < got.size(); ++i) {
-    got_ax.push_back(got[i] +
-                     (100 / s0.scale) * r.cam_from_world[index[i]]->linear().row(2).transpose());
-    truth_ax.push_back(
-        truth[i] +
-        100 *
-            PoseFromJson(scene["frames"][index[i]]["cam_from_world"]).linear().row(2).transpose());
-  }
-  const Similarity3 s = EstimateSimilarity(got_ax, truth_ax);
+  const Similarity3 s = AlignToTruth(r.cam_from_world, scene);
   double ss = 0, rot_sum = 0, rot_max = 0;
   for (size_t i = 0; i < got.size(); ++i) {
     ss += (s.Apply(got[i]) - truth[i]).squaredNorm();
@@ -443,7 +431,7 @@ int main(int argc, char** argv) {
     if (argc >= 5 && std::strcmp(argv[1], "photos") == 0) return Photos(argc, argv);
     if (argc >= 3 && std::strcmp(argv[1], "markers") == 0) return Markers(argv);
     if (argc >= 4 && std::strcmp(argv[1], "dense") == 0) return Dense(argc, argv);
-  } catch (const jointdq::InputError& e) {
+  } catch (const std::exception& e) {  // InputError, and unreadable or malformed JSON
     std::fprintf(stderr, "reconstruct_eval: %s\n", e.what());
     return 1;
   }

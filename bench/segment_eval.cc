@@ -192,22 +192,14 @@ int main(int argc, char** argv) {
     nlohmann::json report;
     double predict_seconds = 0;
     int predicted = 0;
-    int k = 0;
-    for (const char* surface : {"sidewalk", "parking", "jpcp", "random"}) {
-      synth::SynthOptions o;
-      o.out_dir = out / surface;
-      o.seed = seed + 1000 * k++;
-      o.surface = surface;
-      o.dataset = frames;
-      o.threads = threads;
-      synth::RunSynth(o);
+    for (const fs::path& set : RenderSet(out, seed, frames, threads)) {
+      const std::string surface = set.filename().string();
       Tally tally;
       for (int f = 0; f < frames; ++f) {
         char name[16];
         std::snprintf(name, sizeof(name), "%04d.png", f);
-        const cv::Mat image = cv::imread((o.out_dir / "images" / name).string(), cv::IMREAD_COLOR);
-        const cv::Mat truth =
-            cv::imread((o.out_dir / "masks" / name).string(), cv::IMREAD_GRAYSCALE);
+        const cv::Mat image = cv::imread((set / "images" / name).string(), cv::IMREAD_COLOR);
+        const cv::Mat truth = cv::imread((set / "masks" / name).string(), cv::IMREAD_GRAYSCALE);
         const auto t0 = std::chrono::steady_clock::now();
         const cv::Mat probability = predictor.Predict(image);
         predict_seconds +=
@@ -220,7 +212,7 @@ int main(int argc, char** argv) {
         tally.Add(c, static_cast<double>(truth.total()));
         all.Add(c, static_cast<double>(truth.total()));
       }
-      tally.Print(surface);
+      tally.Print(surface.c_str());
       report[surface] = tally.Json();
     }
     all.Print("all");

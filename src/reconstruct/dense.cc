@@ -19,12 +19,12 @@ void DenseOptions::Check() const {
   auto non_negative = [](double v, const char* name) {
     if (!(v >= 0) || !std::isfinite(v)) throw InputError(fmt::format("{} must be >= 0", name));
   };
-  non_negative(cell, "dense cell size");
-  non_negative(band, "dense band");
+  non_negative(cell, "--cell-mm");
+  non_negative(band, "--band-mm");
   non_negative(z_step, "dense height step");
   non_negative(z_margin, "dense height margin");
-  non_negative(max_depth, "dense maximum depth");
-  if (sweep_views < 2) throw InputError("the dense sweep needs at least 2 views");
+  non_negative(max_depth, "--max-depth-mm");
+  if (sweep_views < 2) throw InputError("--sweep-views must be at least 2");
   if (sweep_image_size < 64) throw InputError("the dense sweep image size must be >= 64 px");
   if (window < 3 || window % 2 == 0) throw InputError("the NCC window must be odd and >= 3");
   if (min_views < 2) throw InputError("dense min views must be at least 2");
