@@ -9,6 +9,7 @@ packages=(
   libtorch-dev libceres-dev colmap
   libgtest-dev libgmock-dev libbenchmark-dev
   ffmpeg
+  libsqlite3-dev libtinygltf-dev chromium
 )
 
 SUDO=""
@@ -17,4 +18,9 @@ if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
 export DEBIAN_FRONTEND=noninteractive
 $SUDO apt-get update -qq
 $SUDO apt-get install -y -qq --no-install-recommends "${packages[@]}" >/dev/null
+# Node.js and npm fetch the report's web libraries (three.js, the chart library) from the npm
+# registry. A machine that already has Node.js with its own npm keeps it.
+if ! command -v npm >/dev/null; then
+  $SUDO apt-get install -y -qq --no-install-recommends nodejs npm >/dev/null
+fi
 echo "jointdq: Debian packages installed"
