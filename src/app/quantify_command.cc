@@ -102,8 +102,13 @@ void AddQuantifyCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--rule", args->rule,
                   "red: R > t and max(G,B) < 255 - t; paper: R > t only (also counts bright "
-                  "grey concrete)")
-      ->check(CLI::IsMember({"red", "paper"}))
+                  "grey concrete); probability: the mesh's fused per-vertex damage probability "
+                  ">= --min-probability (meshes from `jointdq reconstruct --probability`)")
+      ->check(CLI::IsMember({"red", "paper", "probability"}))
+      ->capture_default_str();
+  cmd->add_option("--min-probability", args->options.min_probability,
+                  "With --rule probability: a vertex is damage when its probability is at least "
+                  "this")
       ->capture_default_str();
   cmd->add_option("--units", args->units, "Units of the mesh coordinates")
       ->check(CLI::IsMember({"mm", "m"}))

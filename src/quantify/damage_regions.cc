@@ -81,6 +81,7 @@ std::vector<DamageRegion> FindDamageRegions(const ColoredMesh& mesh,
     DamageRegion& region = regions[region_of_root[root]];
     region.area_mm2 += face_area_mm2[f];
     ++region.num_faces;
+    region.faces.push_back(static_cast<std::uint32_t>(f));
     for (std::uint32_t v : t) {
       const Eigen::Vector3d p = mesh.positions[v] * scale_to_mm;
       region.bbox_min_mm = region.bbox_min_mm.cwiseMin(p);

@@ -14,6 +14,7 @@ struct DamageRegion {
   size_t num_faces = 0;
   Eigen::Vector3d bbox_min_mm = Eigen::Vector3d::Zero();  // axis-aligned box, mesh frame, mm
   Eigen::Vector3d bbox_max_mm = Eigen::Vector3d::Zero();
+  std::vector<std::uint32_t> faces;  // the region's face indices, ascending
 };
 
 // Groups the faces with face_is_damage[f] != 0 into regions that share a vertex. Vertices at the

@@ -31,6 +31,10 @@ void QuantifyOptions::Check() const {
   CheckPositive(length_mm, "--length-mm");
   CheckPositive(dmax_mm, "--dmax-mm");
   CheckPositive(accept_below_percent, "--accept-below");
+  if (!std::isfinite(min_probability) || min_probability <= 0.0 || min_probability > 1.0) {
+    throw InputError("--min-probability must be in (0, 1] (got " +
+                     std::to_string(min_probability) + ")");
+  }
 }
 
 double JdiPercent(double damage_area_mm2, double length_mm, double dmax_mm) {
@@ -43,9 +47,21 @@ QuantifyResult Quantify(const ColoredMesh& mesh, const QuantifyOptions& options)
   const double area_scale = options.scale_to_mm * options.scale_to_mm;
 
   // Per vertex and per face, the damage score: a face is damage at threshold t iff t < score.
-  std::vector<std::uint8_t> vertex_score(mesh.colors.size());
-  for (size_t v = 0; v < mesh.colors.size(); ++v) {
-    vertex_score[v] = static_cast<std::uint8_t>(DamageScore(mesh.colors[v], options.rule));
+  // With probabilities the scores are 0-255 probabilities and the threshold follows from
+  // min_probability; sweep thresholds are then on that 0-255 scale.
+  const bool by_probability = options.rule == DamageRule::kProbability;
+  if (by_probability && mesh.damage.size() != mesh.positions.size()) {
+    throw InputError(
+        "the mesh has no per-vertex damage probability (a 'damage' vertex property); "
+        "quantify it by colour instead");
+  }
+  const int threshold =
+      by_probability ? ProbabilityThreshold(options.min_probability) : options.threshold;
+  std::vector<std::uint8_t> vertex_score(mesh.positions.size());
+  for (size_t v = 0; v < vertex_score.size(); ++v) {
+    vertex_score[v] = static_cast<std::uint8_t>(by_probability
+                                                    ? ProbabilityScore(mesh.damage[v])
+                                                    : DamageScore(mesh.colors[v], options.rule));
   }
   std::vector<double> face_area_mm2(num_faces);
   std::array<double, 256> area_by_score{};
@@ -62,7 +78,7 @@ QuantifyResult Quantify(const ColoredMesh& mesh, const QuantifyOptions& options)
         std::min({vertex_score[t[0]], vertex_score[t[1]], vertex_score[t[2]]});
     area_by_score[score] += area;
     ++faces_by_score[score];
-    if (options.threshold < score) result.face_is_damage[f] = 1;
+    if (threshold < score) result.face_is_damage[f] = 1;
   }
 
   auto at_threshold = [&](int threshold) {
@@ -75,7 +91,7 @@ QuantifyResult Quantify(const ColoredMesh& mesh, const QuantifyOptions& options)
     p.jdi_percent = JdiPercent(p.damage_area_mm2, options.length_mm, options.dmax_mm);
     return p;
   };
-  const SweepPoint main = at_threshold(options.threshold);
+  const SweepPoint main = at_threshold(threshold);
   result.faces_damaged = main.faces_damaged;
   result.damage_area_mm2 = main.damage_area_mm2;
   result.jdi_percent = main.jdi_percent;

@@ -15,6 +15,7 @@ namespace jointdq {
 struct QuantifyOptions {
   int threshold = 230;                 // red threshold t, 0-255 (the paper's best: 230)
   DamageRule rule = DamageRule::kRed;  // see damage_rule.h
+  double min_probability = 0.5;        // kProbability: a vertex is damage when p >= this
   double scale_to_mm = 1.0;            // multiplies mesh coordinates into mm (1000 for metres)
   double length_mm = 500.0;            // L: observed sawcut length
   double dmax_mm = 25.0;               // Dmax: maximum aggregate size

@@ -1,0 +1,104 @@
+#include "quantify/spalls.h"
+
+#include <gtest/gtest.h>
+
+#include "core/error.h"
+#include "quantify/quantify.h"
+#include "testing/analytic_meshes.h"
+
+namespace jointdq {
+namespace {
+
+using testing::kDamageRed;
+
+// A flat slab from y = -20 to 20 with a red box [x0, x1] x [y0, y1] pushed down to `depth`.
+ColoredMesh Pit(double x0, double x1, double y0, double y1, double depth) {
+  ColoredMesh mesh = testing::MakeGrid(100, 40, 1.0, {0, -20},
+                                       testing::Rectangle(x0, x1, y0, y1, kDamageRed));
+  for (Eigen::Vector3d& p : mesh.positions) {
+    if (p.x() > x0 && p.x() < x1 && p.y() > y0 && p.y() < y1) p.z() = -depth;
+  }
+  return mesh;
+}
+
+TEST(Spalls, MeasuresLengthWidthDepthVolume) {
+  const ColoredMesh mesh = Pit(10, 50, 2, 12, 4.0);  // 40 mm long, 10 mm wide, 4 mm deep
+  const QuantifyResult q = Quantify(mesh, {});
+  const SpallSummary s = MeasureSpalls(mesh, q.regions, {});
+  ASSERT_EQ(s.spalls.size(), 1u);
+  const Spall& sp = s.spalls[0];
+  EXPECT_EQ(sp.id, 1);
+  EXPECT_EQ(sp.side, "+y");
+  EXPECT_DOUBLE_EQ(sp.x_from_mm, 10);
+  EXPECT_DOUBLE_EQ(sp.length_mm, 40);
+  EXPECT_DOUBLE_EQ(sp.width_mm, 10);
+  EXPECT_DOUBLE_EQ(sp.max_depth_mm, 4.0);
+  EXPECT_NEAR(sp.area_mm2, q.damage_area_mm2, 1e-9);
+  // Inner box 38 x 8 at full depth plus the sloped rim at half depth on average.
+  EXPECT_GT(sp.volume_mm3, 38 * 8 * 4.0);
+  EXPECT_LT(sp.volume_mm3, 40 * 10 * 4.0);
+  EXPECT_EQ(sp.severity, SpallSeverity::kLow);
+}
+
+TEST(Spalls, SideAndSeverityClasses) {
+  ColoredMesh mesh = Pit(10, 50, -15, -1, 16.0);  // deeper than 13 mm -> not low
+  const QuantifyResult q = Quantify(mesh, {});
+  const SpallSummary s = MeasureSpalls(mesh, q.regions, {});
+  ASSERT_EQ(s.spalls.size(), 1u);
+  EXPECT_EQ(s.spalls[0].side, "-y");
+  EXPECT_DOUBLE_EQ(s.spalls[0].width_mm, 14);
+  EXPECT_EQ(s.spalls[0].severity, SpallSeverity::kMedium);
+
+  const ColoredMesh both = Pit(10, 50, -5, 5, 2.0);
+  const SpallSummary sb = MeasureSpalls(both, Quantify(both, {}).regions, {});
+  ASSERT_EQ(sb.spalls.size(), 1u);
+  EXPECT_EQ(sb.spalls[0].side, "both");
+
+  SeverityOptions o;
+  EXPECT_EQ(ClassifySpall(100, 20, 5, o), SpallSeverity::kLow);
+  EXPECT_EQ(ClassifySpall(100, 30, 5, o), SpallSeverity::kMedium);
+  EXPECT_EQ(ClassifySpall(700, 30, 5, o), SpallSeverity::kHigh);
+  EXPECT_EQ(ClassifySpall(100, 120, 5, o), SpallSeverity::kHigh);
+  o.low_max_width_mm = 35;
+  EXPECT_EQ(ClassifySpall(100, 30, 5, o), SpallSeverity::kLow);
+}
+
+TEST(Spalls, SmallRegionsAreSpecks) {
+  const ColoredMesh mesh = Pit(10, 12, 2, 4, 1.0);  // 4 mm2
+  const SpallSummary s = MeasureSpalls(mesh, Quantify(mesh, {}).regions, {});
+  EXPECT_TRUE(s.spalls.empty());
+  EXPECT_EQ(s.specks, 1);
+  EXPECT_NEAR(s.specks_area_mm2, Quantify(mesh, {}).damage_area_mm2, 1e-9);
+}
+
+TEST(Spalls, OptionsChecked) {
+  SeverityOptions o;
+  o.low_max_depth_mm = -1;
+  EXPECT_THROW(o.Check(), InputError);
+  o = {};
+  o.medium_max_width_mm = 10;
+  EXPECT_THROW(o.Check(), InputError);
+}
+
+TEST(QuantifyProbability, UsesFusedProbability) {
+  ColoredMesh mesh = testing::MakeGrid(10, 10, 1.0, {0, 0}, testing::Rectangle(0, 10, 0, 10,
+                                                                                 kDamageRed));
+  mesh.damage.assign(mesh.positions.size(), 0.2f);
+  for (size_t v = 0; v < mesh.positions.size(); ++v) {
+    if (mesh.positions[v].x() <= 5) mesh.damage[v] = 0.5f;
+  }
+  QuantifyOptions o;
+  o.rule = DamageRule::kProbability;
+  EXPECT_NEAR(Quantify(mesh, o).damage_area_mm2, 50.0, 1e-9);  // p >= 0.5 on x <= 5
+  o.min_probability = 0.6;
+  EXPECT_EQ(Quantify(mesh, o).damage_area_mm2, 0.0);
+  o.min_probability = 0.1;
+  EXPECT_NEAR(Quantify(mesh, o).damage_area_mm2, 100.0, 1e-9);
+  mesh.damage.clear();
+  EXPECT_THROW((void)Quantify(mesh, o), InputError);
+  o.min_probability = 0;
+  EXPECT_THROW(o.Check(), InputError);
+}
+
+}  // namespace
+}  // namespace jointdq
