@@ -62,6 +62,7 @@ if(JOINTDQ_SEGMENT)
 endif()
 add_subdirectory(src/synth)
 add_subdirectory(src/reconstruct)
+add_subdirectory(src/report)
 add_subdirectory(src/testing)
 add_subdirectory(src/app)
 

@@ -1,11 +1,15 @@
 #!/usr/bin/env bash
 # Fresh Debian 12 machine -> installed jointdq, then the main job on the embedded sample:
-# installs the packages, builds (Release), installs `jointdq` to /usr/local/bin and quantifies
-# the sample joint mesh that ships in data/sample/. Idempotent: re-running rebuilds what changed.
+# installs the packages and the report's web libraries, builds (Release), installs `jointdq` to
+# /usr/local/bin and quantifies the sample joint mesh that ships in data/sample/. Idempotent:
+# re-running rebuilds what changed.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 bash scripts/install-deps.sh
+# The report's web libraries (three.js, Chart.js, esbuild) from web/package-lock.json; the build
+# bundles and embeds them into report.html (src/report/CMakeLists.txt).
+(cd web && npm ci --no-audit --no-fund --loglevel=error >/dev/null)
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DJOINTDQ_BUILD_TESTS=OFF -DJOINTDQ_BUILD_BENCH=OFF >/dev/null
 cmake --build build --target jointdq
 SUDO=""

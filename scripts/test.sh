@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Installs the packages, builds everything and runs the whole test suite:
+# Installs the packages and the report's web libraries (npm ci in web/), builds everything and
+# runs the whole test suite:
 #   1. Release build of the tool, tests and benchmarks; ctest.
 #   2. Tests built with AddressSanitizer + UndefinedBehaviorSanitizer (all stages but the
 #      libtorch segmenter); ctest.
@@ -10,6 +11,9 @@ cd "$(dirname "$0")/.."
 jobs=$(nproc)
 
 bash scripts/install-deps.sh
+# The report's web libraries (three.js, Chart.js, esbuild) from web/package-lock.json; the build
+# bundles and embeds them into report.html (src/report/CMakeLists.txt).
+(cd web && npm ci --no-audit --no-fund --loglevel=error >/dev/null)
 
 echo "== release build and tests"
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DJOINTDQ_BUILD_TESTS=ON -DJOINTDQ_BUILD_BENCH=ON >/dev/null
