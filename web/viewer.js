@@ -113,7 +113,7 @@ function show(container, glbBase64, options = {}) {
           // Far enough that the joint's length fills the width and its width the height.
           const vfov = (camera.fov * Math.PI) / 180;
           const hfov = 2 * Math.atan(Math.tan(vfov / 2) * camera.aspect);
-          const distance = 1.1 * Math.max(size.x / 2 / Math.tan(hfov / 2),
+          const distance = 1.3 * Math.max(size.x / 2 / Math.tan(hfov / 2),
                                           Math.hypot(size.y, size.z) / 2 / Math.tan(vfov / 2), 1);
           // From the south-west, above: the joint runs left to right.
           camera.position.copy(center).add(new Vector3(0, -0.65, 0.76).multiplyScalar(distance));

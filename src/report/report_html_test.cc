@@ -75,6 +75,10 @@ TEST(ReportHtml, HasEverySection) {
     EXPECT_NE(html.find(needle), std::string::npos) << needle;
   }
   EXPECT_EQ(html.find("NOT ACCEPTABLE"), std::string::npos);
+  // Stages in pipeline order, the total last.
+  EXPECT_LT(html.find("<th>segment"), html.find("<th>reconstruct"));
+  EXPECT_LT(html.find("<th>reconstruct"), html.find("<th>quantify"));
+  EXPECT_LT(html.find("<th>report"), html.find("<th>total"));
   // No network: no http(s) resource is loaded.
   EXPECT_EQ(html.find("src=\"http"), std::string::npos);
   EXPECT_EQ(html.find("href=\"http"), std::string::npos);

@@ -14,7 +14,7 @@ namespace jointdq {
 namespace {
 
 constexpr int kMarginPx = 16;
-constexpr int kScaleBandPx = 44;  // below the mesh: the scale bar and its label
+constexpr int kScaleBandPx = 44;  // below the mesh: the scale bar and its label, at 1200 px wide
 
 // A round length (1, 2 or 5 x 10^k mm) close to `target_mm`.
 double NiceLength(double target_mm) {
@@ -25,19 +25,25 @@ double NiceLength(double target_mm) {
   return power;
 }
 
+// The scale bar and its label grow with the image so they stay legible when it is shrunk to a
+// page's width.
+double ScaleBarSize(int cols) { return std::clamp(cols / 1200.0, 1.0, 3.0); }
+
 void DrawScaleBar(cv::Mat& image, double px_per_mm, int top) {
+  const double size = ScaleBarSize(image.cols);
+  const auto px = [&](double v) { return static_cast<int>(std::lround(v * size)); };
   const int width_px = image.cols - 2 * kMarginPx;
   const double length_mm = NiceLength(std::max(width_px / px_per_mm / 4.0, 1e-3));
   const int length_px = std::max(1, static_cast<int>(std::lround(length_mm * px_per_mm)));
-  const int x0 = kMarginPx, y = top + 12;
+  const int x0 = kMarginPx, y = top + px(12);
   const cv::Scalar black(0, 0, 0);
-  cv::rectangle(image, {x0, y}, {x0 + length_px, y + 5}, black, cv::FILLED);
-  cv::line(image, {x0, y - 4}, {x0, y + 9}, black, 1);
-  cv::line(image, {x0 + length_px, y - 4}, {x0 + length_px, y + 9}, black, 1);
+  cv::rectangle(image, {x0, y}, {x0 + length_px, y + px(5)}, black, cv::FILLED);
+  cv::line(image, {x0, y - px(4)}, {x0, y + px(9)}, black, px(1));
+  cv::line(image, {x0 + length_px, y - px(4)}, {x0 + length_px, y + px(9)}, black, px(1));
   char label[64];
   std::snprintf(label, sizeof label, "%g mm", length_mm);
-  cv::putText(image, label, {x0 + length_px + 8, y + 9}, cv::FONT_HERSHEY_SIMPLEX, 0.5, black, 1,
-              cv::LINE_AA);
+  cv::putText(image, label, {x0 + length_px + px(8), y + px(9)}, cv::FONT_HERSHEY_SIMPLEX,
+              0.5 * size, black, px(1), cv::LINE_AA);
 }
 
 }  // namespace
@@ -63,7 +69,8 @@ cv::Mat RenderTopView(const ColoredMesh& mesh_mm, const std::vector<std::uint8_t
   const int mesh_cols = static_cast<int>(std::ceil((hi.x() - lo.x()) * px_per_mm)) + 1;
   const int mesh_rows = static_cast<int>(std::ceil((hi.y() - lo.y()) * px_per_mm)) + 1;
   const int cols = std::max(mesh_cols, 240) + 2 * kMarginPx;
-  const int rows = mesh_rows + 2 * kMarginPx + kScaleBandPx;
+  const int rows =
+      mesh_rows + 2 * kMarginPx + static_cast<int>(std::lround(kScaleBandPx * ScaleBarSize(cols)));
 
   cv::Mat image(rows, cols, CV_8UC3, cv::Scalar(255, 255, 255));
   cv::Mat depth(rows, cols, CV_32F, cv::Scalar(-std::numeric_limits<float>::infinity()));
