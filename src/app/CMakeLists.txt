@@ -3,6 +3,7 @@ add_executable(jointdq
   quantify_command.cc
   synth_command.cc
   reconstruct_command.cc
+  history_command.cc
 )
 target_compile_definitions(jointdq PRIVATE JOINTDQ_VERSION="${PROJECT_VERSION}")
 if(JOINTDQ_SEGMENT)
@@ -10,7 +11,7 @@ if(JOINTDQ_SEGMENT)
   target_link_libraries(jointdq PRIVATE jointdq_segment)
   target_compile_definitions(jointdq PRIVATE JOINTDQ_HAVE_SEGMENT=1)
 endif()
-target_link_libraries(jointdq PRIVATE jointdq_quantify jointdq_synth jointdq_reconstruct CLI11::CLI11 spdlog::spdlog fmt::fmt)
+target_link_libraries(jointdq PRIVATE jointdq_quantify jointdq_synth jointdq_reconstruct jointdq_history CLI11::CLI11 spdlog::spdlog fmt::fmt)
 
 # End-to-end tests: run the real binary on good and bad inputs.
 jointdq_add_test(cli_test SOURCES cli_test.cc LIBS jointdq_testing)
@@ -19,6 +20,15 @@ if(JOINTDQ_BUILD_TESTS)
                              $<$<BOOL:${JOINTDQ_SEGMENT}>:JOINTDQ_HAVE_SEGMENT=1>)
   target_link_libraries(cli_test PRIVATE nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs)
   add_dependencies(cli_test jointdq)
+endif()
+
+# End-to-end tests of `jointdq history` on a database seeded through the library.
+jointdq_add_test(history_cli_test SOURCES history_cli_test.cc LIBS jointdq_history jointdq_testing)
+if(JOINTDQ_BUILD_TESTS)
+  target_compile_definitions(history_cli_test PRIVATE JOINTDQ_EXE="$<TARGET_FILE:jointdq>")
+  target_link_libraries(history_cli_test PRIVATE SQLite::SQLite3 nlohmann_json::nlohmann_json opencv_core
+                        opencv_imgcodecs)
+  add_dependencies(history_cli_test jointdq)
 endif()
 
 install(TARGETS jointdq RUNTIME DESTINATION bin)

@@ -12,5 +12,6 @@ void AddTrainCommand(CLI::App& app);
 void AddSegmentCommand(CLI::App& app);
 void AddEvaluate2dCommand(CLI::App& app);
 void AddReconstructCommand(CLI::App& app);
+void AddHistoryCommand(CLI::App& app);
 
 }  // namespace jointdq::app

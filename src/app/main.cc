@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
   jointdq::app::AddEvaluate2dCommand(app);
 #endif
   jointdq::app::AddReconstructCommand(app);
+  jointdq::app::AddHistoryCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
