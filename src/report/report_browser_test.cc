@@ -6,7 +6,6 @@
 #include <fstream>
 #include <iterator>
 #include <nlohmann/json.hpp>
-#include <regex>
 #include <string>
 
 #include "report/glb.h"
@@ -74,11 +73,18 @@ std::string DumpDom(const std::string& name, const std::string& html) {
   return text;
 }
 
-// The value of attribute `name` on the dumped <body>.
+// The value of attribute `name` on the dumped <body> (the first "<body" is the element; the
+// embedded scripts come after it).
 std::string BodyAttribute(const std::string& dom, const std::string& name) {
-  std::smatch m;
-  const std::regex body("<body[^>]*\\s" + name + "=\"([^\"]*)\"");
-  return std::regex_search(dom, m, body) ? m[1].str() : "(missing)";
+  const size_t body = dom.find("<body");
+  const size_t end = dom.find('>', body);
+  if (body == std::string::npos || end == std::string::npos) return "(no body)";
+  const std::string tag = dom.substr(body, end - body);
+  const std::string key = " " + name + "=\"";
+  const size_t at = tag.find(key);
+  if (at == std::string::npos) return "(missing)";
+  const size_t value = at + key.size();
+  return tag.substr(value, tag.find('"', value) - value);
 }
 
 int Count(const std::string& text, const std::string& needle) {
