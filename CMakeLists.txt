@@ -49,7 +49,7 @@ function(jointdq_add_test name)
   endif()
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
-  gtest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+  gtest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} DISCOVERY_TIMEOUT 120
                        PROPERTIES ENVIRONMENT "JOINTDQ_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 endfunction()
 
@@ -65,6 +65,9 @@ add_subdirectory(src/synth)
 add_subdirectory(src/reconstruct)
 add_subdirectory(src/report)
 add_subdirectory(src/history)
+if(JOINTDQ_SEGMENT)
+  add_subdirectory(src/pipeline)
+endif()
 add_subdirectory(src/testing)
 add_subdirectory(src/app)
 

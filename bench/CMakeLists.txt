@@ -26,3 +26,7 @@ endif()
 # jointdq reconstruct against synth ground truth and on real photographs (docs/reconstruct.md).
 add_executable(reconstruct_eval reconstruct_eval.cc)
 target_link_libraries(reconstruct_eval PRIVATE jointdq_reconstruct jointdq_metrics jointdq_quantify nlohmann_json::nlohmann_json opencv_imgcodecs)
+
+# The paper's Tables 2 and 3 for `jointdq run` on synthetic joints (bench/validate.sh).
+add_executable(validate_eval validate_eval.cc)
+target_link_libraries(validate_eval PRIVATE jointdq_reconstruct jointdq_quantify nlohmann_json::nlohmann_json fmt::fmt opencv_imgcodecs)

@@ -13,5 +13,7 @@ void AddSegmentCommand(CLI::App& app);
 void AddEvaluate2dCommand(CLI::App& app);
 void AddReconstructCommand(CLI::App& app);
 void AddHistoryCommand(CLI::App& app);
+void AddRunCommand(CLI::App& app);
+void AddDemoCommand(CLI::App& app);
 
 }  // namespace jointdq::app

@@ -24,6 +24,8 @@ int main(int argc, char** argv) {
   jointdq::app::AddTrainCommand(app);
   jointdq::app::AddSegmentCommand(app);
   jointdq::app::AddEvaluate2dCommand(app);
+  jointdq::app::AddRunCommand(app);
+  jointdq::app::AddDemoCommand(app);
 #endif
   jointdq::app::AddReconstructCommand(app);
   jointdq::app::AddHistoryCommand(app);

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "app/commands.h"
+#include "app/marker_sizes.h"
 #include "core/error.h"
 #include "reconstruct/reconstruct.h"
 
@@ -25,18 +26,7 @@ struct ReconstructArgs {
 void RunReconstructCommand(ReconstructArgs& args) {
   reconstruct::ReconstructOptions& o = args.options;
   if (!args.intrinsics.empty()) o.intrinsics = reconstruct::ReadIntrinsicsFile(args.intrinsics);
-  for (const std::string& s : args.marker_sizes) {
-    const auto colon = s.find(':');
-    try {
-      if (colon == std::string::npos) throw std::invalid_argument(s);
-      const int id = std::stoi(s.substr(0, colon));
-      const double mm = std::stod(s.substr(colon + 1));
-      if (!(mm > 0)) throw std::invalid_argument(s);
-      o.marker_mm_by_id[id] = mm;
-    } catch (const std::exception&) {
-      throw InputError("--marker-size " + s + ": expected ID:MM, e.g. 16:40");
-    }
-  }
+  for (const auto& [id, mm] : ParseMarkerSizes(args.marker_sizes)) o.marker_mm_by_id[id] = mm;
   if (o.marker_mm > 0 && o.assume_length_mm > 0) {
     throw InputError("give either --marker-mm or --assume-length-mm, not both");
   }

@@ -22,7 +22,26 @@ void CheckPositive(double v, const std::string& option) {
   }
 }
 
+// Inside or on the border of a convex quadrilateral with corners in either winding order.
+bool InsideQuad(const std::array<Eigen::Vector2d, 4>& q, const Eigen::Vector2d& p) {
+  int positive = 0, negative = 0;
+  for (int i = 0; i < 4; ++i) {
+    const Eigen::Vector2d e = q[(i + 1) % 4] - q[i], d = p - q[i];
+    const double cross = e.x() * d.y() - e.y() * d.x();
+    positive += cross > 0;
+    negative += cross < 0;
+  }
+  return positive == 0 || negative == 0;
+}
+
 }  // namespace
+
+std::array<Eigen::Vector2d, 4> ScaleQuad(const std::array<Eigen::Vector2d, 4>& quad, double scale) {
+  const Eigen::Vector2d c = (quad[0] + quad[1] + quad[2] + quad[3]) / 4;
+  std::array<Eigen::Vector2d, 4> out;
+  for (int i = 0; i < 4; ++i) out[i] = c + scale * (quad[i] - c);
+  return out;
+}
 
 void QuantifyOptions::Check() const {
   CheckThreshold(threshold, "--threshold");
@@ -32,8 +51,8 @@ void QuantifyOptions::Check() const {
   CheckPositive(dmax_mm, "--dmax-mm");
   CheckPositive(accept_below_percent, "--accept-below");
   if (!std::isfinite(min_probability) || min_probability <= 0.0 || min_probability > 1.0) {
-    throw InputError("--min-probability must be in (0, 1] (got " +
-                     std::to_string(min_probability) + ")");
+    throw InputError("--min-probability must be in (0, 1] (got " + std::to_string(min_probability) +
+                     ")");
   }
 }
 
@@ -59,9 +78,9 @@ QuantifyResult Quantify(const ColoredMesh& mesh, const QuantifyOptions& options)
       by_probability ? ProbabilityThreshold(options.min_probability) : options.threshold;
   std::vector<std::uint8_t> vertex_score(mesh.positions.size());
   for (size_t v = 0; v < vertex_score.size(); ++v) {
-    vertex_score[v] = static_cast<std::uint8_t>(by_probability
-                                                    ? ProbabilityScore(mesh.damage[v])
-                                                    : DamageScore(mesh.colors[v], options.rule));
+    vertex_score[v] =
+        static_cast<std::uint8_t>(by_probability ? ProbabilityScore(mesh.damage[v])
+                                                 : DamageScore(mesh.colors[v], options.rule));
   }
   std::vector<double> face_area_mm2(num_faces);
   std::array<double, 256> area_by_score{};
@@ -74,8 +93,19 @@ QuantifyResult Quantify(const ColoredMesh& mesh, const QuantifyOptions& options)
     const double area = TriangleArea(mesh, t) * area_scale;
     face_area_mm2[f] = area;
     result.surface_area_mm2 += area;
-    const std::uint8_t score =
-        std::min({vertex_score[t[0]], vertex_score[t[1]], vertex_score[t[2]]});
+    std::uint8_t score = std::min({vertex_score[t[0]], vertex_score[t[1]], vertex_score[t[2]]});
+    if (!options.excluded_quads.empty()) {
+      const Eigen::Vector2d c =
+          (mesh.positions[t[0]] + mesh.positions[t[1]] + mesh.positions[t[2]]).head<2>() / 3.0;
+      for (const auto& q : options.excluded_quads) {
+        if (InsideQuad(q, c)) {
+          score = 0;
+          ++result.faces_excluded;
+          result.excluded_area_mm2 += area;
+          break;
+        }
+      }
+    }
     area_by_score[score] += area;
     ++faces_by_score[score];
     if (threshold < score) result.face_is_damage[f] = 1;

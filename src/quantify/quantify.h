@@ -3,6 +3,8 @@
 // Joint Damage Index JDI(%) = 100 * area / (3 * L * Dmax).
 #pragma once
 
+#include <Eigen/Core>
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -21,6 +23,9 @@ struct QuantifyOptions {
   double dmax_mm = 25.0;               // Dmax: maximum aggregate size
   double accept_below_percent = 3.0;   // a joint is acceptable when JDI < this (the paper: 3 %)
   std::vector<int> sweep_thresholds;   // extra thresholds to report (the paper's Table 2)
+  // Convex quadrilaterals in the mesh's x-y plane (mesh units, corners in order) where nothing
+  // is damage: the printed scale markers, whose black-and-white pattern is not pavement.
+  std::vector<std::array<Eigen::Vector2d, 4>> excluded_quads;
 
   // Throws InputError naming the offending option.
   void Check() const;
@@ -43,7 +48,13 @@ struct QuantifyResult {
   std::vector<DamageRegion> regions;         // connected damaged regions, largest first
   std::vector<SweepPoint> sweep;             // one per options.sweep_thresholds, in order
   std::vector<std::uint8_t> face_is_damage;  // one per face, 1 = damage at options.threshold
+  size_t faces_excluded = 0;                 // faces inside options.excluded_quads
+  double excluded_area_mm2 = 0;
 };
+
+// The marker's square scaled by `scale` about its centre (for QuantifyOptions::excluded_quads).
+[[nodiscard]] std::array<Eigen::Vector2d, 4> ScaleQuad(const std::array<Eigen::Vector2d, 4>& quad,
+                                                       double scale);
 
 // JDI(%) = 100 * area / (3 * L * Dmax).
 [[nodiscard]] double JdiPercent(double damage_area_mm2, double length_mm, double dmax_mm);

@@ -12,8 +12,8 @@ namespace {
 
 void CheckPositive(double v, const char* option) {
   if (!std::isfinite(v) || v <= 0.0) {
-    throw InputError(std::string(option) + " must be a positive number (got " +
-                     std::to_string(v) + ")");
+    throw InputError(std::string(option) + " must be a positive number (got " + std::to_string(v) +
+                     ")");
   }
 }
 
@@ -42,8 +42,8 @@ void SeverityOptions::Check() const {
   }
   if (medium_max_width_mm < low_max_width_mm) {
     throw InputError("--medium-max-width-mm (" + std::to_string(medium_max_width_mm) +
-                     ") must not be below --low-max-width-mm (" +
-                     std::to_string(low_max_width_mm) + ")");
+                     ") must not be below --low-max-width-mm (" + std::to_string(low_max_width_mm) +
+                     ")");
   }
 }
 

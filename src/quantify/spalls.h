@@ -40,16 +40,16 @@ struct SeverityOptions {
                                           const SeverityOptions& options);
 
 struct Spall {
-  int id = 0;                 // 1 = largest area
-  std::string side;           // "+y", "-y" or "both": which side of the joint line
-  double x_from_mm = 0;       // extent along the joint
+  int id = 0;            // 1 = largest area
+  std::string side;      // "+y", "-y" or "both": which side of the joint line
+  double x_from_mm = 0;  // extent along the joint
   double x_to_mm = 0;
-  double length_mm = 0;       // x_to_mm - x_from_mm
-  double width_mm = 0;        // across the joint, from the joint edge (the region's nearest
-                              // point to the joint line) to its farthest point, widest side
-  double max_depth_mm = 0;    // deepest point below the slab surface z = 0 (>= 0)
-  double area_mm2 = 0;        // 3D surface area (what the JDI sums)
-  double volume_mm3 = 0;      // material missing below z = 0 over the region's footprint
+  double length_mm = 0;     // x_to_mm - x_from_mm
+  double width_mm = 0;      // across the joint, from the joint edge (the region's nearest
+                            // point to the joint line) to its farthest point, widest side
+  double max_depth_mm = 0;  // deepest point below the slab surface z = 0 (>= 0)
+  double area_mm2 = 0;      // 3D surface area (what the JDI sums)
+  double volume_mm3 = 0;    // material missing below z = 0 over the region's footprint
   SpallSeverity severity = SpallSeverity::kLow;
   size_t num_faces = 0;
 };

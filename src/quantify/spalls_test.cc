@@ -13,8 +13,8 @@ using testing::kDamageRed;
 
 // A flat slab from y = -20 to 20 with a red box [x0, x1] x [y0, y1] pushed down to `depth`.
 ColoredMesh Pit(double x0, double x1, double y0, double y1, double depth) {
-  ColoredMesh mesh = testing::MakeGrid(100, 40, 1.0, {0, -20},
-                                       testing::Rectangle(x0, x1, y0, y1, kDamageRed));
+  ColoredMesh mesh =
+      testing::MakeGrid(100, 40, 1.0, {0, -20}, testing::Rectangle(x0, x1, y0, y1, kDamageRed));
   for (Eigen::Vector3d& p : mesh.positions) {
     if (p.x() > x0 && p.x() < x1 && p.y() > y0 && p.y() < y1) p.z() = -depth;
   }
@@ -81,8 +81,8 @@ TEST(Spalls, OptionsChecked) {
 }
 
 TEST(QuantifyProbability, UsesFusedProbability) {
-  ColoredMesh mesh = testing::MakeGrid(10, 10, 1.0, {0, 0}, testing::Rectangle(0, 10, 0, 10,
-                                                                                 kDamageRed));
+  ColoredMesh mesh =
+      testing::MakeGrid(10, 10, 1.0, {0, 0}, testing::Rectangle(0, 10, 0, 10, kDamageRed));
   mesh.damage.assign(mesh.positions.size(), 0.2f);
   for (size_t v = 0; v < mesh.positions.size(); ++v) {
     if (mesh.positions[v].x() <= 5) mesh.damage[v] = 0.5f;
@@ -98,6 +98,28 @@ TEST(QuantifyProbability, UsesFusedProbability) {
   EXPECT_THROW((void)Quantify(mesh, o), InputError);
   o.min_probability = 0;
   EXPECT_THROW(o.Check(), InputError);
+}
+
+}  // namespace
+}  // namespace jointdq
+
+namespace jointdq {
+namespace {
+
+TEST(QuantifyExclusion, FacesInsideQuadsAreNotDamage) {
+  const ColoredMesh mesh =
+      testing::MakeGrid(20, 10, 1.0, {0, 0}, testing::Rectangle(0, 20, 0, 10, testing::kDamageRed));
+  QuantifyOptions o;
+  EXPECT_NEAR(Quantify(mesh, o).damage_area_mm2, 200.0, 1e-9);
+  // A 10 x 10 square, given clockwise, rotated corner order.
+  o.excluded_quads.push_back({Eigen::Vector2d(10, 10), Eigen::Vector2d(20, 10),
+                              Eigen::Vector2d(20, 0), Eigen::Vector2d(10, 0)});
+  const QuantifyResult r = Quantify(mesh, o);
+  EXPECT_NEAR(r.damage_area_mm2, 100.0, 1e-9);
+  EXPECT_NEAR(r.excluded_area_mm2, 100.0, 1e-9);
+  EXPECT_EQ(r.faces_excluded, 200u);
+  const auto big = ScaleQuad(o.excluded_quads[0], 2.0);
+  EXPECT_TRUE(big[0].isApprox(Eigen::Vector2d(5, 15)));
 }
 
 }  // namespace

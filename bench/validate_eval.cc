@@ -1,0 +1,412 @@
+// validate_eval: the paper's Tables 2 and 3 for `jointdq run` against synthetic ground truth.
+//
+//   validate_eval SYNTH_DIR REPORT_DIR [SYNTH_DIR REPORT_DIR ...] [--json OUT.json]
+//   validate_eval paint-truth SYNTH_DIR REPORT_DIR
+//       replaces the report's colour-masked frames and probabilities by the true masks and
+//       marks its reconstruct stage unfinished, so `jointdq run` on it again measures what the
+//       3D stage alone loses with a perfect 2D segmentation.
+//
+// For each joint: the report's mesh (REPORT_DIR/reconstruction/mesh.ply, slab frame, mm) is
+// brought into the truth's frame by the similarity that maps the reconstructed cameras onto the
+// true ones (SYNTH_DIR/scene.json; frame k of the report is frame k of the video), then damage
+// is compared with SYNTH_DIR/gt_mesh.ply by label transfer on the slab plane: a damaged face
+// of one mesh counts, with its 3D area, as matched when the other mesh's surface at the same
+// (x, y) is damaged (both are height fields over the slab plane; rasterised at 0.2 mm).
+//   recall = matched true damage area / true damage area
+//   error  = unmatched measured damage area / true damage area   (the paper's FP / GT)
+// at red thresholds 190, 210, 230, 250 and for the fused probability, with the JDI each gives
+// against the true JDI, per joint and per surface (Table 2), then time per stage (Table 3).
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include <fmt/core.h>
+#include <opencv2/imgcodecs.hpp>
+
+#include "io/ply_reader.h"
+#include "quantify/quantify.h"
+#include "reconstruct/geometry.h"
+
+namespace fs = std::filesystem;
+using jointdq::ColoredMesh;
+using namespace jointdq::reconstruct;
+
+namespace {
+
+constexpr double kCellMm = 0.2;
+const int kThresholds[] = {190, 210, 230, 250};
+
+Pose PoseFromJson(const nlohmann::json& rows) {
+  Pose p;
+  for (int r = 0; r < 4; ++r) {
+    for (int c = 0; c < 4; ++c) p.matrix()(r, c) = rows[r][c].get<double>();
+  }
+  return p;
+}
+
+// Cameras (centre + a point 100 mm along the optical axis) of the report onto the truth's.
+Similarity3 AlignReportToTruth(const nlohmann::json& cams, const nlohmann::json& scene) {
+  std::vector<Eigen::Vector3d> got, truth;
+  const auto& frames = scene["frames"];
+  for (const auto& f : cams["frames"]) {
+    const std::string stem = fs::path(f["image"].get<std::string>()).stem().string();
+    const size_t k = std::stoul(stem);
+    if (k >= frames.size()) continue;
+    const Pose a = PoseFromJson(f["cam_from_world"]);
+    const Pose b = PoseFromJson(frames[k]["cam_from_world"]);
+    got.push_back(CameraCenter(a));
+    truth.push_back(CameraCenter(b));
+  }
+  const Similarity3 s0 = EstimateSimilarity(got, truth);
+  size_t i = 0;
+  std::vector<Eigen::Vector3d> got_ax = got, truth_ax = truth;
+  for (const auto& f : cams["frames"]) {
+    const size_t k = std::stoul(fs::path(f["image"].get<std::string>()).stem().string());
+    if (k >= frames.size()) continue;
+    const Pose a = PoseFromJson(f["cam_from_world"]);
+    const Pose b = PoseFromJson(frames[k]["cam_from_world"]);
+    got_ax.push_back(got[i] + (100 / s0.scale) * a.linear().row(2).transpose());
+    truth_ax.push_back(truth[i] + 100 * b.linear().row(2).transpose());
+    ++i;
+  }
+  return EstimateSimilarity(got_ax, truth_ax);
+}
+
+// Top-down label grid of a mesh's damaged faces: 1 = damaged surface, 0 = surface, 255 = none.
+struct LabelGrid {
+  double x0 = 0, y0 = 0;
+  int w = 0, h = 0;
+  std::vector<std::uint8_t> label;
+  std::uint8_t At(double x, double y) const {
+    const int i = static_cast<int>(std::floor((x - x0) / kCellMm));
+    const int j = static_cast<int>(std::floor((y - y0) / kCellMm));
+    if (i < 0 || j < 0 || i >= w || j >= h) return 255;
+    return label[static_cast<size_t>(j) * w + i];
+  }
+};
+
+LabelGrid Rasterize(const ColoredMesh& mesh, const std::vector<std::uint8_t>& damaged,
+                    const Eigen::Vector2d& lo, const Eigen::Vector2d& hi) {
+  LabelGrid g;
+  g.x0 = lo.x();
+  g.y0 = lo.y();
+  g.w = static_cast<int>(std::ceil((hi.x() - lo.x()) / kCellMm)) + 1;
+  g.h = static_cast<int>(std::ceil((hi.y() - lo.y()) / kCellMm)) + 1;
+  g.label.assign(static_cast<size_t>(g.w) * g.h, 255);
+  // Undamaged faces first, damaged faces over them.
+  for (int pass = 0; pass < 2; ++pass) {
+    for (size_t f = 0; f < mesh.triangles.size(); ++f) {
+      if ((damaged[f] != 0) != (pass == 1)) continue;
+      const auto& t = mesh.triangles[f];
+      const Eigen::Vector2d a = mesh.positions[t[0]].head<2>(), b = mesh.positions[t[1]].head<2>(),
+                            c = mesh.positions[t[2]].head<2>();
+      const double area = (b - a).x() * (c - a).y() - (c - a).x() * (b - a).y();
+      if (std::abs(area) < 1e-12) continue;
+      const int i0 = std::max(
+          0, static_cast<int>(std::floor((std::min({a.x(), b.x(), c.x()}) - g.x0) / kCellMm)));
+      const int i1 = std::min(
+          g.w - 1,
+          static_cast<int>(std::floor((std::max({a.x(), b.x(), c.x()}) - g.x0) / kCellMm)));
+      const int j0 = std::max(
+          0, static_cast<int>(std::floor((std::min({a.y(), b.y(), c.y()}) - g.y0) / kCellMm)));
+      const int j1 = std::min(
+          g.h - 1,
+          static_cast<int>(std::floor((std::max({a.y(), b.y(), c.y()}) - g.y0) / kCellMm)));
+      for (int j = j0; j <= j1; ++j) {
+        for (int i = i0; i <= i1; ++i) {
+          const Eigen::Vector2d p(g.x0 + (i + 0.5) * kCellMm, g.y0 + (j + 0.5) * kCellMm);
+          const double w0 = ((b - p).x() * (c - p).y() - (c - p).x() * (b - p).y()) / area;
+          const double w1 = ((c - p).x() * (a - p).y() - (a - p).x() * (c - p).y()) / area;
+          const double w2 = 1 - w0 - w1;
+          if (w0 < -1e-9 || w1 < -1e-9 || w2 < -1e-9) continue;
+          g.label[static_cast<size_t>(j) * g.w + i] = pass;
+        }
+      }
+    }
+  }
+  return g;
+}
+
+struct Score {
+  double recall = 0, error = 0, area = 0, jdi = 0;
+};
+
+// Damaged faces of `a` (3D area) whose (x, y) is damaged in `other`.
+double MatchedArea(const ColoredMesh& a, const std::vector<std::uint8_t>& damaged,
+                   const LabelGrid& other, double* total) {
+  double matched = 0;
+  *total = 0;
+  for (size_t f = 0; f < a.triangles.size(); ++f) {
+    if (!damaged[f]) continue;
+    const auto& t = a.triangles[f];
+    const double area = jointdq::TriangleArea(a, t);
+    const Eigen::Vector3d c = (a.positions[t[0]] + a.positions[t[1]] + a.positions[t[2]]) / 3;
+    *total += area;
+    if (other.At(c.x(), c.y()) == 1) matched += area;
+  }
+  return matched;
+}
+
+struct JointResult {
+  std::string name, surface;
+  double truth_area = 0, truth_jdi = 0;
+  std::map<std::string, Score> by_rule;  // "190".."250", "fused"
+  bool truth_ok = true, decided_ok = true;
+  double decided_jdi = 0;
+  std::map<std::string, double> timings;
+  int frames = 0, registered = 0;
+};
+
+JointResult Evaluate(const fs::path& synth, const fs::path& report_dir) {
+  JointResult r;
+  r.name = synth.filename().string();
+  const nlohmann::json scene = nlohmann::json::parse(std::ifstream(synth / "scene.json"));
+  const nlohmann::json report = nlohmann::json::parse(std::ifstream(report_dir / "report.json"));
+  const nlohmann::json cams =
+      nlohmann::json::parse(std::ifstream(report_dir / "reconstruction" / "cameras.json"));
+  r.surface = scene.value("surface", "?");
+  r.truth_area = scene["ground_truth"]["damage_area_mm2"].get<double>();
+  r.truth_jdi = scene["ground_truth"]["jdi_percent"].get<double>();
+  r.truth_ok = r.truth_jdi < report["accept_below_percent"].get<double>();
+  r.decided_ok = report["acceptable"].get<bool>();
+  r.decided_jdi = report["jdi_percent"].get<double>();
+  for (const auto& [k, v] : report["timings_s"].items()) r.timings[k] = v.get<double>();
+  r.frames = report["frames_used"].get<int>();
+  r.registered = report["frames_registered"].get<int>();
+
+  const ColoredMesh gt = jointdq::ReadPly(synth / "gt_mesh.ply");
+  jointdq::QuantifyOptions qo;
+  const std::vector<std::uint8_t> gt_damage = jointdq::Quantify(gt, qo).face_is_damage;
+  ColoredMesh mesh = jointdq::ReadPly(report_dir / "reconstruction" / "mesh.ply");
+  // The report's marker exclusion, in the report's frame (before the alignment).
+  const nlohmann::json recon =
+      nlohmann::json::parse(std::ifstream(report_dir / "reconstruction" / "recon.json"));
+  std::vector<std::array<Eigen::Vector2d, 4>> excluded;
+  const double exclusion = report["markers_excluded"].value("scale", 1.4);
+  for (const auto& m : recon["markers"]) {
+    std::array<Eigen::Vector2d, 4> q;
+    for (int c = 0; c < 4; ++c) {
+      q[c] = Eigen::Vector2d(m["corners_world"][c][0].get<double>(),
+                             m["corners_world"][c][1].get<double>());
+    }
+    excluded.push_back(jointdq::ScaleQuad(q, exclusion));
+  }
+  auto options = [&] {
+    jointdq::QuantifyOptions o;
+    o.excluded_quads = excluded;
+    return o;
+  };
+  auto damaged_at = [&](jointdq::QuantifyOptions o) {
+    return jointdq::Quantify(mesh, o).face_is_damage;
+  };
+  std::map<std::string, std::vector<std::uint8_t>> damage;
+  for (int t : kThresholds) {
+    jointdq::QuantifyOptions o = options();
+    o.threshold = t;
+    damage[std::to_string(t)] = damaged_at(o);
+  }
+  if (!mesh.damage.empty()) {
+    jointdq::QuantifyOptions o = options();
+    o.rule = jointdq::DamageRule::kProbability;
+    damage["fused"] = damaged_at(o);
+  }
+  const Similarity3 s = AlignReportToTruth(cams, scene);
+  Eigen::Vector2d lo(1e18, 1e18), hi(-1e18, -1e18);
+  for (const auto& p : gt.positions) {
+    lo = lo.cwiseMin(p.head<2>());
+    hi = hi.cwiseMax(p.head<2>());
+  }
+  for (auto& p : mesh.positions) p = s.Apply(p);
+  const LabelGrid gt_grid = Rasterize(gt, gt_damage, lo, hi);
+
+  auto score = [&](const std::vector<std::uint8_t>& damaged) {
+    Score sc;
+    const LabelGrid grid = Rasterize(mesh, damaged, lo, hi);
+    double gt_total = 0, pred_total = 0;
+    const double gt_matched = MatchedArea(gt, gt_damage, grid, &gt_total);
+    const double pred_matched = MatchedArea(mesh, damaged, gt_grid, &pred_total);
+    // Areas in the truth's mm (the similarity's scale is ~1; pred area uses aligned positions).
+    sc.recall = gt_total > 0 ? gt_matched / gt_total : 1;
+    sc.error = gt_total > 0 ? (pred_total - pred_matched) / gt_total : 0;
+    sc.area = pred_total;
+    sc.jdi = jointdq::JdiPercent(pred_total, 500, 25);
+    return sc;
+  };
+  // The report's own areas are in its mm; scoring uses the aligned mesh (same within the scale
+  // error), so JDI here is recomputed on the aligned mesh; the report's JDI is printed too.
+  for (const auto& [rule, d] : damage) r.by_rule[rule] = score(d);
+  return r;
+}
+
+}  // namespace
+
+int PaintTruth(const fs::path& synth, const fs::path& report_dir) {
+  const nlohmann::json scene = nlohmann::json::parse(std::ifstream(synth / "scene.json"));
+  int k = 0;
+  for (const auto& f : scene["frames"]) {
+    const std::string stem = fmt::format("{:04d}", k++);
+    const cv::Mat frame = cv::imread((report_dir / "frames" / (stem + ".png")).string());
+    const cv::Mat mask =
+        cv::imread((synth / f["mask"].get<std::string>()).string(), cv::IMREAD_GRAYSCALE);
+    if (frame.empty() || mask.empty()) {
+      std::fprintf(stderr, "frame or mask %s missing\n", stem.c_str());
+      return 1;
+    }
+    cv::Mat colored = frame.clone();
+    colored.setTo(cv::Scalar(0, 0, 255), mask > 127);
+    cv::imwrite((report_dir / "colored" / (stem + ".png")).string(), colored);
+    cv::imwrite((report_dir / "probability" / (stem + ".png")).string(), mask);
+  }
+  const fs::path stages = report_dir / ".jointdq" / "stages.json";
+  nlohmann::json st = nlohmann::json::parse(std::ifstream(stages));
+  st.erase("reconstruct");
+  std::ofstream(stages) << st.dump(1) << "\n";
+  std::printf("painted %d frames with the true masks\n", k);
+  return 0;
+}
+
+int main(int argc, char** argv) {
+  if (argc == 4 && std::strcmp(argv[1], "paint-truth") == 0) return PaintTruth(argv[2], argv[3]);
+  std::vector<std::pair<fs::path, fs::path>> joints;
+  fs::path json_out;
+  for (int a = 1; a < argc; ++a) {
+    if (std::strcmp(argv[a], "--json") == 0 && a + 1 < argc) {
+      json_out = argv[++a];
+    } else if (a + 1 < argc) {
+      joints.emplace_back(argv[a], argv[a + 1]);
+      ++a;
+    } else {
+      std::fprintf(stderr, "usage: validate_eval SYNTH_DIR REPORT_DIR [...] [--json OUT]\n");
+      return 2;
+    }
+  }
+  if (joints.empty()) {
+    std::fprintf(stderr, "usage: validate_eval SYNTH_DIR REPORT_DIR [...] [--json OUT]\n");
+    return 2;
+  }
+  std::vector<JointResult> results;
+  for (const auto& [synth, report] : joints) {
+    try {
+      results.push_back(Evaluate(synth, report));
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "%s: %s\n", report.string().c_str(), e.what());
+      return 1;
+    }
+  }
+  const char* rules[] = {"190", "210", "230", "250", "fused"};
+  std::printf("\nTable 2: 3D damage against ground truth (label transfer on the slab plane)\n");
+  std::printf("%-14s %-9s %9s |", "joint", "surface", "true JDI");
+  for (const char* rule : rules) std::printf(" %-22s|", (std::string("t=") + rule).c_str());
+  std::printf(" verdict\n%-14s %-9s %9s |", "", "", "%");
+  for (size_t i = 0; i < 5; ++i) std::printf(" %6s %6s %7s |", "R %", "E %", "JDI %");
+  std::printf("\n");
+  std::map<std::string, std::vector<const JointResult*>> by_surface;
+  int verdict_agree = 0;
+  double max_jdi_diff = 0;
+  for (const JointResult& r : results) {
+    by_surface[r.surface].push_back(&r);
+    std::printf("%-14s %-9s %9.2f |", r.name.c_str(), r.surface.c_str(), r.truth_jdi);
+    for (const char* rule : rules) {
+      auto it = r.by_rule.find(rule);
+      if (it == r.by_rule.end()) {
+        std::printf(" %6s %6s %7s |", "-", "-", "-");
+      } else {
+        std::printf(" %6.1f %6.1f %7.2f |", 100 * it->second.recall, 100 * it->second.error,
+                    it->second.jdi);
+      }
+    }
+    const bool agree = r.truth_ok == r.decided_ok;
+    verdict_agree += agree;
+    max_jdi_diff = std::max(max_jdi_diff, std::abs(r.decided_jdi - r.truth_jdi));
+    std::printf(" %s (report JDI %.2f)\n", agree ? "agrees" : "DISAGREES", r.decided_jdi);
+  }
+  std::printf("%-14s %-9s %9s |", "mean", "", "");
+  for (const char* rule : rules) {
+    double R = 0, E = 0, d = 0;
+    int n = 0;
+    for (const JointResult& r : results) {
+      auto it = r.by_rule.find(rule);
+      if (it == r.by_rule.end()) continue;
+      R += it->second.recall;
+      E += it->second.error;
+      d += std::abs(it->second.jdi - r.truth_jdi);
+      ++n;
+    }
+    if (n == 0) {
+      std::printf(" %6s %6s %7s |", "-", "-", "-");
+    } else {
+      std::printf(" %6.1f %6.1f %7.2f |", 100 * R / n, 100 * E / n, d / n);
+    }
+  }
+  std::printf(" (last column: mean |JDI - true JDI|)\n");
+  std::printf("\nper surface at t=230 and fused (mean over joints)\n");
+  std::printf("%-9s %3s | %7s %7s %9s | %7s %7s %9s\n", "surface", "n", "R230 %", "E230 %",
+              "|dJDI|230", "Rfused", "Efused", "|dJDI|f");
+  for (const auto& [surface, list] : by_surface) {
+    double v[6] = {0, 0, 0, 0, 0, 0};
+    for (const JointResult* r : list) {
+      const Score& a = r->by_rule.at("230");
+      v[0] += a.recall;
+      v[1] += a.error;
+      v[2] += std::abs(a.jdi - r->truth_jdi);
+      if (r->by_rule.count("fused")) {
+        const Score& b = r->by_rule.at("fused");
+        v[3] += b.recall;
+        v[4] += b.error;
+        v[5] += std::abs(b.jdi - r->truth_jdi);
+      }
+    }
+    const double n = static_cast<double>(list.size());
+    std::printf("%-9s %3zu | %7.1f %7.1f %9.2f | %7.1f %7.1f %9.2f\n", surface.c_str(), list.size(),
+                100 * v[0] / n, 100 * v[1] / n, v[2] / n, 100 * v[3] / n, 100 * v[4] / n, v[5] / n);
+  }
+  std::printf(
+      "\naccept/reject agrees with the truth on %d of %zu joints; largest |JDI - true JDI| "
+      "of the deciding JDI: %.2f points\n",
+      verdict_agree, results.size(), max_jdi_diff);
+
+  std::printf("\nTable 3: time per stage (s)\n%-14s %7s %7s %8s %12s %9s %7s %8s %6s\n", "joint",
+              "frames", "frames", "segment", "reconstruct", "quantify", "report", "total", "reg.");
+  std::map<std::string, double> mean;
+  for (const JointResult& r : results) {
+    auto t = [&](const char* k) { return r.timings.count(k) ? r.timings.at(k) : 0.0; };
+    std::printf("%-14s %7d %7.1f %8.1f %12.1f %9.1f %7.1f %8.1f %3d/%d\n", r.name.c_str(), r.frames,
+                t("frames"), t("segment"), t("reconstruct"), t("quantify"), t("report"), t("total"),
+                r.registered, r.frames);
+    for (const auto& [k, v] : r.timings) mean[k] += v / results.size();
+  }
+  auto m = [&](const char* k) { return mean.count(k) ? mean.at(k) : 0.0; };
+  std::printf("%-14s %7s %7.1f %8.1f %12.1f %9.1f %7.1f %8.1f\n", "mean", "", m("frames"),
+              m("segment"), m("reconstruct"), m("quantify"), m("report"), m("total"));
+
+  if (!json_out.empty()) {
+    nlohmann::json j = nlohmann::json::array();
+    for (const JointResult& r : results) {
+      nlohmann::json rules_json;
+      for (const auto& [k, sc] : r.by_rule) {
+        rules_json[k] = {{"recall", sc.recall},
+                         {"error", sc.error},
+                         {"jdi_percent", sc.jdi},
+                         {"damage_area_mm2", sc.area}};
+      }
+      j.push_back({{"joint", r.name},
+                   {"surface", r.surface},
+                   {"truth_jdi_percent", r.truth_jdi},
+                   {"truth_damage_area_mm2", r.truth_area},
+                   {"report_jdi_percent", r.decided_jdi},
+                   {"verdict_agrees", r.truth_ok == r.decided_ok},
+                   {"rules", rules_json},
+                   {"timings_s", r.timings}});
+    }
+    std::ofstream(json_out) << j.dump(2) << "\n";
+  }
+  return 0;
+}

@@ -1,0 +1,122 @@
+// jointdq demo: renders a synthetic joint video with known damage, inspects it with `run`, and
+// prints where the report is and how the measurement compares with the ground truth.
+#include <fmt/core.h>
+#include <spdlog/spdlog.h>
+
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "app/commands.h"
+#include "core/error.h"
+#include "pipeline/inspect.h"
+#include "synth/synth.h"
+
+namespace fs = std::filesystem;
+
+namespace jointdq::app {
+namespace {
+
+struct DemoArgs {
+  fs::path out = "jointdq-demo";
+  std::uint64_t seed = 7;
+  std::string surface = "parking";
+  int frames = 50;
+  int threads = 2;
+  bool force = false;
+  bool quiet = false;
+};
+
+void RunDemo(DemoArgs& a) {
+  if (a.frames < 10) throw InputError("--frames must be at least 10");
+  std::error_code ec;
+  fs::create_directories(a.out, ec);
+  if (ec) throw FileError(a.out, "cannot create the demo folder: " + ec.message());
+  const fs::path joint = a.out / "joint";
+  const fs::path scene_file = joint / "scene.json";
+
+  // 1. The synthetic joint (kept for re-runs with the same settings).
+  synth::SynthOptions so;
+  so.out_dir = joint;
+  so.seed = a.seed;
+  so.surface = a.surface;
+  so.frames = a.frames;
+  so.markers = true;
+  so.video = true;
+  so.threads = a.threads;
+  so.Check();
+  bool reuse = false;
+  if (!a.force && fs::exists(scene_file, ec) && fs::exists(joint / "video.mp4", ec)) {
+    try {
+      const nlohmann::json s = nlohmann::json::parse(std::ifstream(scene_file));
+      reuse = s.value("seed", std::uint64_t{0}) == a.seed &&
+              s.value("surface", std::string()) == a.surface &&
+              s["frames"].size() == static_cast<size_t>(a.frames);
+    } catch (const std::exception&) {
+      reuse = false;
+    }
+  }
+  if (!reuse) {
+    if (!a.quiet) {
+      fmt::print(stderr, "jointdq demo: rendering a {}-frame synthetic {} joint video (seed {})\n",
+                 a.frames, a.surface, a.seed);
+    }
+    (void)synth::RunSynth(so);
+  }
+  const nlohmann::json scene = nlohmann::json::parse(std::ifstream(scene_file));
+
+  // 2. The inspection, as a user would run it: the video, the printed markers' sizes.
+  pipeline::InspectOptions o;
+  o.input = joint / "video.mp4";
+  o.report_dir = a.out / "report";
+  for (const auto& m : scene["markers"]) {
+    o.marker_mm_by_id[m["id"].get<int>()] = m["size_mm"].get<double>();
+  }
+  o.joint_id = "demo-joint";
+  o.site = "jointdq demo (synthetic)";
+  o.history_db = a.out / "history.sqlite";
+  o.threads = a.threads;
+  o.force = a.force || !reuse;
+  o.quiet = a.quiet;
+  const pipeline::InspectResult r = pipeline::RunInspection(o);
+
+  const nlohmann::json& j = r.report;
+  const nlohmann::json& truth = scene["ground_truth"];
+  const bool truth_ok = truth["jdi_percent"].get<double>() < o.accept_below_percent;
+  fmt::print("jointdq demo: synthetic {} joint, {} frames\n", a.surface, a.frames);
+  fmt::print("  measured       JDI {:.2f} %, {:.0f} mm2 damaged, {} spalls, {}\n",
+             j["jdi_percent"].get<double>(), j["damage_area_mm2"].get<double>(), j["spalls"].size(),
+             j["acceptable"].get<bool>() ? "ACCEPTABLE" : "NOT ACCEPTABLE");
+  fmt::print("  ground truth   JDI {:.2f} %, {:.0f} mm2 damaged, {}\n",
+             truth["jdi_percent"].get<double>(), truth["damage_area_mm2"].get<double>(),
+             truth_ok ? "ACCEPTABLE" : "NOT ACCEPTABLE");
+  fmt::print("  time           {:.1f} s\n", j["timings_s"]["total"].get<double>());
+  fmt::print("  report         {}\n", fs::absolute(r.report_html).lexically_normal().string());
+  fmt::print("  history        jointdq history demo-joint --db {}\n",
+             fs::absolute(o.history_db).lexically_normal().string());
+}
+
+}  // namespace
+
+void AddDemoCommand(CLI::App& app) {
+  auto a = std::make_shared<DemoArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "demo",
+      "Render a synthetic joint video with exact ground truth, inspect it with `jointdq run`,\n"
+      "and print where the report is. Needs no arguments; a second run reuses the video.");
+  cmd->add_option("-o,--out", a->out, "Demo folder (joint/, report/, history.sqlite)")
+      ->capture_default_str();
+  cmd->add_option("--seed", a->seed, "Random seed of the synthetic joint")->capture_default_str();
+  cmd->add_option("--surface", a->surface, "sidewalk, parking, jpcp or random")
+      ->check(CLI::IsMember({"sidewalk", "parking", "jpcp", "random"}))
+      ->capture_default_str();
+  cmd->add_option("--frames", a->frames, "Frames of the video")->capture_default_str();
+  cmd->add_option("--threads", a->threads, "CPU threads")->capture_default_str();
+  cmd->add_flag("--force", a->force, "Render and inspect again from scratch");
+  cmd->add_flag("-q,--quiet", a->quiet, "Print only the summary");
+  cmd->callback([a] { RunDemo(*a); });
+}
+
+}  // namespace jointdq::app

@@ -1,0 +1,229 @@
+// jointdq run (VIDEO | IMAGE_DIR) --out REPORT_DIR, or --manifest joints.csv: the whole
+// inspection (docs/report.md).
+#include <fmt/core.h>
+#include <spdlog/spdlog.h>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "app/commands.h"
+#include "app/marker_sizes.h"
+#include "core/error.h"
+#include "pipeline/inspect.h"
+
+namespace jointdq::app {
+namespace {
+
+struct RunArgs {
+  pipeline::InspectOptions options;
+  std::vector<std::string> marker_sizes;
+  std::string rule = "red";
+  std::filesystem::path manifest;
+};
+
+void PrintInspection(const pipeline::InspectResult& r) {
+  const nlohmann::json& j = r.report;
+  fmt::print("jointdq run: {}\n", j["input"].get<std::string>());
+  if (!j["joint"]["id"].get<std::string>().empty()) {
+    fmt::print("  joint        {}{}{}, {}\n", j["joint"]["id"].get<std::string>(),
+               j["joint"]["site"].get<std::string>().empty() ? "" : " at ",
+               j["joint"]["site"].get<std::string>(), j["joint"]["date"].get<std::string>());
+  }
+  fmt::print("  verdict      {} (JDI {:.2f} % {} {:g} %, decided by the {} JDI)\n",
+             j["acceptable"].get<bool>() ? "ACCEPTABLE" : "NOT ACCEPTABLE",
+             j["jdi_percent"].get<double>(),
+             j["acceptable"].get<bool>() ? "<" : ">=", j["accept_below_percent"].get<double>(),
+             j["decided_by"].get<std::string>());
+  fmt::print("  JDI red      {:.2f} % ({:.0f} mm2 at threshold {})\n",
+             j["jdi"]["red"]["jdi_percent"].get<double>(),
+             j["jdi"]["red"]["damage_area_mm2"].get<double>(), j["threshold"].get<int>());
+  if (!j["jdi"]["probability"].is_null()) {
+    fmt::print("  JDI fused    {:.2f} % ({:.0f} mm2 at probability >= {:g})\n",
+               j["jdi"]["probability"]["jdi_percent"].get<double>(),
+               j["jdi"]["probability"]["damage_area_mm2"].get<double>(),
+               j["min_probability"].get<double>());
+  }
+  fmt::print("  scale        {} (uncertainty {:.2f} %)\n", j["scale_source"].get<std::string>(),
+             j["scale_uncertainty_percent"].get<double>());
+  fmt::print("  frames       {} of {} registered\n", j["frames_registered"].get<int>(),
+             j["frames_used"].get<int>());
+  const auto& spalls = j["spalls"];
+  fmt::print("  spalls       {}\n", spalls.size());
+  if (!spalls.empty()) {
+    fmt::print("    {:>3} {:>5} {:>10} {:>9} {:>9} {:>10} {:>11} {:>8}\n", "id", "side",
+               "length mm", "width mm", "depth mm", "area mm2", "volume mm3", "severity");
+    for (const auto& s : spalls) {
+      fmt::print("    {:>3} {:>5} {:>10.1f} {:>9.1f} {:>9.1f} {:>10.1f} {:>11.0f} {:>8}\n",
+                 s["id"].get<int>(), s["side"].get<std::string>(), s["length_mm"].get<double>(),
+                 s["width_mm"].get<double>(), s["max_depth_mm"].get<double>(),
+                 s["area_mm2"].get<double>(), s["volume_mm3"].get<double>(),
+                 s["severity"].get<std::string>());
+    }
+  }
+  std::string times;
+  for (const char* stage : {"frames", "segment", "reconstruct", "quantify", "report"}) {
+    if (j["timings_s"].contains(stage)) {
+      times += fmt::format("{} {:.1f}, ", stage, j["timings_s"][stage].get<double>());
+    }
+  }
+  fmt::print("  time         {:.1f} s ({})\n", j["timings_s"]["total"].get<double>(),
+             times.substr(0, times.size() - 2));
+  if (!r.stages_reused.empty()) {
+    std::string reused;
+    for (const auto& s : r.stages_reused) reused += (reused.empty() ? "" : ", ") + s;
+    fmt::print("  reused       {} (finished earlier; --force re-runs them)\n", reused);
+  }
+  for (const auto& w : j["warnings"]) fmt::print("  warning      {}\n", w.get<std::string>());
+  fmt::print("  report       {}\n", r.report_html.string());
+  if (r.recorded_in_history) fmt::print("  history      {}\n", r.history_db.string());
+}
+
+void RunManifest(RunArgs& args) {
+  const auto rows = pipeline::ReadManifest(args.manifest, args.options);
+  struct Outcome {
+    int line;
+    std::string joint, input, verdict, error;
+    double jdi = 0;
+  };
+  std::vector<Outcome> outcomes;
+  int failed = 0;
+  for (size_t i = 0; i < rows.size(); ++i) {
+    const pipeline::ManifestRow& row = rows[i];
+    Outcome out{row.line, row.options.joint_id, row.options.input.string(), "", "", 0};
+    if (!args.options.quiet) {
+      fmt::print(stderr, "== joint {} of {} (line {}): {}\n", i + 1, rows.size(), row.line,
+                 row.options.input.string());
+    }
+    try {
+      const pipeline::InspectResult r = pipeline::RunInspection(row.options);
+      out.jdi = r.report["jdi_percent"].get<double>();
+      out.verdict = r.report["acceptable"].get<bool>() ? "acceptable" : "NOT acceptable";
+      if (!args.options.quiet) PrintInspection(r);
+    } catch (const InputError& e) {
+      out.error = e.what();
+      ++failed;
+      fmt::print(stderr, "jointdq: error: line {}: {}\n", row.line, e.what());
+    } catch (const std::exception& e) {
+      out.error = std::string("internal error: ") + e.what();
+      ++failed;
+      fmt::print(stderr, "jointdq: error: line {}: {}\n", row.line, out.error);
+    }
+    outcomes.push_back(out);
+  }
+  fmt::print("jointdq run --manifest {}: {} joints, {} failed\n", args.manifest.string(),
+             rows.size(), failed);
+  fmt::print("  {:>4}  {:<16}  {:>7}  {:<14}  {}\n", "line", "joint", "JDI %", "verdict",
+             "input / error");
+  for (const Outcome& o : outcomes) {
+    if (o.error.empty()) {
+      fmt::print("  {:>4}  {:<16}  {:>7.2f}  {:<14}  {}\n", o.line, o.joint, o.jdi, o.verdict,
+                 o.input);
+    } else {
+      fmt::print("  {:>4}  {:<16}  {:>7}  {:<14}  {}\n", o.line, o.joint, "-", "FAILED", o.error);
+    }
+  }
+  if (failed > 0) {
+    throw InputError(
+        fmt::format("{} of {} joints failed (see the table above)", failed, rows.size()));
+  }
+}
+
+void RunRunCommand(RunArgs& args) {
+  pipeline::InspectOptions& o = args.options;
+  o.rule = *ParseDamageRule(args.rule);
+  o.marker_mm_by_id = ParseMarkerSizes(args.marker_sizes);
+  if (o.quiet) spdlog::set_level(spdlog::level::err);
+  if (!args.manifest.empty()) {
+    if (!o.input.empty() || !o.report_dir.empty()) {
+      throw InputError("--manifest lists the inputs and report folders; give no INPUT or --out");
+    }
+    RunManifest(args);
+    return;
+  }
+  if (o.input.empty()) throw InputError("give a VIDEO or IMAGE_DIR, or --manifest joints.csv");
+  if (o.report_dir.empty()) throw InputError("--out: give the report folder");
+  const pipeline::InspectResult r = pipeline::RunInspection(o);
+  if (!o.quiet) PrintInspection(r);
+}
+
+}  // namespace
+
+void AddRunCommand(CLI::App& app) {
+  auto args = std::make_shared<RunArgs>();
+  pipeline::InspectOptions& o = args->options;
+  CLI::App* cmd = app.add_subcommand(
+      "run",
+      "Inspect a joint: segment the damage in the frames, reconstruct the joint in 3D (mm, slab\n"
+      "frame), measure the JDI and the spalls, and write the report folder (report.json,\n"
+      "report.html, mesh.glb, mesh_damage.ply, top_view.png, colour-masked frames).\n"
+      "Finished stages are reused when the same REPORT_DIR is run again (--force re-runs).\n"
+      "With --joint-id the inspection is added to the joint's history (`jointdq history`).");
+  cmd->add_option("INPUT", o.input, "Video of the joint, or a folder of its frames");
+  cmd->add_option("-o,--out", o.report_dir, "Report folder (new, empty, or an earlier report)");
+  cmd->add_option("--manifest", args->manifest,
+                  "CSV with one joint per line (columns input, report_dir, and optionally "
+                  "joint_id, site, date, marker_mm, assume_length_mm, intrinsics, threshold, "
+                  "mode); carries on past failed joints and ends with a summary");
+  auto* scale = cmd->add_option_group("scale", "Metric scale (one is needed)");
+  scale->add_option("--marker-mm", o.marker_mm,
+                    "Side in mm of the black square of the AprilTag tag36h11 markers in view");
+  scale->add_option("--marker-size", args->marker_sizes,
+                    "ID:MM, the side of one marker id (repeatable; overrides --marker-mm)");
+  scale->add_option("--assume-length-mm", o.assume_length_mm,
+                    "Without markers: the observed joint length in mm");
+  cmd->add_option("--intrinsics", o.intrinsics,
+                  "Camera intrinsics (K.txt or JSON); default: EXIF, else guessed and refined");
+  cmd->add_option("--joint-id", o.joint_id, "Joint id: record this inspection in its history");
+  cmd->add_option("--site", o.site, "Site name (free text)");
+  cmd->add_option("--date", o.date, "Inspection date YYYY-MM-DD (default: today)");
+  cmd->add_option("--db", o.history_db,
+                  "History database (default: $XDG_DATA_HOME/jointdq/history.sqlite)");
+  cmd->add_option("-t,--threshold", o.threshold, "Red threshold t (0-255)")->capture_default_str();
+  cmd->add_option("--rule", args->rule, "red: R > t and max(G,B) < 255 - t; paper: R > t only")
+      ->check(CLI::IsMember({"red", "paper"}))
+      ->capture_default_str();
+  cmd->add_option("--mode", o.mode,
+                  "Which JDI decides: red (the paper's red rule on the colour-masked mesh) or "
+                  "probability (the fused per-vertex damage probability); both are reported")
+      ->check(CLI::IsMember({"red", "probability"}))
+      ->capture_default_str();
+  cmd->add_option("--min-probability", o.min_probability,
+                  "Probability mode: a vertex is damage when its fused probability is >= this")
+      ->capture_default_str();
+  cmd->add_option("--length-mm", o.length_mm, "L: observed sawcut length in mm")
+      ->capture_default_str();
+  cmd->add_option("--dmax-mm", o.dmax_mm, "Dmax: maximum aggregate size in mm")
+      ->capture_default_str();
+  cmd->add_option("--accept-below", o.accept_below_percent,
+                  "A joint is acceptable when its JDI (%) is below this")
+      ->capture_default_str();
+  auto* sev = cmd->add_option_group("severity", "Spall severity classes (docs/report.md)");
+  sev->add_option("--low-max-width-mm", o.severity.low_max_width_mm,
+                  "Low: at most this wide (ASTM D5340 'lightly frayed')")
+      ->capture_default_str();
+  sev->add_option("--low-max-depth-mm", o.severity.low_max_depth_mm,
+                  "Low: at most this deep (ASTM D5340)")
+      ->capture_default_str();
+  sev->add_option("--medium-max-width-mm", o.severity.medium_max_width_mm,
+                  "Medium: at most this wide (ASTM D6433)")
+      ->capture_default_str();
+  sev->add_option("--medium-max-length-mm", o.severity.medium_max_length_mm,
+                  "Medium: at most this long (ASTM D6433)")
+      ->capture_default_str();
+  sev->add_option("--min-spall-area-mm2", o.severity.min_area_mm2,
+                  "Smaller damaged regions are listed as specks, not spalls (still in the JDI)")
+      ->capture_default_str();
+  cmd->add_option("--marker-exclusion", o.marker_exclusion_scale,
+                  "Nothing on the scale markers is damage: each marker's square scaled by this")
+      ->capture_default_str();
+  cmd->add_option("-m,--model", o.model, "Segmentation model (default: the shipped model)");
+  cmd->add_option("--max-frames", o.max_frames, "Keyframes taken from a video")
+      ->capture_default_str();
+  cmd->add_option("--threads", o.threads, "CPU threads")->capture_default_str();
+  cmd->add_flag("--force", o.force, "Re-run every stage, even finished ones");
+  cmd->add_flag("-q,--quiet", o.quiet, "Print only errors");
+  cmd->callback([args] { RunRunCommand(*args); });
+}
+
+}  // namespace jointdq::app

@@ -1,0 +1,14 @@
+# jointdq run: the whole inspection (frames -> segment -> reconstruct -> quantify -> report ->
+# history), batch manifests.
+add_library(jointdq_pipeline
+  inspect.cc
+  manifest.cc
+  report_json.cc
+)
+target_link_libraries(jointdq_pipeline
+  PUBLIC jointdq_quantify nlohmann_json::nlohmann_json
+  PRIVATE jointdq_segment jointdq_reconstruct jointdq_report jointdq_history fmt::fmt
+          spdlog::spdlog opencv_core opencv_imgproc opencv_imgcodecs)
+target_compile_definitions(jointdq_pipeline PRIVATE JOINTDQ_VERSION="${PROJECT_VERSION}")
+
+jointdq_add_test(pipeline_test SOURCES manifest_test.cc LIBS jointdq_pipeline)

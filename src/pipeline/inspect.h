@@ -1,0 +1,85 @@
+// jointdq run: one inspection of one joint, from a phone video (or a folder of frames) to the
+// report folder (docs/report.md):
+//   frames -> segment (masks, colour-masked frames, probabilities) -> reconstruct (metric mesh
+//   in the slab frame, coloured from the colour-masked frames, fused damage probability) ->
+//   quantify (JDI by the red rule and by the fused probability, spalls, threshold sweep) ->
+//   report (report.json, report.html, mesh.glb, mesh_damage.ply, top_view.png) -> history.
+// Finished stages are recorded in REPORT_DIR/.jointdq/stages.json with the inputs and options
+// they depend on; a re-run with the same inputs skips them (unless `force`).
+#pragma once
+
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "quantify/damage_rule.h"
+#include "quantify/spalls.h"
+
+namespace jointdq::pipeline {
+
+struct InspectOptions {
+  std::filesystem::path input;       // a video file or a folder of frames
+  std::filesystem::path report_dir;  // created; must be empty or an earlier report folder
+
+  // Joint identity: with a joint id the inspection is recorded in the history database.
+  std::string joint_id, site, date;  // date YYYY-MM-DD; empty: today (UTC)
+  std::filesystem::path history_db;  // empty: DefaultHistoryDbPath()
+
+  // Metric scale (one is needed for a JDI in mm2): printed AprilTag markers or a known length.
+  double marker_mm = 0;
+  std::map<int, double> marker_mm_by_id;
+  double assume_length_mm = 0;
+  std::filesystem::path intrinsics;  // optional K.txt / JSON; else EXIF, else guessed + refined
+
+  // Quantification.
+  std::string mode = "red";  // which JDI decides: "red" (colour-masked mesh) or "probability"
+  int threshold = 230;       // red threshold t
+  DamageRule rule = DamageRule::kRed;
+  double min_probability = 0.5;  // probability mode: vertex is damage when p >= this
+  double length_mm = 500, dmax_mm = 25, accept_below_percent = 3.0;
+  SeverityOptions severity;
+  // Faces on the scale markers are never damage: each marker's black square scaled by this
+  // about its centre (1.25 is the tag's white border; the rest covers reconstruction blur).
+  double marker_exclusion_scale = 1.4;
+
+  // Stages.
+  std::filesystem::path model;  // empty: the shipped model
+  int max_frames = 50;          // video keyframes
+  int threads = 2;
+  bool force = false;  // re-run every stage
+  bool quiet = false;
+
+  // Throws InputError naming the offending option.
+  void Check() const;
+};
+
+struct InspectResult {
+  nlohmann::json report;  // what report.json holds
+  std::filesystem::path report_json, report_html;
+  std::vector<std::string> stages_reused;  // stages skipped because they were finished
+  bool recorded_in_history = false;
+  std::filesystem::path history_db;
+};
+
+// Runs the inspection. Throws InputError (bad input; nothing half-written is left behind, an
+// earlier report in the folder is removed only when a stage actually re-runs) or FileError.
+InspectResult RunInspection(const InspectOptions& options);
+
+// One line per joint of a batch manifest (CSV with a header; see docs/report.md).
+struct ManifestRow {
+  int line = 0;
+  InspectOptions options;
+};
+
+// Reads a manifest: columns input and report_dir (or out) are required; joint_id, site, date,
+// marker_mm, assume_length_mm, intrinsics, threshold, mode are optional and override `defaults`.
+// Relative paths are taken from the manifest's folder. Throws InputError naming the file and
+// line of the first problem.
+[[nodiscard]] std::vector<ManifestRow> ReadManifest(const std::filesystem::path& csv,
+                                                    const InspectOptions& defaults);
+
+}  // namespace jointdq::pipeline

@@ -1,0 +1,154 @@
+#include "pipeline/report_json.h"
+
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+
+namespace jointdq::pipeline {
+namespace {
+
+std::string UtcNowIso() {
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
+std::string Num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+nlohmann::json JdiJson(const QuantifyResult& r) {
+  return {{"jdi_percent", r.jdi_percent},
+          {"damage_area_mm2", r.damage_area_mm2},
+          {"acceptable", r.acceptable},
+          {"faces_damaged", r.faces_damaged}};
+}
+
+}  // namespace
+
+nlohmann::json BuildReportJson(const ReportInputs& in) {
+  const InspectOptions& o = *in.options;
+  const bool by_probability = o.mode == "probability";
+  const QuantifyResult& decides = by_probability ? *in.fused : *in.red;
+  nlohmann::json j;
+  j["schema"] = kReportSchema;
+  j["schema_version"] = kReportSchemaVersion;
+  j["jointdq_version"] = JOINTDQ_VERSION;
+  j["created"] = UtcNowIso();
+  j["joint"] = {{"id", o.joint_id}, {"site", o.site}, {"date", in.date}};
+  j["input"] = std::filesystem::absolute(o.input).lexically_normal().string();
+
+  j["decided_by"] = o.mode;
+  j["jdi_percent"] = decides.jdi_percent;
+  j["damage_area_mm2"] = decides.damage_area_mm2;
+  j["acceptable"] = decides.acceptable;
+  j["verdict"] = decides.acceptable ? "acceptable" : "not acceptable";
+  j["accept_below_percent"] = o.accept_below_percent;
+  j["threshold"] = o.threshold;
+  j["rule"] = std::string(DamageRuleName(o.rule));
+  j["min_probability"] = o.min_probability;
+  j["length_mm"] = o.length_mm;
+  j["dmax_mm"] = o.dmax_mm;
+  const nlohmann::json& scale = (*in.recon)["scale"];
+  j["scale_source"] = scale.value("source", "none");
+  j["scale_uncertainty_percent"] = 100.0 * scale.value("relative_uncertainty", 0.0);
+
+  j["jdi"]["red"] = JdiJson(*in.red);
+  j["jdi"]["red"]["threshold"] = o.threshold;
+  j["jdi"]["red"]["rule"] = std::string(DamageRuleName(o.rule));
+  if (in.fused) {
+    j["jdi"]["probability"] = JdiJson(*in.fused);
+    j["jdi"]["probability"]["min_probability"] = o.min_probability;
+  } else {
+    j["jdi"]["probability"] = nullptr;
+  }
+
+  nlohmann::json sweep = nlohmann::json::array();
+  for (const SweepPoint& p : in.red->sweep) {
+    sweep.push_back({{"threshold", p.threshold},
+                     {"jdi_percent", p.jdi_percent},
+                     {"damage_area_mm2", p.damage_area_mm2}});
+  }
+  j["sweep"] = std::move(sweep);
+
+  nlohmann::json spalls = nlohmann::json::array();
+  for (const Spall& s : in.spalls->spalls) {
+    spalls.push_back({{"id", s.id},
+                      {"side", s.side},
+                      {"x_from_mm", s.x_from_mm},
+                      {"x_to_mm", s.x_to_mm},
+                      {"length_mm", s.length_mm},
+                      {"width_mm", s.width_mm},
+                      {"max_depth_mm", s.max_depth_mm},
+                      {"area_mm2", s.area_mm2},
+                      {"volume_mm3", s.volume_mm3},
+                      {"severity", std::string(SpallSeverityName(s.severity))}});
+  }
+  j["spalls"] = std::move(spalls);
+  j["specks"] = {{"count", in.spalls->specks},
+                 {"area_mm2", in.spalls->specks_area_mm2},
+                 {"below_mm2", o.severity.min_area_mm2}};
+  const SeverityOptions& sv = o.severity;
+  j["severity_rule"] = {
+      {"low", "width <= " + Num(sv.low_max_width_mm) +
+                  " mm and depth <= " + Num(sv.low_max_depth_mm) + " mm"},
+      {"medium", "not low, width <= " + Num(sv.medium_max_width_mm) +
+                     " mm and length <= " + Num(sv.medium_max_length_mm) + " mm"},
+      {"high", "otherwise"},
+      {"thresholds",
+       {{"low_max_width_mm", sv.low_max_width_mm},
+        {"low_max_depth_mm", sv.low_max_depth_mm},
+        {"medium_max_width_mm", sv.medium_max_width_mm},
+        {"medium_max_length_mm", sv.medium_max_length_mm}}},
+      {"source",
+       "ASTM D5340 'lightly frayed' joint spalling (<= 25 mm wide, <= 13 mm deep); ASTM D6433 "
+       "joint spalling width (102 mm) and length (0.6 m) breakpoints. Piece counts, which both "
+       "standards also use, are not measured."}};
+
+  j["markers_excluded"] = {{"markers", in.recon->value("markers", nlohmann::json::array()).size()},
+                           {"scale", o.marker_exclusion_scale},
+                           {"area_mm2", in.red->excluded_area_mm2}};
+  j["frames_used"] = in.frames_used;
+  j["frames_registered"] = in.recon->value("frames_registered", 0);
+  j["mean_reprojection_error_px"] = in.recon->value("mean_reprojection_error_px", 0.0);
+  j["intrinsics_source"] = in.recon->value("intrinsics_source", "");
+  nlohmann::json timings = nlohmann::json::object();
+  for (const auto& [stage, s] : in.timings_s) timings[stage] = s;
+  j["timings_s"] = std::move(timings);
+  if (in.reconstruct_extra.contains("steps")) {
+    j["reconstruct_steps_s"] = in.reconstruct_extra["steps"];
+  }
+  if (in.segment_extra.contains("seconds_per_image")) {
+    j["segment_seconds_per_frame"] = in.segment_extra["seconds_per_image"];
+  }
+  j["stages_reused"] = in.stages_reused;
+  j["mesh"] = {{"vertices", in.mesh->num_vertices()},
+               {"faces", in.mesh->num_triangles()},
+               {"surface_area_mm2", in.red->surface_area_mm2},
+               {"frame",
+                "slab: x along the joint, y across (0 on the sawcut), z up (0 on the "
+                "slab surface), mm"}};
+  j["files"] = {{"report_html", "report.html"},
+                {"mesh_glb", "mesh.glb"},
+                {"mesh_damage_ply", "mesh_damage.ply"},
+                {"mesh_ply", "reconstruction/mesh.ply"},
+                {"top_view", "top_view.png"},
+                {"colored_frames", "colored"},
+                {"masks", "masks"},
+                {"probability", "probability"}};
+  nlohmann::json warnings = in.recon->value("warnings", nlohmann::json::array());
+  if (j["scale_source"] == "assumed-length") {
+    warnings.push_back(
+        "the scale comes from --assume-length-mm, not from markers: areas are only as "
+        "accurate as that length");
+  }
+  j["warnings"] = std::move(warnings);
+  return j;
+}
+
+}  // namespace jointdq::pipeline

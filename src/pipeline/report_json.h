@@ -1,0 +1,35 @@
+// report.json: the versioned inspection report (schema in docs/report.md).
+#pragma once
+
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "io/colored_mesh.h"
+#include "pipeline/inspect.h"
+#include "quantify/quantify.h"
+#include "quantify/spalls.h"
+
+namespace jointdq::pipeline {
+
+inline constexpr const char* kReportSchema = "jointdq.report";
+inline constexpr int kReportSchemaVersion = 1;
+
+struct ReportInputs {
+  const InspectOptions* options = nullptr;
+  const QuantifyResult* red = nullptr;    // the red rule on the colour-masked mesh
+  const QuantifyResult* fused = nullptr;  // the fused probability; null when the mesh has none
+  const SpallSummary* spalls = nullptr;   // of the deciding result
+  const nlohmann::json* recon = nullptr;  // recon.json
+  const ColoredMesh* mesh = nullptr;
+  int frames_used = 0;
+  std::vector<std::string> stages_reused;
+  std::map<std::string, double> timings_s;
+  nlohmann::json segment_extra, reconstruct_extra;  // per-stage details kept with the stage
+  std::string date;                                 // inspection date YYYY-MM-DD
+};
+
+[[nodiscard]] nlohmann::json BuildReportJson(const ReportInputs& in);
+
+}  // namespace jointdq::pipeline
