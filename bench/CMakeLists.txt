@@ -29,4 +29,4 @@ target_link_libraries(reconstruct_eval PRIVATE jointdq_reconstruct jointdq_metri
 
 # The paper's Tables 2 and 3 for `jointdq run` on synthetic joints (bench/validate.sh).
 add_executable(validate_eval validate_eval.cc)
-target_link_libraries(validate_eval PRIVATE jointdq_reconstruct jointdq_quantify nlohmann_json::nlohmann_json fmt::fmt opencv_imgcodecs)
+target_link_libraries(validate_eval PRIVATE jointdq_reconstruct jointdq_quantify jointdq_metrics nlohmann_json::nlohmann_json fmt::fmt opencv_imgcodecs)

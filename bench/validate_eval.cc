@@ -20,6 +20,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -29,9 +30,13 @@
 #include <vector>
 
 #include <fmt/core.h>
+#include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include <Eigen/Geometry>
+
 #include "io/ply_reader.h"
+#include "metrics/surface_distance.h"
 #include "quantify/quantify.h"
 #include "reconstruct/geometry.h"
 
@@ -77,7 +82,12 @@ Similarity3 AlignReportToTruth(const nlohmann::json& cams, const nlohmann::json&
     truth_ax.push_back(truth[i] + 100 * b.linear().row(2).transpose());
     ++i;
   }
-  return EstimateSimilarity(got_ax, truth_ax);
+  const Similarity3 s = EstimateSimilarity(got_ax, truth_ax);
+  double ss = 0;
+  for (size_t k = 0; k < got.size(); ++k) ss += (s.Apply(got[k]) - truth[k]).squaredNorm();
+  std::fprintf(stderr, "cameras: %zu, RMS after similarity %.3f mm, scale %.5f\n", got.size(),
+               std::sqrt(ss / got.size()), s.scale);
+  return s;
 }
 
 // Top-down label grid of a mesh's damaged faces: 1 = damaged surface, 0 = surface, 255 = none.
@@ -225,6 +235,41 @@ JointResult Evaluate(const fs::path& synth, const fs::path& report_dir) {
     hi = hi.cwiseMax(p.head<2>());
   }
   for (auto& p : mesh.positions) p = s.Apply(p);
+  {
+    // Geometric refinement (ICP, rigid, on the surfaces only): a 0.05 deg error of the camera
+    // fit tilts the slab by 0.4 mm at the cameras' height, which the damage labels would
+    // otherwise count as misplaced damage.
+    const jointdq::MeshDistance to_gt(gt, 3.0);
+    const double inset = 5.0;
+    for (int it = 0; it < 8; ++it) {
+      Eigen::Matrix3Xd src(3, 0), dst(3, 0);
+      std::vector<Eigen::Vector3d> a, b;
+      for (size_t v = 0; v < mesh.positions.size(); v += 7) {
+        const Eigen::Vector3d& p = mesh.positions[v];
+        if (p.x() < lo.x() + inset || p.x() > hi.x() - inset || p.y() < lo.y() + inset ||
+            p.y() > hi.y() - inset) {
+          continue;
+        }
+        const Eigen::Vector3d q = to_gt.ClosestPoint(p);
+        if (q == p || (q - p).norm() > 2.0) continue;
+        a.push_back(p);
+        b.push_back(q);
+      }
+      if (a.size() < 100) break;
+      src.resize(3, static_cast<long>(a.size()));
+      dst.resize(3, static_cast<long>(a.size()));
+      for (size_t k = 0; k < a.size(); ++k) {
+        src.col(static_cast<long>(k)) = a[k];
+        dst.col(static_cast<long>(k)) = b[k];
+      }
+      const Eigen::Matrix4d T = Eigen::umeyama(src, dst, false);
+      for (auto& p : mesh.positions) p = T.topLeftCorner<3, 3>() * p + T.topRightCorner<3, 1>();
+      if (it == 7) {
+        std::fprintf(stderr, "ICP: %zu pairs, last step %.3f mm\n", a.size(),
+                     T.topRightCorner<3, 1>().norm());
+      }
+    }
+  }
   const LabelGrid gt_grid = Rasterize(gt, gt_damage, lo, hi);
 
   auto score = [&](const std::vector<std::uint8_t>& damaged) {
@@ -243,6 +288,71 @@ JointResult Evaluate(const fs::path& synth, const fs::path& report_dir) {
   // The report's own areas are in its mm; scoring uses the aligned mesh (same within the scale
   // error), so JDI here is recomputed on the aligned mesh; the report's JDI is printed too.
   for (const auto& [rule, d] : damage) r.by_rule[rule] = score(d);
+  if (std::getenv("VALIDATE_DIFF_PNG")) {
+    // Recall by steepness of the true damaged faces, and pred holes under true damage.
+    const LabelGrid pred = Rasterize(mesh, damage.at("230"), lo, hi);
+    double a_steep = 0, m_steep = 0, a_flat = 0, m_flat = 0, hole = 0;
+    for (size_t f = 0; f < gt.triangles.size(); ++f) {
+      if (!gt_damage[f]) continue;
+      const auto& t = gt.triangles[f];
+      const Eigen::Vector3d n =
+          (gt.positions[t[1]] - gt.positions[t[0]]).cross(gt.positions[t[2]] - gt.positions[t[0]]);
+      const double area = 0.5 * n.norm();
+      const Eigen::Vector3d c = (gt.positions[t[0]] + gt.positions[t[1]] + gt.positions[t[2]]) / 3;
+      const int q = pred.At(c.x(), c.y());
+      const bool steep = std::abs(n.z()) < 0.5 * n.norm();
+      (steep ? a_steep : a_flat) += area;
+      if (q == 1) (steep ? m_steep : m_flat) += area;
+      if (q == 255) hole += area;
+      (void)c;
+    }
+    {
+      const jointdq::MeshDistance to_pred(mesh, 10.0);
+      std::vector<double> d;
+      for (size_t f = 0; f < gt.triangles.size(); f += 1) {
+        if (!gt_damage[f]) continue;
+        const auto& t = gt.triangles[f];
+        const Eigen::Vector3d c =
+            (gt.positions[t[0]] + gt.positions[t[1]] + gt.positions[t[2]]) / 3;
+        const Eigen::Vector3d q = to_pred.ClosestPoint(c);
+        d.push_back((q - c).norm() * ((q - c).z() >= 0 ? 1 : -1));
+      }
+      std::sort(d.begin(), d.end());
+      if (!d.empty()) {
+        std::fprintf(stderr,
+                     "true damage -> mesh signed distance (+: mesh above): p10 %.2f median %.2f "
+                     "p90 %.2f mm\n",
+                     d[d.size() / 10], d[d.size() / 2], d[d.size() * 9 / 10]);
+      }
+    }
+    std::fprintf(stderr,
+                 "true damage: steep (>60 deg) %.0f mm2, recall %.1f %%; flat %.0f mm2, recall "
+                 "%.1f %%; under holes of the mesh %.0f mm2\n",
+                 a_steep, 100 * m_steep / std::max(a_steep, 1e-9), a_flat,
+                 100 * m_flat / std::max(a_flat, 1e-9), hole);
+  }
+  if (std::getenv("VALIDATE_DIFF_PNG")) {
+    // Top-down comparison at t = 230: green both, red missed, blue false, grey surface.
+    const LabelGrid pred = Rasterize(mesh, damage.at("230"), lo, hi);
+    cv::Mat img(gt_grid.h, gt_grid.w, CV_8UC3, cv::Scalar(255, 255, 255));
+    for (int j = 0; j < gt_grid.h; ++j) {
+      for (int i = 0; i < gt_grid.w; ++i) {
+        const size_t k = static_cast<size_t>(j) * gt_grid.w + i;
+        const int g = gt_grid.label[k], q = pred.label[k];
+        cv::Vec3b c(255, 255, 255);
+        if (g == 1 && q == 1)
+          c = {0, 160, 0};
+        else if (g == 1)
+          c = {0, 0, 255};
+        else if (q == 1)
+          c = {255, 0, 0};
+        else if (q == 0)
+          c = {200, 200, 200};
+        img.at<cv::Vec3b>(gt_grid.h - 1 - j, i) = c;
+      }
+    }
+    cv::imwrite((report_dir / "validate_diff.png").string(), img);
+  }
   return r;
 }
 

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
-# Fresh Debian 12 machine -> installed jointdq, then the main job on the embedded sample:
-# installs the packages and the report's web libraries, builds (Release), installs `jointdq` to
-# /usr/local/bin and quantifies the sample joint mesh that ships in data/sample/. Idempotent:
-# re-running rebuilds what changed.
+# Fresh Debian 12 machine -> installed jointdq, then the whole job once: installs the packages
+# and the report's web libraries, builds (Release), installs `jointdq` to /usr/local/bin,
+# quantifies the sample joint mesh that ships in data/sample/, and ends with `jointdq demo`
+# (a synthetic joint video -> report.html, about 3 minutes on 2 cores). Idempotent: re-running
+# rebuilds what changed and reuses the demo's finished stages.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -23,3 +24,6 @@ build/src/app/jointdq quantify data/sample/joint_sample.ply \
   --out out/sample/joint_damage.ply \
   --json out/sample/report.json
 echo "report: out/sample/report.json   damaged faces in green: out/sample/joint_damage.ply"
+
+# The whole inspection on a synthetic joint video with known damage (out/demo/report/report.html).
+build/src/app/jointdq demo --out out/demo

@@ -80,7 +80,19 @@ long MeshDistance::Bucket(int x, int y, int z) const {
 }
 
 double MeshDistance::Distance(const Eigen::Vector3d& p) const {
+  double best2 = 0;
+  (void)Closest(p, &best2);
+  return std::sqrt(best2);
+}
+
+Eigen::Vector3d MeshDistance::ClosestPoint(const Eigen::Vector3d& p) const {
+  double best2 = 0;
+  return Closest(p, &best2);
+}
+
+Eigen::Vector3d MeshDistance::Closest(const Eigen::Vector3d& p, double* distance2) const {
   double best2 = max_distance_ * max_distance_;
+  Eigen::Vector3d best = p;
   const int cx = static_cast<int>(std::floor((p.x() - lower_.x()) / bucket_));
   const int cy = static_cast<int>(std::floor((p.y() - lower_.y()) / bucket_));
   const int cz = static_cast<int>(std::floor((p.z() - lower_.z()) / bucket_));
@@ -92,12 +104,17 @@ double MeshDistance::Distance(const Eigen::Vector3d& p) const {
           const Triangle& t = mesh_.triangles[triangles_[k]];
           const Eigen::Vector3d q = ClosestPointOnTriangle(
               p, mesh_.positions[t[0]], mesh_.positions[t[1]], mesh_.positions[t[2]]);
-          best2 = std::min(best2, (q - p).squaredNorm());
+          const double d2 = (q - p).squaredNorm();
+          if (d2 < best2) {
+            best2 = d2;
+            best = q;
+          }
         }
       }
     }
   }
-  return std::sqrt(best2);
+  *distance2 = best2;
+  return best;
 }
 
 DistanceSummary Summarize(std::vector<double> d) {

@@ -17,12 +17,17 @@ class MeshDistance {
   // Euclidean distance to the closest point of any triangle, capped at max_distance.
   [[nodiscard]] double Distance(const Eigen::Vector3d& p) const;
 
+  // The closest point of any triangle, or p itself when none is within max_distance.
+  [[nodiscard]] Eigen::Vector3d ClosestPoint(const Eigen::Vector3d& p) const;
+
   // Axis-aligned bounds of the mesh's vertices.
   [[nodiscard]] const Eigen::Vector3d& lower() const { return lower_; }
   [[nodiscard]] const Eigen::Vector3d& upper() const { return upper_; }
 
  private:
   [[nodiscard]] long Bucket(int x, int y, int z) const;
+  // Closest point (p when none is within max_distance) and its squared distance (capped).
+  Eigen::Vector3d Closest(const Eigen::Vector3d& p, double* distance2) const;
 
   const ColoredMesh& mesh_;
   double max_distance_;

@@ -246,7 +246,9 @@ InspectResult RunInspection(const InspectOptions& o) {
   auto t0 = std::chrono::steady_clock::now();
   std::error_code ec;
   const bool from_video = !fs::is_directory(o.input, ec);
-  nlohmann::json key = {{"input", FileStamp(o.input)}, {"max_frames", o.max_frames}};
+  nlohmann::json key = {{"jointdq_version", JOINTDQ_VERSION},
+                        {"input", FileStamp(o.input)},
+                        {"max_frames", o.max_frames}};
   std::vector<fs::path> frames;
   const fs::path frames_dir = from_video ? dir / "frames" : o.input;
   if (from_video) {
@@ -291,6 +293,7 @@ InspectResult RunInspection(const InspectOptions& o) {
     so.model = model;
     so.out_dir = dir;
     so.threads = o.threads;
+    so.quiet = o.quiet;
     const segment::SegmentSummary s = segment::SegmentImages(frames, so);
     state.Finish("segment", key, Since(t0),
                  {{"seconds_per_image", s.seconds_per_image},

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <map>
 #include <opencv2/imgcodecs.hpp>
+#include <optional>
 #include <set>
 
 #include "core/atomic_file.h"
@@ -86,7 +87,8 @@ SegmentSummary SegmentImages(const std::vector<fs::path>& images, const SegmentO
     if (ec) throw FileError(o.out_dir / sub, "cannot create the folder: " + ec.message());
   }
   SegmentSummary summary;
-  Progress progress("segment", images.size());
+  std::optional<Progress> progress;
+  if (!o.quiet) progress.emplace("segment", images.size());
   const auto t0 = std::chrono::steady_clock::now();
   double damage_fraction = 0;
   for (size_t start = 0; start < images.size();) {
@@ -117,9 +119,9 @@ SegmentSummary SegmentImages(const std::vector<fs::path>& images, const SegmentO
       damage_fraction += cv::countNonZero(mask) / static_cast<double>(mask.total());
     }
     start = end;
-    progress.Update(start);
+    if (progress) progress->Update(start);
   }
-  progress.Finish();
+  if (progress) progress->Finish();
   summary.images = images.size();
   summary.seconds_per_image =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / images.size();

@@ -15,6 +15,7 @@ struct SegmentOptions {
   int batch_size = 4;     // images of one size are batched
   double threshold = -1;  // probability threshold; < 0: the model's own (0.5)
   bool probability_16bit = false;
+  bool quiet = false;  // no progress display
   void Check() const;
 };
 

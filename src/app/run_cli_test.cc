@@ -1,0 +1,176 @@
+// End-to-end tests of `jointdq run` and `jointdq demo`: the real binary on a small synthetic
+// joint video, the report folder, stage reuse, the history, batch manifests and bad input.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+
+#include "testing/run_command.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+using jointdq::testing::CommandResult;
+
+CommandResult Jointdq(const std::string& args) {
+  return jointdq::testing::RunCommand(std::string(JOINTDQ_EXE) + " " + args);
+}
+
+nlohmann::json ReadJson(const fs::path& p) { return nlohmann::json::parse(std::ifstream(p)); }
+
+class RunCliTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("jointdq_run_cli_" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override {
+    if (!HasFailure()) fs::remove_all(dir_);
+  }
+  std::string P(const std::string& name) const { return (dir_ / name).string(); }
+
+  // A 16-frame 960x540 video of a synthetic joint with markers; returns the --marker-size
+  // arguments for its markers.
+  std::string RenderJoint(const std::string& name) const {
+    const CommandResult r = Jointdq("synth --out " + P(name) +
+                                    " --seed 11 --surface parking --frames 16 --width 960 "
+                                    "--height 540 --markers --video -q --threads 2");
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    const nlohmann::json scene = ReadJson(dir_ / name / "scene.json");
+    std::string sizes;
+    for (const auto& m : scene["markers"]) {
+      sizes += " --marker-size " + std::to_string(m["id"].get<int>()) + ":" +
+               std::to_string(m["size_mm"].get<double>());
+    }
+    return sizes;
+  }
+
+  fs::path dir_;
+};
+
+TEST_F(RunCliTest, ReportReuseHistoryAndManifest) {
+  const std::string sizes = RenderJoint("joint");
+  const std::string video = P("joint/video.mp4");
+  const std::string db = P("history.sqlite");
+  CommandResult r = Jointdq("run " + video + " --out " + P("report") + sizes +
+                            " --joint-id J-1 --site 'Test St' --date 2026-05-01 --db " + db);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("verdict"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("[5/5] report"), std::string::npos) << r.output;
+
+  // The report folder.
+  for (const char* f :
+       {"report.json", "report.html", "mesh.glb", "mesh_damage.ply", "top_view.png",
+        "reconstruction/mesh.ply", "colored/0000.png", "masks/0000.png", "probability/0000.png"}) {
+    EXPECT_TRUE(fs::exists(dir_ / "report" / f)) << f;
+  }
+  const nlohmann::json j = ReadJson(dir_ / "report" / "report.json");
+  EXPECT_EQ(j["schema"], "jointdq.report");
+  EXPECT_EQ(j["schema_version"], 1);
+  EXPECT_EQ(j["joint"]["id"], "J-1");
+  EXPECT_EQ(j["joint"]["date"], "2026-05-01");
+  EXPECT_EQ(j["decided_by"], "red");
+  EXPECT_EQ(j["scale_source"], "markers");
+  EXPECT_EQ(j["threshold"], 230);
+  EXPECT_EQ(j["length_mm"], 500.0);
+  EXPECT_EQ(j["dmax_mm"], 25.0);
+  EXPECT_EQ(j["frames_used"], 16);
+  EXPECT_GE(j["frames_registered"].get<int>(), 12);
+  const double jdi = j["jdi_percent"].get<double>();
+  EXPECT_GE(jdi, 0.0);
+  EXPECT_LT(jdi, 100.0);
+  EXPECT_EQ(j["acceptable"].get<bool>(), jdi < 3.0);
+  EXPECT_DOUBLE_EQ(j["jdi"]["red"]["jdi_percent"].get<double>(), jdi);
+  EXPECT_TRUE(j["jdi"]["probability"].is_object());
+  EXPECT_EQ(j["sweep"].size(), 41u);
+  for (const auto& s : j["spalls"]) {
+    for (const char* k : {"length_mm", "width_mm", "max_depth_mm", "area_mm2", "volume_mm3"}) {
+      EXPECT_GE(s[k].get<double>(), 0.0) << k;
+    }
+    EXPECT_TRUE(s["severity"] == "low" || s["severity"] == "medium" || s["severity"] == "high");
+  }
+  for (const char* stage : {"frames", "segment", "reconstruct", "quantify", "report", "total"}) {
+    EXPECT_TRUE(j["timings_s"].contains(stage)) << stage;
+  }
+
+  // Re-running the same folder reuses the finished stages and records no second inspection.
+  r = Jointdq("run " + video + " --out " + P("report") + sizes +
+              " --joint-id J-1 --site 'Test St' --date 2026-05-01 --db " + db);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("reused       frames, segment, reconstruct"), std::string::npos)
+      << r.output;
+  EXPECT_DOUBLE_EQ(ReadJson(dir_ / "report" / "report.json")["jdi_percent"].get<double>(), jdi);
+  // The probability mode decides with the fused JDI.
+  r = Jointdq("run " + video + " --out " + P("report") + sizes +
+              " --mode probability --joint-id J-1 --date 2026-06-01 --db " + db + " -q");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(ReadJson(dir_ / "report" / "report.json")["decided_by"], "probability");
+
+  r = Jointdq("history J-1 --no-plot --db " + db);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("2026-06-01"), std::string::npos) << r.output;
+
+  // A batch: one good joint (the finished folder, reused) and one missing video.
+  std::ofstream(dir_ / "joints.csv") << "input,report_dir,joint_id\n"
+                                     << video << ",report,J-1\n"
+                                     << "missing.mp4,report2,J-2\n";
+  r = Jointdq("run --manifest " + P("joints.csv") + sizes + " -q");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("2 joints, 1 failed"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("FAILED"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("missing.mp4: no such video or folder"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir_ / "report2" / "report.json"));
+
+  // Without a scale there is no JDI: a clear error and no report.
+  r = Jointdq("run " + video + " --out " + P("unscaled") + " -q");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("no metric scale"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir_ / "unscaled" / "report.json"));
+}
+
+TEST_F(RunCliTest, BadInputIsRefusedWithoutTouchingFiles) {
+  auto expect_error = [&](const std::string& args, const std::string& part) {
+    const CommandResult r = Jointdq(args);
+    EXPECT_EQ(r.exit_code, 1) << args << "\n" << r.output;
+    EXPECT_NE(r.output.find(part), std::string::npos) << args << "\n" << r.output;
+  };
+  expect_error("run " + P("nothing.mp4") + " --out " + P("r"), "no such video or folder");
+  fs::create_directories(dir_ / "empty");
+  expect_error("run " + P("empty") + " --out " + P("empty"), "is the input folder");
+  std::ofstream(dir_ / "notes.txt") << "my notes\n";
+  fs::create_directories(dir_ / "frames");
+  std::ofstream(dir_ / "frames" / "a.txt") << "x";
+  expect_error("run " + P("frames") + " --out " + P("."), "holds no earlier jointdq report");
+  std::stringstream notes;
+  notes << std::ifstream(dir_ / "notes.txt").rdbuf();
+  EXPECT_EQ(notes.str(), "my notes\n");
+  EXPECT_FALSE(fs::exists(dir_ / ".jointdq"));
+  expect_error("run " + P("frames") + " --out " + P("r") + " --date 2026-02-30", "2026-02-30");
+  expect_error("run " + P("frames") + " --out " + P("r") + " --marker-mm 40 --assume-length-mm 500",
+               "not both");
+  expect_error("run " + P("frames") + " --out " + P("r") + " --marker-size 7", "expected ID:MM");
+  expect_error("run --out " + P("r"), "give a VIDEO or IMAGE_DIR");
+  std::ofstream(dir_ / "bad.csv") << "input,out,colour\nx,y,z\n";
+  expect_error("run --manifest " + P("bad.csv"), "unknown column 'colour'");
+  // A folder without images.
+  expect_error("run " + P("frames") + " --out " + P("r"), "no images");
+  EXPECT_FALSE(fs::exists(dir_ / "r" / "report.json"));
+}
+
+TEST_F(RunCliTest, DemoRunsWithDefaults) {
+  const CommandResult r = Jointdq("demo --out " + P("demo") + " --frames 12 -q");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("ground truth   JDI"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("report.html"), std::string::npos) << r.output;
+  EXPECT_TRUE(fs::exists(dir_ / "demo" / "report" / "report.json"));
+  EXPECT_TRUE(fs::exists(dir_ / "demo" / "history.sqlite"));
+}
+
+}  // namespace
