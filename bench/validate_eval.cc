@@ -228,6 +228,16 @@ JointResult Evaluate(const fs::path& synth, const fs::path& report_dir) {
     o.rule = jointdq::DamageRule::kProbability;
     damage["fused"] = damaged_at(o);
   }
+  // The fused probability's threshold: recall / error / JDI at several minimum probabilities.
+  std::vector<std::pair<double, std::vector<std::uint8_t>>> prob_sweep;
+  if (std::getenv("VALIDATE_PROB_SWEEP") && !mesh.damage.empty()) {
+    for (double p : {0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8}) {
+      jointdq::QuantifyOptions o = options();
+      o.rule = jointdq::DamageRule::kProbability;
+      o.min_probability = p;
+      prob_sweep.emplace_back(p, damaged_at(o));
+    }
+  }
   const Similarity3 s = AlignReportToTruth(cams, scene);
   Eigen::Vector2d lo(1e18, 1e18), hi(-1e18, -1e18);
   for (const auto& p : gt.positions) {
@@ -288,6 +298,13 @@ JointResult Evaluate(const fs::path& synth, const fs::path& report_dir) {
   // The report's own areas are in its mm; scoring uses the aligned mesh (same within the scale
   // error), so JDI here is recomputed on the aligned mesh; the report's JDI is printed too.
   for (const auto& [rule, d] : damage) r.by_rule[rule] = score(d);
+  for (const auto& [p, d] : prob_sweep) {
+    {
+      const Score sc = score(d);
+      std::fprintf(stderr, "%s p>=%.1f: recall %.1f %% error %.1f %% JDI %.2f (true %.2f)\n",
+                   r.name.c_str(), p, 100 * sc.recall, 100 * sc.error, sc.jdi, r.truth_jdi);
+    }
+  }
   if (std::getenv("VALIDATE_DIFF_PNG")) {
     // Recall by steepness of the true damaged faces, and pred holes under true damage.
     const LabelGrid pred = Rasterize(mesh, damage.at("230"), lo, hi);

@@ -89,7 +89,7 @@ TEST_F(RunCliTest, ReportReuseHistoryAndManifest) {
   EXPECT_EQ(j["acceptable"].get<bool>(), jdi < 3.0);
   EXPECT_DOUBLE_EQ(j["jdi"]["red"]["jdi_percent"].get<double>(), jdi);
   EXPECT_TRUE(j["jdi"]["probability"].is_object());
-  EXPECT_EQ(j["sweep"].size(), 41u);
+  EXPECT_EQ(j["sweep"].size(), 21u);
   for (const auto& s : j["spalls"]) {
     for (const char* k : {"length_mm", "width_mm", "max_depth_mm", "area_mm2", "volume_mm3"}) {
       EXPECT_GE(s[k].get<double>(), 0.0) << k;

@@ -359,7 +359,7 @@ InspectResult RunInspection(const InspectOptions& o) {
   qo.length_mm = o.length_mm;
   qo.dmax_mm = o.dmax_mm;
   qo.accept_below_percent = o.accept_below_percent;
-  for (int t = 50; t <= 250; t += 5) qo.sweep_thresholds.push_back(t);
+  for (int t = 150; t <= 250; t += 5) qo.sweep_thresholds.push_back(t);
   for (const auto& m : recon.value("markers", nlohmann::json::array())) {
     std::array<Eigen::Vector2d, 4> quad;
     for (int c = 0; c < 4; ++c) {
