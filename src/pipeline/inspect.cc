@@ -6,7 +6,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <ctime>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -38,15 +37,6 @@ constexpr const char* kStagesFile = "stages.json";
 
 double Since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
-std::string TodayUtc() {
-  const std::time_t now = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&now, &tm);
-  char buf[16];
-  std::strftime(buf, sizeof buf, "%Y-%m-%d", &tm);
-  return buf;
 }
 
 // What a finished stage depended on: a file's size and modification time, so an edited or
@@ -410,7 +400,7 @@ InspectResult RunInspection(const InspectOptions& o) {
   in.timings_s = timings;
   in.segment_extra = state.Extra("segment");
   in.reconstruct_extra = state.Extra("reconstruct");
-  in.date = o.date.empty() ? TodayUtc() : o.date;
+  in.date = o.date.empty() ? FormatUtcNow("%Y-%m-%d") : o.date;
   result.report = BuildReportJson(in);
 
   ReportAssets assets;

@@ -1,26 +1,12 @@
 #include "pipeline/report_json.h"
 
-#include <cstdio>
+#include <fmt/core.h>
+
 #include <ctime>
 #include <filesystem>
 
 namespace jointdq::pipeline {
 namespace {
-
-std::string UtcNowIso() {
-  const std::time_t now = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&now, &tm);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return buf;
-}
-
-std::string Num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  return buf;
-}
 
 nlohmann::json JdiJson(const QuantifyResult& r) {
   return {{"jdi_percent", r.jdi_percent},
@@ -31,6 +17,15 @@ nlohmann::json JdiJson(const QuantifyResult& r) {
 
 }  // namespace
 
+std::string FormatUtcNow(const char* strftime_format) {
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char buf[64];
+  std::strftime(buf, sizeof buf, strftime_format, &tm);
+  return buf;
+}
+
 nlohmann::json BuildReportJson(const ReportInputs& in) {
   const InspectOptions& o = *in.options;
   const bool by_probability = o.mode == "probability";
@@ -39,7 +34,7 @@ nlohmann::json BuildReportJson(const ReportInputs& in) {
   j["schema"] = kReportSchema;
   j["schema_version"] = kReportSchemaVersion;
   j["jointdq_version"] = JOINTDQ_VERSION;
-  j["created"] = UtcNowIso();
+  j["created"] = FormatUtcNow("%Y-%m-%dT%H:%M:%SZ");
   j["joint"] = {{"id", o.joint_id}, {"site", o.site}, {"date", in.date}};
   j["input"] = std::filesystem::absolute(o.input).lexically_normal().string();
 
@@ -95,10 +90,10 @@ nlohmann::json BuildReportJson(const ReportInputs& in) {
                  {"below_mm2", o.severity.min_area_mm2}};
   const SeverityOptions& sv = o.severity;
   j["severity_rule"] = {
-      {"low", "width <= " + Num(sv.low_max_width_mm) +
-                  " mm and depth <= " + Num(sv.low_max_depth_mm) + " mm"},
-      {"medium", "not low, width <= " + Num(sv.medium_max_width_mm) +
-                     " mm and length <= " + Num(sv.medium_max_length_mm) + " mm"},
+      {"low", fmt::format("width <= {:g} mm and depth <= {:g} mm", sv.low_max_width_mm,
+                          sv.low_max_depth_mm)},
+      {"medium", fmt::format("not low, width <= {:g} mm and length <= {:g} mm",
+                             sv.medium_max_width_mm, sv.medium_max_length_mm)},
       {"high", "otherwise"},
       {"thresholds",
        {{"low_max_width_mm", sv.low_max_width_mm},

@@ -30,6 +30,9 @@ struct ReportInputs {
   std::string date;                                 // inspection date YYYY-MM-DD
 };
 
+// The current UTC time through std::strftime, e.g. "%Y-%m-%d" for today's date.
+[[nodiscard]] std::string FormatUtcNow(const char* strftime_format);
+
 [[nodiscard]] nlohmann::json BuildReportJson(const ReportInputs& in);
 
 }  // namespace jointdq::pipeline

@@ -29,9 +29,7 @@ void DenseOptions::Check() const {
   if (window < 3 || window % 2 == 0) throw InputError("the NCC window must be odd and >= 3");
   if (min_views < 2) throw InputError("dense min views must be at least 2");
   if (!(min_ncc > -1 && min_ncc < 1)) throw InputError("dense min NCC must be in (-1, 1)");
-  if (fill_passes < 0 || color_views < 0 || color_best_views < 0) {
-    throw InputError("dense counts must be >= 0");
-  }
+  if (fill_passes < 0 || color_views < 0) throw InputError("dense counts must be >= 0");
   if (threads < 1) throw InputError("threads must be at least 1");
 }
 
@@ -448,7 +446,6 @@ DenseResult BuildDenseSurface(const DenseInput& in, const DenseOptions& o) {
   std::vector<Rgb8> samples(nv * nc);
   std::vector<std::uint16_t> prob_samples(in.probability.empty() ? 0 : nv * nc);
   std::vector<std::uint8_t> seen(nv * nc, 0);
-  std::vector<float> slant(nv * nc, 0.f);  // tan^2 of the view's angle from the vertical
   auto visible = [&](const Eigen::Vector3d& p, const Eigen::Vector3d& center) {
     const Eigen::Vector3d d = center - p;
     const double horizontal = std::hypot(d.x(), d.y());
@@ -504,8 +501,6 @@ DenseResult BuildDenseSurface(const DenseInput& in, const DenseOptions& o) {
                                             static_cast<int>(std::lround(uv.x())));
       const size_t s = v * nc + static_cast<size_t>(ci);
       samples[s] = Rgb8{c[2], c[1], c[0]};
-      const Eigen::Vector3d ray = center - p;
-      slant[s] = static_cast<float>(ray.head<2>().squaredNorm() / (ray.z() * ray.z()));
       if (!prob.empty()) {
         prob_samples[s] = static_cast<std::uint16_t>(
             std::lround(std::clamp(SampleGrey(prob, uv.x(), uv.y()), 0.f, 1.f) * 65535.f));
@@ -516,21 +511,12 @@ DenseResult BuildDenseSurface(const DenseInput& in, const DenseOptions& o) {
   mesh.colors.assign(nv, Rgb8{128, 128, 128});
   if (!in.probability.empty()) mesh.damage.assign(nv, 0.f);
   std::vector<std::uint8_t> channel[3];
-  std::vector<std::pair<float, size_t>> order;
-  const size_t best = o.color_best_views > 0 ? static_cast<size_t>(o.color_best_views) : nc;
   for (size_t v = 0; v < nv; ++v) {
     for (auto& c : channel) c.clear();
     double prob_sum = 0;
-    order.clear();
     for (size_t ci = 0; ci < nc; ++ci) {
       const size_t s = v * nc + ci;
-      if (seen[s]) order.emplace_back(slant[s], s);
-    }
-    if (order.size() > best) {
-      std::nth_element(order.begin(), order.begin() + static_cast<long>(best), order.end());
-      order.resize(best);
-    }
-    for (const auto& [unused, s] : order) {
+      if (!seen[s]) continue;
       channel[0].push_back(samples[s].r);
       channel[1].push_back(samples[s].g);
       channel[2].push_back(samples[s].b);

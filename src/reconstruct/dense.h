@@ -43,12 +43,6 @@ struct DenseOptions {
   double min_ncc = 0.2;        // weaker best correlations are dropped
   int fill_passes = 4;         // hole filling: cells with >= 5 valid neighbours, this many passes
   int color_views = 0;         // frames sampled for colours and damage; 0: all registered
-  // > 0: per vertex, only this many of the visible views, those that look at it most squarely
-  // from above, vote on its colour and damage (a height error dz moves a vertex's picture by
-  // dz * tan(view angle)). 0 (default): every visible view votes; on the validation joints
-  // the larger vote removes more of the segmentation's single-frame false positives than the
-  // steeper views smear outlines (bench/validate.sh: error 74 % with 7 views, 52 % with all).
-  int color_best_views = 0;
   int threads = 2;
 
   void Check() const;  // throws InputError
