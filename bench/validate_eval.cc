@@ -7,11 +7,13 @@
 //       3D stage alone loses with a perfect 2D segmentation.
 //
 // For each joint: the report's mesh (REPORT_DIR/reconstruction/mesh.ply, slab frame, mm) is
-// brought into the truth's frame by the similarity that maps the reconstructed cameras onto the
-// true ones (SYNTH_DIR/scene.json; frame k of the report is frame k of the video), then damage
-// is compared with SYNTH_DIR/gt_mesh.ply by label transfer on the slab plane: a damaged face
-// of one mesh counts, with its 3D area, as matched when the other mesh's surface at the same
-// (x, y) is damaged (both are height fields over the slab plane; rasterised at 0.2 mm).
+// brought into the truth's frame by the similarity that maps the markers' reconstructed corners
+// (REPORT_DIR/reconstruction/recon.json) onto their true corners (SYNTH_DIR/scene.json), by tag
+// id; without two matched markers, by the one that maps the reconstructed cameras onto the true
+// ones (frame k of the report is frame k of the video). A rigid ICP of the surfaces refines it.
+// Then damage is compared with SYNTH_DIR/gt_mesh.ply by label transfer on the slab plane: a
+// damaged face of one mesh counts, with its 3D area, as matched when the other mesh's surface at
+// the same (x, y) is damaged (both are height fields over the slab plane; rasterised at 0.2 mm).
 //   recall = matched true damage area / true damage area
 //   error  = unmatched measured damage area / true damage area   (the paper's FP / GT)
 // at red thresholds 190, 210, 230, 250 and for the fused probability, with the JDI each gives
@@ -24,8 +26,10 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -90,6 +94,39 @@ Similarity3 AlignReportToTruth(const nlohmann::json& cams, const nlohmann::json&
   return s;
 }
 
+// The markers' corners the report reconstructed (recon.json, slab frame) onto their true
+// corners (scene.json), matched by tag id: a registration on the slab itself. The cameras are
+// 300-800 mm above it, so a 0.5 deg rotation error of the camera fit moves the slab by ~4 mm
+// along the sweep, which the surface ICP cannot take back (the slab is flat along the joint).
+// Empty when fewer than two markers match.
+std::optional<Similarity3> AlignMarkersToTruth(const nlohmann::json& recon,
+                                               const nlohmann::json& scene) {
+  std::map<int, nlohmann::json> truth_by_id;
+  for (const auto& m : scene.value("markers", nlohmann::json::array())) {
+    truth_by_id[m["id"].get<int>()] = m["corners_world"];
+  }
+  std::vector<Eigen::Vector3d> got, truth;
+  int markers = 0;
+  for (const auto& m : recon.value("markers", nlohmann::json::array())) {
+    const auto it = truth_by_id.find(m["id"].get<int>());
+    if (it == truth_by_id.end() || m["corners_world"].size() != 4) continue;
+    ++markers;
+    for (int c = 0; c < 4; ++c) {
+      const auto& a = m["corners_world"][c];
+      const auto& b = it->second[c];
+      got.emplace_back(a[0].get<double>(), a[1].get<double>(), a[2].get<double>());
+      truth.emplace_back(b[0].get<double>(), b[1].get<double>(), b[2].get<double>());
+    }
+  }
+  if (markers < 2) return std::nullopt;
+  const Similarity3 s = EstimateSimilarity(got, truth);
+  double ss = 0;
+  for (size_t k = 0; k < got.size(); ++k) ss += (s.Apply(got[k]) - truth[k]).squaredNorm();
+  std::fprintf(stderr, "markers: %d, corner RMS after similarity %.3f mm, scale %.5f\n", markers,
+               std::sqrt(ss / got.size()), s.scale);
+  return s;
+}
+
 // Top-down label grid of a mesh's damaged faces: 1 = damaged surface, 0 = surface, 255 = none.
 struct LabelGrid {
   double x0 = 0, y0 = 0;
@@ -143,6 +180,75 @@ LabelGrid Rasterize(const ColoredMesh& mesh, const std::vector<std::uint8_t>& da
     }
   }
   return g;
+}
+
+// Surface height per 0.2 mm cell (NaN where the mesh has no face), barycentric in each face.
+std::vector<float> RasterizeHeight(const ColoredMesh& mesh, const LabelGrid& like) {
+  std::vector<float> z(like.label.size(), std::numeric_limits<float>::quiet_NaN());
+  for (const auto& t : mesh.triangles) {
+    const Eigen::Vector3d &A = mesh.positions[t[0]], &B = mesh.positions[t[1]],
+                          &C = mesh.positions[t[2]];
+    const Eigen::Vector2d a = A.head<2>(), b = B.head<2>(), c = C.head<2>();
+    const double area = (b - a).x() * (c - a).y() - (c - a).x() * (b - a).y();
+    if (std::abs(area) < 1e-12) continue;
+    const int i0 = std::max(
+        0, static_cast<int>(std::floor((std::min({a.x(), b.x(), c.x()}) - like.x0) / kCellMm)));
+    const int i1 = std::min(
+        like.w - 1,
+        static_cast<int>(std::floor((std::max({a.x(), b.x(), c.x()}) - like.x0) / kCellMm)));
+    const int j0 = std::max(
+        0, static_cast<int>(std::floor((std::min({a.y(), b.y(), c.y()}) - like.y0) / kCellMm)));
+    const int j1 = std::min(
+        like.h - 1,
+        static_cast<int>(std::floor((std::max({a.y(), b.y(), c.y()}) - like.y0) / kCellMm)));
+    for (int j = j0; j <= j1; ++j) {
+      for (int i = i0; i <= i1; ++i) {
+        const Eigen::Vector2d p(like.x0 + (i + 0.5) * kCellMm, like.y0 + (j + 0.5) * kCellMm);
+        const double w0 = ((b - p).x() * (c - p).y() - (c - p).x() * (b - p).y()) / area;
+        const double w1 = ((c - p).x() * (a - p).y() - (a - p).x() * (c - p).y()) / area;
+        const double w2 = 1 - w0 - w1;
+        if (w0 < -1e-9 || w1 < -1e-9 || w2 < -1e-9) continue;
+        z[static_cast<size_t>(j) * like.w + i] =
+            static_cast<float>(w0 * A.z() + w1 * B.z() + w2 * C.z());
+      }
+    }
+  }
+  return z;
+}
+
+// Diagnostic: how far along the joint (x) the measured labels and the measured relief sit from
+// the truth. For shifts dx of the measured grids, the damage IoU and the mean height
+// difference over the truth's relief (|z| > 1 mm); a label offset that the geometry does not
+// share points at the colour pass, one that both share at the registration.
+void PrintShiftProfile(const LabelGrid& gt, const std::vector<float>& gt_z, const LabelGrid& pred,
+                       const std::vector<float>& pred_z) {
+  std::fprintf(stderr, "shift along x (mm): damage IoU | mean |dz| on relief (mm)\n");
+  double best_iou = -1, best_iou_dx = 0, best_dz = 1e30, best_dz_dx = 0;
+  for (int s = -50; s <= 50; s += 2) {
+    const double dx = s * kCellMm;
+    double inter = 0, uni = 0, dz = 0, n = 0;
+    for (int j = 0; j < gt.h; ++j) {
+      for (int i = 0; i < gt.w; ++i) {
+        const int ip = i + s;  // measured cell at x + dx
+        if (ip < 0 || ip >= gt.w) continue;
+        const size_t k = static_cast<size_t>(j) * gt.w + i, kp = static_cast<size_t>(j) * gt.w + ip;
+        const bool g = gt.label[k] == 1, q = pred.label[kp] == 1;
+        inter += g && q;
+        uni += g || q;
+        if (!std::isnan(gt_z[k]) && std::abs(gt_z[k]) > 1 && !std::isnan(pred_z[kp])) {
+          dz += std::abs(gt_z[k] - pred_z[kp]);
+          ++n;
+        }
+      }
+    }
+    const double iou = uni > 0 ? inter / uni : 0, mdz = n > 0 ? dz / n : 0;
+    std::fprintf(stderr, "  dx %+5.1f: IoU %.3f | %.3f\n", dx, iou, mdz);
+    if (iou > best_iou) best_iou = iou, best_iou_dx = dx;
+    if (n > 0 && mdz < best_dz) best_dz = mdz, best_dz_dx = dx;
+  }
+  std::fprintf(stderr,
+               "best label shift %+.1f mm (IoU %.3f), best relief shift %+.1f mm (%.3f mm)\n",
+               best_iou_dx, best_iou, best_dz_dx, best_dz);
 }
 
 struct Score {
@@ -238,7 +344,13 @@ JointResult Evaluate(const fs::path& synth, const fs::path& report_dir) {
       prob_sweep.emplace_back(p, damaged_at(o));
     }
   }
-  const Similarity3 s = AlignReportToTruth(cams, scene);
+  const Similarity3 s_cams = AlignReportToTruth(cams, scene);
+  const fs::path recon_path = report_dir / "reconstruction" / "recon.json";
+  const std::optional<Similarity3> s_markers =
+      fs::is_regular_file(recon_path)
+          ? AlignMarkersToTruth(nlohmann::json::parse(std::ifstream(recon_path)), scene)
+          : std::nullopt;
+  const Similarity3 s = s_markers ? *s_markers : s_cams;
   Eigen::Vector2d lo(1e18, 1e18), hi(-1e18, -1e18);
   for (const auto& p : gt.positions) {
     lo = lo.cwiseMin(p.head<2>());
@@ -369,6 +481,7 @@ JointResult Evaluate(const fs::path& synth, const fs::path& report_dir) {
       }
     }
     cv::imwrite((report_dir / "validate_diff.png").string(), img);
+    PrintShiftProfile(gt_grid, RasterizeHeight(gt, gt_grid), pred, RasterizeHeight(mesh, gt_grid));
   }
   return r;
 }
