@@ -459,6 +459,21 @@ JointResult Evaluate(const fs::path& synth, const fs::path& report_dir) {
                  "%.1f %%; under holes of the mesh %.0f mm2\n",
                  a_steep, 100 * m_steep / std::max(a_steep, 1e-9), a_flat,
                  100 * m_flat / std::max(a_flat, 1e-9), hole);
+    // Roughness: 3D area over top-down area of the damaged faces, truth and measured.
+    auto area_ratio = [](const ColoredMesh& m, const std::vector<std::uint8_t>& damaged) {
+      double a3 = 0, a2 = 0;
+      for (size_t f = 0; f < m.triangles.size(); ++f) {
+        if (!damaged[f]) continue;
+        const auto& t = m.triangles[f];
+        const Eigen::Vector3d n =
+            (m.positions[t[1]] - m.positions[t[0]]).cross(m.positions[t[2]] - m.positions[t[0]]);
+        a3 += 0.5 * n.norm();
+        a2 += 0.5 * std::abs(n.z());
+      }
+      return a2 > 0 ? a3 / a2 : 0.0;
+    };
+    std::fprintf(stderr, "damaged faces, 3D area / top-down area: truth %.3f, measured %.3f\n",
+                 area_ratio(gt, gt_damage), area_ratio(mesh, damage.at("230")));
   }
   if (std::getenv("VALIDATE_DIFF_PNG")) {
     // Top-down comparison at t = 230: green both, red missed, blue false, grey surface.

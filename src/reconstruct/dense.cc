@@ -24,12 +24,16 @@ void DenseOptions::Check() const {
   non_negative(z_step, "dense height step");
   non_negative(z_margin, "dense height margin");
   non_negative(max_depth, "--max-depth-mm");
+  non_negative(smooth_cells, "dense smoothing sigma");
+  if (!(smooth_range_cells > 0)) throw InputError("dense smoothing height sigma must be > 0");
   if (sweep_views < 2) throw InputError("--sweep-views must be at least 2");
   if (sweep_image_size < 64) throw InputError("the dense sweep image size must be >= 64 px");
   if (window < 3 || window % 2 == 0) throw InputError("the NCC window must be odd and >= 3");
   if (min_views < 2) throw InputError("dense min views must be at least 2");
   if (!(min_ncc > -1 && min_ncc < 1)) throw InputError("dense min NCC must be in (-1, 1)");
-  if (fill_passes < 0 || color_views < 0) throw InputError("dense counts must be >= 0");
+  if (fill_passes < 0 || color_views < 0 || max_hole_cells < 0) {
+    throw InputError("dense counts must be >= 0");
+  }
   if (threads < 1) throw InputError("threads must be at least 1");
 }
 
@@ -210,6 +214,105 @@ float SampleGrey(const cv::Mat& m, double x, double y) {
 }
 
 }  // namespace
+
+void SmoothHeights(cv::Mat& height, double sigma_cells, double range_sigma, int threads) {
+  if (!(sigma_cells > 0) || !(range_sigma > 0)) return;
+  const int radius = std::max(1, static_cast<int>(std::ceil(2 * sigma_cells)));
+  const int w = height.cols, h = height.rows;
+  std::vector<double> spatial;
+  for (int dy = -radius; dy <= radius; ++dy) {
+    for (int dx = -radius; dx <= radius; ++dx) {
+      spatial.push_back(std::exp(-(dx * dx + dy * dy) / (2 * sigma_cells * sigma_cells)));
+    }
+  }
+  const double inv_range = 1 / (2 * range_sigma * range_sigma);
+  cv::Mat out = height.clone();
+  ParallelFor(h, threads, [&](int y) {
+    for (int x = 0; x < w; ++x) {
+      const float z = height.at<float>(y, x);
+      if (std::isnan(z)) continue;
+      double sum = 0, weight = 0;
+      size_t k = 0;
+      for (int dy = -radius; dy <= radius; ++dy) {
+        for (int dx = -radius; dx <= radius; ++dx, ++k) {
+          const int yy = y + dy, xx = x + dx;
+          if (yy < 0 || xx < 0 || yy >= h || xx >= w) continue;
+          const float v = height.at<float>(yy, xx);
+          if (std::isnan(v)) continue;
+          const double d = v - z;
+          const double wgt = spatial[k] * std::exp(-d * d * inv_range);
+          sum += wgt * v;
+          weight += wgt;
+        }
+      }
+      out.at<float>(y, x) = static_cast<float>(sum / weight);
+    }
+  });
+  height = out;
+}
+
+int FillEnclosedHoles(cv::Mat& height, int max_cells) {
+  if (max_cells <= 0) return 0;
+  const int w = height.cols, h = height.rows;
+  cv::Mat seen(h, w, CV_8U, cv::Scalar(0));
+  std::vector<cv::Point> patch, stack;
+  int filled = 0;
+  for (int y0 = 0; y0 < h; ++y0) {
+    for (int x0 = 0; x0 < w; ++x0) {
+      if (seen.at<std::uint8_t>(y0, x0) || !std::isnan(height.at<float>(y0, x0))) continue;
+      patch.clear();
+      stack.assign(1, cv::Point(x0, y0));
+      seen.at<std::uint8_t>(y0, x0) = 1;
+      bool touches_edge = false;
+      while (!stack.empty()) {
+        const cv::Point p = stack.back();
+        stack.pop_back();
+        patch.push_back(p);
+        if (p.x == 0 || p.y == 0 || p.x == w - 1 || p.y == h - 1) touches_edge = true;
+        const cv::Point next[4] = {{p.x + 1, p.y}, {p.x - 1, p.y}, {p.x, p.y + 1}, {p.x, p.y - 1}};
+        for (const cv::Point& q : next) {
+          if (q.x < 0 || q.y < 0 || q.x >= w || q.y >= h) continue;
+          if (seen.at<std::uint8_t>(q) || !std::isnan(height.at<float>(q))) continue;
+          seen.at<std::uint8_t>(q) = 1;
+          stack.push_back(q);
+        }
+      }
+      if (touches_edge || static_cast<int>(patch.size()) > max_cells) continue;
+      // Ring by ring: a cell is filled once it has a valid 8-neighbour from an earlier ring.
+      std::vector<cv::Point> left = patch, ring;
+      std::vector<float> values;
+      while (!left.empty()) {
+        ring.clear();
+        values.clear();
+        std::vector<cv::Point> still;
+        for (const cv::Point& p : left) {
+          double sum = 0;
+          int m = 0;
+          for (int dy = -1; dy <= 1; ++dy) {
+            for (int dx = -1; dx <= 1; ++dx) {
+              const float v = height.at<float>(p.y + dy, p.x + dx);
+              if (!std::isnan(v)) {
+                sum += v;
+                ++m;
+              }
+            }
+          }
+          if (m > 0) {
+            ring.push_back(p);
+            values.push_back(static_cast<float>(sum / m));
+          } else {
+            still.push_back(p);
+          }
+        }
+        if (ring.empty()) break;  // cannot happen for an enclosed patch; guards the loop
+        for (size_t k = 0; k < ring.size(); ++k) height.at<float>(ring[k]) = values[k];
+        filled += static_cast<int>(ring.size());
+        left.swap(still);
+      }
+    }
+  }
+  return filled;
+}
 
 DenseResult BuildDenseSurface(const DenseInput& in, const DenseOptions& o) {
   o.Check();
@@ -402,6 +505,9 @@ DenseResult BuildDenseSurface(const DenseInput& in, const DenseOptions& o) {
     r.filled_cells += filled;
     if (filled == 0) break;
   }
+
+  r.filled_cells += FillEnclosedHoles(height, o.max_hole_cells);
+  SmoothHeights(height, o.smooth_cells, o.smooth_range_cells * cell, o.threads);
 
   r.height = height;
 

@@ -7,8 +7,13 @@
 // the mean normalised cross-correlation (window of `window` cells) of the views against their
 // mean. The best height per cell is refined by a parabola through the neighbouring hypotheses;
 // cells seen by too few views, or whose best correlation is weak, are dropped; a 3x3 median
-// removes isolated outliers and small holes are filled from their neighbours. The valid cells
-// become a triangle mesh (two triangles per grid square).
+// removes isolated outliers and small holes are filled from their neighbours; then every hole
+// that the surface encloses (a 4-connected patch of missing cells not touching the grid's edge)
+// of at most `max_hole_cells` is filled inwards from its rim: bright, textureless aggregate and
+// specular patches give no correlation, but the slab is there. The sawcut groove runs across the
+// whole grid and is never filled. An edge-preserving (bilateral) smoothing of the heights then
+// takes out the sweep's noise of a fraction of a cell, which would otherwise add 3D area to
+// every damaged face. The valid cells become a triangle mesh (two triangles per grid square).
 //
 // Colours and damage: every vertex is projected into every registered frame where a ray march
 // over the height field says it is visible; its colour is the per-channel median of those views
@@ -42,7 +47,10 @@ struct DenseOptions {
   int min_views = 3;           // a cell needs this many views inside their pictures
   double min_ncc = 0.2;        // weaker best correlations are dropped
   int fill_passes = 4;         // hole filling: cells with >= 5 valid neighbours, this many passes
-  int color_views = 0;         // frames sampled for colours and damage; 0: all registered
+  int max_hole_cells = 600;    // then enclosed holes up to this many cells are filled (0: none)
+  double smooth_cells = 1.5;   // > 0: edge-preserving smoothing of the heights: spatial sigma
+  double smooth_range_cells = 4;  // and height sigma, both in cells (0.36 mm cells: 0.5, 1.5 mm)
+  int color_views = 0;            // frames sampled for colours and damage; 0: all registered
   int threads = 2;
 
   void Check() const;  // throws InputError
@@ -90,6 +98,18 @@ struct JointLine {
   int support = 0, candidates = 0;
 };
 [[nodiscard]] JointLine DetectJointLine(const DenseResult& dense, double depth, double max_width);
+
+// Fills every 4-connected patch of NaN cells of `height` (CV_32F) that does not touch the grid's
+// edge and has at most `max_cells` cells, ring by ring from its rim inwards (each cell the mean
+// of its valid 8-neighbours). Returns the number of cells filled.
+int FillEnclosedHoles(cv::Mat& height, int max_cells);
+
+// Edge-preserving smoothing of a height map (CV_32F, NaN = no surface): each valid cell becomes
+// the mean of the valid cells within 2 sigma, weighted by exp(-d^2 / 2 sigma^2) in distance and
+// exp(-dz^2 / 2 range_sigma^2) in height (a bilateral filter), so noise of a fraction of a cell
+// is averaged out while a spall's wall, many cells high, stays sharp. Sigmas in cells and
+// height units; rows in parallel on `threads`.
+void SmoothHeights(cv::Mat& height, double sigma_cells, double range_sigma, int threads = 1);
 
 // Keeps the vertices with |y| <= band (and the triangles between them).
 void CropToBand(ColoredMesh& mesh, double band);

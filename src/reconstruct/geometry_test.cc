@@ -3,9 +3,13 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
+#include <opencv2/core.hpp>
 #include <random>
 
 #include "reconstruct/camera_model.h"
+#include "reconstruct/dense.h"
 
 namespace jointdq::reconstruct {
 namespace {
@@ -88,3 +92,59 @@ TEST(Geometry, SimilarityRecoveredAndPosesStayConsistent) {
 
 }  // namespace
 }  // namespace jointdq::reconstruct
+
+TEST(Dense, FillsEnclosedHolesButNotTheGrooveOrLargeHoles) {
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  cv::Mat h(40, 60, CV_32F, cv::Scalar(1.0f));
+  // A 3 x 3 hole in a slab at height 1: filled with 1.
+  for (int y = 5; y < 8; ++y)
+    for (int x = 5; x < 8; ++x) h.at<float>(y, x) = nan;
+  // A 12 x 12 hole: larger than the limit, kept.
+  for (int y = 20; y < 32; ++y)
+    for (int x = 5; x < 17; ++x) h.at<float>(y, x) = nan;
+  // A hole on a slope (z = x): filled from its rim with heights in between.
+  for (int y = 0; y < 40; ++y)
+    for (int x = 40; x < 60; ++x) h.at<float>(y, x) = static_cast<float>(x);
+  for (int y = 30; y < 34; ++y)
+    for (int x = 48; x < 52; ++x) h.at<float>(y, x) = nan;
+  // A groove across the whole grid (touches both edges), kept.
+  for (int x = 0; x < 60; ++x) h.at<float>(14, x) = nan;
+  EXPECT_EQ(jointdq::reconstruct::FillEnclosedHoles(h, 100), 9 + 16);
+  for (int y = 5; y < 8; ++y)
+    for (int x = 5; x < 8; ++x) EXPECT_FLOAT_EQ(h.at<float>(y, x), 1.0f);
+  EXPECT_TRUE(std::isnan(h.at<float>(25, 10)));
+  for (int x = 0; x < 60; ++x) EXPECT_TRUE(std::isnan(h.at<float>(14, x)));
+  for (int y = 30; y < 34; ++y) {
+    for (int x = 48; x < 52; ++x) {
+      EXPECT_GE(h.at<float>(y, x), 47.0f);
+      EXPECT_LE(h.at<float>(y, x), 52.0f);
+    }
+  }
+  EXPECT_EQ(jointdq::reconstruct::FillEnclosedHoles(h, 0), 0);
+}
+
+TEST(Dense, SmoothingTakesOutNoiseAndKeepsASpallWall) {
+  // A slab at 0 with +-0.2 noise and a 10-deep spall (x >= 30); NaN cells stay NaN.
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> noise(-0.2f, 0.2f);
+  cv::Mat h(40, 60, CV_32F);
+  for (int y = 0; y < 40; ++y)
+    for (int x = 0; x < 60; ++x) h.at<float>(y, x) = (x >= 30 ? -10.0f : 0.0f) + noise(rng);
+  h.at<float>(20, 10) = std::numeric_limits<float>::quiet_NaN();
+  auto rms = [&](const cv::Mat& m) {
+    double ss = 0;
+    int n = 0;
+    for (int y = 5; y < 35; ++y)
+      for (int x = 5; x < 25; ++x)
+        if (!std::isnan(m.at<float>(y, x))) ss += m.at<float>(y, x) * m.at<float>(y, x), ++n;
+    return std::sqrt(ss / n);
+  };
+  const double before = rms(h);
+  jointdq::reconstruct::SmoothHeights(h, 1.5, 2.0, 2);
+  EXPECT_LT(rms(h), before / 2.5);
+  EXPECT_TRUE(std::isnan(h.at<float>(20, 10)));
+  for (int y = 0; y < 40; ++y) {
+    EXPECT_GT(h.at<float>(y, 29), -0.3f);  // the wall is not smeared into the slab
+    EXPECT_LT(h.at<float>(y, 30), -9.7f);
+  }
+}
