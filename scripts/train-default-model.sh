@@ -5,11 +5,15 @@
 #      500 frames at 1920x1080 into out/train-data-hd (phone video size),
 #   2. trains the default architecture on both into out/train-default (checkpoints every epoch;
 #      re-running this script resumes an interrupted run),
-#   3. calibrates the best model's probability threshold (best pooled F1 on synthetic frames of
+#   3. fine-tunes that model on frames like the ones `jointdq run` sees: 32 handheld sweeps of 12
+#      frames with AprilTag scale markers on the slab (`jointdq synth --markers`, seeds 30001-30032,
+#      the four surfaces in turn) and 300 more dataset frames with 1-3 markers in view (seed
+#      40000), mixed with the first two sets, into out/train-default-ft (resumable the same way),
+#   4. calibrates the fine-tuned model's probability threshold (best pooled F1 on synthetic frames of
 #      all surfaces, seeds from 800000) into models/jointdq-damage.pt, and evaluates that on the
 #      held-out frames of the model card (seeds from 900000, 1920x1080), with bench/segment_eval.
 # Needs a built tree (scripts/setup.sh). Environment: EPOCHS (default 40), MAX_HOURS (default
-# 0: no limit), THREADS (default 0: all cores), JOINTDQ (the binary, default build/src/app/jointdq).
+# 0: no limit), FT_EPOCHS (default 30), FT_MAX_HOURS (default 0), THREADS (default 0: all cores), JOINTDQ (the binary, default build/src/app/jointdq).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 jointdq=${JOINTDQ:-build/src/app/jointdq}
@@ -29,7 +33,34 @@ if [ -f "$run/checkpoint/state.json" ]; then resume=(--resume); fi
   --epochs "$epochs" --batch 8 --steps 100 --optimizer adamw --lr 2e-3 --schedule cosine \
   --positive-weight 2 --val-fraction 0.05 --seed 1 --threads "${THREADS:-0}" \
   --max-hours "${MAX_HOURS:-0}"
+
+# Fine-tuning on sweep frames with markers in view: the markers' black-and-white squares and the
+# sweep's camera heights and motion blur are what the first sets lack.
+surfaces=(sidewalk parking jpcp random)
+sweeps=()
+for seed in $(seq 30001 30032); do
+  d=out/train-sweeps/s$seed
+  if [ ! -f "$d/scene.json" ]; then
+    "$jointdq" synth --seed "$seed" --surface "${surfaces[$((seed % 4))]}" --frames 12 --markers \
+      --out "$d" -q
+    rm -f "$d/gt_mesh.ply"
+  fi
+  sweeps+=("$d")
+done
+if [ ! -f out/train-data-markers/scene.json ]; then
+  "$jointdq" synth --dataset 300 --markers --seed 40000 --width 1920 --height 1080 \
+    --out out/train-data-markers -q
+fi
+ft=out/train-default-ft
+resume=()
+if [ -f "$ft/checkpoint/state.json" ]; then resume=(--resume); fi
+"$jointdq" train out/train-data out/train-data-hd out/train-data-markers "${sweeps[@]}" --out "$ft" \
+  "${resume[@]}" --init-from "$run/model.pt" \
+  --encoder resnet18 --width 32 --fpn-channels 64 --head-stride 2 --working-size 768 --crop 320 \
+  --epochs "${FT_EPOCHS:-30}" --batch 8 --steps 100 --optimizer adamw --lr 1e-3 --schedule cosine \
+  --positive-weight 2 --val-fraction 0.05 --seed 2 --threads "${THREADS:-0}" \
+  --max-hours "${FT_MAX_HOURS:-0}"
 mkdir -p models
-"${SEGMENT_EVAL:-$(dirname "$jointdq")/../../bench/segment_eval}" --model "$run/model.pt" \
+"${SEGMENT_EVAL:-$(dirname "$jointdq")/../../bench/segment_eval}" --model "$ft/model.pt" \
   --calibrate models/jointdq-damage.pt --frames 6 --out out/segment-eval | tee out/segment-eval.txt
 echo "models/jointdq-damage.pt updated"
