@@ -140,6 +140,30 @@ struct LabelGrid {
   }
 };
 
+// Calls visit(k, w0, w1, w2) for each cell k of `g` whose centre lies in the triangle (a, b, c)
+// seen from above, with the centre's barycentric weights.
+template <typename Visit>
+void ForEachCellInTriangle(const LabelGrid& g, const Eigen::Vector2d& a, const Eigen::Vector2d& b,
+                           const Eigen::Vector2d& c, Visit&& visit) {
+  const double area = (b - a).x() * (c - a).y() - (c - a).x() * (b - a).y();
+  if (std::abs(area) < 1e-12) return;
+  auto cell = [](double v, double v0) { return static_cast<int>(std::floor((v - v0) / kCellMm)); };
+  const int i0 = std::max(0, cell(std::min({a.x(), b.x(), c.x()}), g.x0));
+  const int i1 = std::min(g.w - 1, cell(std::max({a.x(), b.x(), c.x()}), g.x0));
+  const int j0 = std::max(0, cell(std::min({a.y(), b.y(), c.y()}), g.y0));
+  const int j1 = std::min(g.h - 1, cell(std::max({a.y(), b.y(), c.y()}), g.y0));
+  for (int j = j0; j <= j1; ++j) {
+    for (int i = i0; i <= i1; ++i) {
+      const Eigen::Vector2d p(g.x0 + (i + 0.5) * kCellMm, g.y0 + (j + 0.5) * kCellMm);
+      const double w0 = ((b - p).x() * (c - p).y() - (c - p).x() * (b - p).y()) / area;
+      const double w1 = ((c - p).x() * (a - p).y() - (a - p).x() * (c - p).y()) / area;
+      const double w2 = 1 - w0 - w1;
+      if (w0 < -1e-9 || w1 < -1e-9 || w2 < -1e-9) continue;
+      visit(static_cast<size_t>(j) * g.w + i, w0, w1, w2);
+    }
+  }
+}
+
 LabelGrid Rasterize(const ColoredMesh& mesh, const std::vector<std::uint8_t>& damaged,
                     const Eigen::Vector2d& lo, const Eigen::Vector2d& hi) {
   LabelGrid g;
@@ -153,30 +177,10 @@ LabelGrid Rasterize(const ColoredMesh& mesh, const std::vector<std::uint8_t>& da
     for (size_t f = 0; f < mesh.triangles.size(); ++f) {
       if ((damaged[f] != 0) != (pass == 1)) continue;
       const auto& t = mesh.triangles[f];
-      const Eigen::Vector2d a = mesh.positions[t[0]].head<2>(), b = mesh.positions[t[1]].head<2>(),
-                            c = mesh.positions[t[2]].head<2>();
-      const double area = (b - a).x() * (c - a).y() - (c - a).x() * (b - a).y();
-      if (std::abs(area) < 1e-12) continue;
-      const int i0 = std::max(
-          0, static_cast<int>(std::floor((std::min({a.x(), b.x(), c.x()}) - g.x0) / kCellMm)));
-      const int i1 = std::min(
-          g.w - 1,
-          static_cast<int>(std::floor((std::max({a.x(), b.x(), c.x()}) - g.x0) / kCellMm)));
-      const int j0 = std::max(
-          0, static_cast<int>(std::floor((std::min({a.y(), b.y(), c.y()}) - g.y0) / kCellMm)));
-      const int j1 = std::min(
-          g.h - 1,
-          static_cast<int>(std::floor((std::max({a.y(), b.y(), c.y()}) - g.y0) / kCellMm)));
-      for (int j = j0; j <= j1; ++j) {
-        for (int i = i0; i <= i1; ++i) {
-          const Eigen::Vector2d p(g.x0 + (i + 0.5) * kCellMm, g.y0 + (j + 0.5) * kCellMm);
-          const double w0 = ((b - p).x() * (c - p).y() - (c - p).x() * (b - p).y()) / area;
-          const double w1 = ((c - p).x() * (a - p).y() - (a - p).x() * (c - p).y()) / area;
-          const double w2 = 1 - w0 - w1;
-          if (w0 < -1e-9 || w1 < -1e-9 || w2 < -1e-9) continue;
-          g.label[static_cast<size_t>(j) * g.w + i] = pass;
-        }
-      }
+      ForEachCellInTriangle(g, mesh.positions[t[0]].head<2>(), mesh.positions[t[1]].head<2>(),
+                            mesh.positions[t[2]].head<2>(), [&](size_t k, double, double, double) {
+                              g.label[k] = static_cast<std::uint8_t>(pass);
+                            });
     }
   }
   return g;
@@ -188,30 +192,10 @@ std::vector<float> RasterizeHeight(const ColoredMesh& mesh, const LabelGrid& lik
   for (const auto& t : mesh.triangles) {
     const Eigen::Vector3d &A = mesh.positions[t[0]], &B = mesh.positions[t[1]],
                           &C = mesh.positions[t[2]];
-    const Eigen::Vector2d a = A.head<2>(), b = B.head<2>(), c = C.head<2>();
-    const double area = (b - a).x() * (c - a).y() - (c - a).x() * (b - a).y();
-    if (std::abs(area) < 1e-12) continue;
-    const int i0 = std::max(
-        0, static_cast<int>(std::floor((std::min({a.x(), b.x(), c.x()}) - like.x0) / kCellMm)));
-    const int i1 = std::min(
-        like.w - 1,
-        static_cast<int>(std::floor((std::max({a.x(), b.x(), c.x()}) - like.x0) / kCellMm)));
-    const int j0 = std::max(
-        0, static_cast<int>(std::floor((std::min({a.y(), b.y(), c.y()}) - like.y0) / kCellMm)));
-    const int j1 = std::min(
-        like.h - 1,
-        static_cast<int>(std::floor((std::max({a.y(), b.y(), c.y()}) - like.y0) / kCellMm)));
-    for (int j = j0; j <= j1; ++j) {
-      for (int i = i0; i <= i1; ++i) {
-        const Eigen::Vector2d p(like.x0 + (i + 0.5) * kCellMm, like.y0 + (j + 0.5) * kCellMm);
-        const double w0 = ((b - p).x() * (c - p).y() - (c - p).x() * (b - p).y()) / area;
-        const double w1 = ((c - p).x() * (a - p).y() - (a - p).x() * (c - p).y()) / area;
-        const double w2 = 1 - w0 - w1;
-        if (w0 < -1e-9 || w1 < -1e-9 || w2 < -1e-9) continue;
-        z[static_cast<size_t>(j) * like.w + i] =
-            static_cast<float>(w0 * A.z() + w1 * B.z() + w2 * C.z());
-      }
-    }
+    ForEachCellInTriangle(like, A.head<2>(), B.head<2>(), C.head<2>(),
+                          [&](size_t k, double w0, double w1, double w2) {
+                            z[k] = static_cast<float>(w0 * A.z() + w1 * B.z() + w2 * C.z());
+                          });
   }
   return z;
 }
@@ -345,11 +329,7 @@ JointResult Evaluate(const fs::path& synth, const fs::path& report_dir) {
     }
   }
   const Similarity3 s_cams = AlignReportToTruth(cams, scene);
-  const fs::path recon_path = report_dir / "reconstruction" / "recon.json";
-  const std::optional<Similarity3> s_markers =
-      fs::is_regular_file(recon_path)
-          ? AlignMarkersToTruth(nlohmann::json::parse(std::ifstream(recon_path)), scene)
-          : std::nullopt;
+  const std::optional<Similarity3> s_markers = AlignMarkersToTruth(recon, scene);
   const Similarity3 s = s_markers ? *s_markers : s_cams;
   Eigen::Vector2d lo(1e18, 1e18), hi(-1e18, -1e18);
   for (const auto& p : gt.positions) {
