@@ -30,6 +30,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -52,6 +53,17 @@ namespace {
 
 constexpr double kCellMm = 0.2;
 const int kThresholds[] = {190, 210, 230, 250};
+
+// A JSON file, or an error naming it (missing, unreadable or not JSON).
+nlohmann::json ReadJson(const fs::path& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path.string() + ": missing or unreadable");
+  try {
+    return nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception& e) {
+    throw std::runtime_error(path.string() + ": not valid JSON (" + e.what() + ")");
+  }
+}
 
 Pose PoseFromJson(const nlohmann::json& rows) {
   Pose p;
@@ -268,10 +280,9 @@ struct JointResult {
 JointResult Evaluate(const fs::path& synth, const fs::path& report_dir) {
   JointResult r;
   r.name = synth.filename().string();
-  const nlohmann::json scene = nlohmann::json::parse(std::ifstream(synth / "scene.json"));
-  const nlohmann::json report = nlohmann::json::parse(std::ifstream(report_dir / "report.json"));
-  const nlohmann::json cams =
-      nlohmann::json::parse(std::ifstream(report_dir / "reconstruction" / "cameras.json"));
+  const nlohmann::json scene = ReadJson(synth / "scene.json");
+  const nlohmann::json report = ReadJson(report_dir / "report.json");
+  const nlohmann::json cams = ReadJson(report_dir / "reconstruction" / "cameras.json");
   r.surface = scene.value("surface", "?");
   r.truth_area = scene["ground_truth"]["damage_area_mm2"].get<double>();
   r.truth_jdi = scene["ground_truth"]["jdi_percent"].get<double>();
@@ -287,8 +298,7 @@ JointResult Evaluate(const fs::path& synth, const fs::path& report_dir) {
   const std::vector<std::uint8_t> gt_damage = jointdq::Quantify(gt, qo).face_is_damage;
   ColoredMesh mesh = jointdq::ReadPly(report_dir / "reconstruction" / "mesh.ply");
   // The report's marker exclusion, in the report's frame (before the alignment).
-  const nlohmann::json recon =
-      nlohmann::json::parse(std::ifstream(report_dir / "reconstruction" / "recon.json"));
+  const nlohmann::json recon = ReadJson(report_dir / "reconstruction" / "recon.json");
   std::vector<std::array<Eigen::Vector2d, 4>> excluded;
   const double exclusion = report["markers_excluded"].value("scale", 1.4);
   for (const auto& m : recon["markers"]) {
@@ -484,7 +494,7 @@ JointResult Evaluate(const fs::path& synth, const fs::path& report_dir) {
 }  // namespace
 
 int PaintTruth(const fs::path& synth, const fs::path& report_dir) {
-  const nlohmann::json scene = nlohmann::json::parse(std::ifstream(synth / "scene.json"));
+  const nlohmann::json scene = ReadJson(synth / "scene.json");
   int k = 0;
   for (const auto& f : scene["frames"]) {
     const std::string stem = fmt::format("{:04d}", k++);
@@ -501,7 +511,7 @@ int PaintTruth(const fs::path& synth, const fs::path& report_dir) {
     cv::imwrite((report_dir / "probability" / (stem + ".png")).string(), mask);
   }
   const fs::path stages = report_dir / ".jointdq" / "stages.json";
-  nlohmann::json st = nlohmann::json::parse(std::ifstream(stages));
+  nlohmann::json st = ReadJson(stages);
   st.erase("reconstruct");
   std::ofstream(stages) << st.dump(1) << "\n";
   std::printf("painted %d frames with the true masks\n", k);
@@ -532,7 +542,7 @@ int main(int argc, char** argv) {
     try {
       results.push_back(Evaluate(synth, report));
     } catch (const std::exception& e) {
-      std::fprintf(stderr, "%s: %s\n", report.string().c_str(), e.what());
+      std::fprintf(stderr, "validate_eval: %s\n", e.what());
       return 1;
     }
   }
