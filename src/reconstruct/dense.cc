@@ -9,6 +9,7 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <stdexcept>
 
 #include "core/error.h"
 #include "reconstruct/features.h"  // ParallelFor
@@ -614,33 +615,58 @@ DenseResult BuildDenseSurface(const DenseInput& in, const DenseOptions& o) {
       seen[s] = 1;
     }
   });
+  // Each view's vote is weighted by how finely it resolves the surface there when
+  // `color_weight_by_resolution`: pixels per mm^2 of a horizontal surface, cos(incidence) / d^2.
+  std::vector<Eigen::Vector3d> centers(nc);
+  for (size_t ci = 0; ci < nc; ++ci) {
+    centers[ci] = CameraCenter(*in.cam_from_world[static_cast<size_t>(color_ids[ci])]);
+  }
   mesh.colors.assign(nv, Rgb8{128, 128, 128});
   if (!in.probability.empty()) mesh.damage.assign(nv, 0.f);
-  std::vector<std::uint8_t> channel[3];
+  std::vector<std::pair<std::uint8_t, double>> channel[3];
   for (size_t v = 0; v < nv; ++v) {
     for (auto& c : channel) c.clear();
-    double prob_sum = 0;
+    double prob_sum = 0, weight_sum = 0;
     for (size_t ci = 0; ci < nc; ++ci) {
       const size_t s = v * nc + ci;
       if (!seen[s]) continue;
-      channel[0].push_back(samples[s].r);
-      channel[1].push_back(samples[s].g);
-      channel[2].push_back(samples[s].b);
-      if (!prob_samples.empty()) prob_sum += prob_samples[s] / 65535.0;
+      const double w =
+          o.color_weight_by_resolution ? ViewResolutionWeight(centers[ci], mesh.positions[v]) : 1;
+      if (!(w > 0)) continue;
+      channel[0].emplace_back(samples[s].r, w);
+      channel[1].emplace_back(samples[s].g, w);
+      channel[2].emplace_back(samples[s].b, w);
+      weight_sum += w;
+      if (!prob_samples.empty()) prob_sum += w * prob_samples[s] / 65535.0;
     }
-    const size_t m = channel[0].size();
-    if (m == 0) continue;
+    if (channel[0].empty() || !(weight_sum > 0)) continue;
     std::uint8_t rgb[3];
-    for (int c = 0; c < 3; ++c) {
-      std::nth_element(channel[c].begin(), channel[c].begin() + static_cast<long>(m / 2),
-                       channel[c].end());
-      rgb[c] = channel[c][m / 2];
-    }
+    for (int c = 0; c < 3; ++c) rgb[c] = WeightedMedian(channel[c]);
     mesh.colors[v] = Rgb8{rgb[0], rgb[1], rgb[2]};
-    if (!mesh.damage.empty()) mesh.damage[v] = static_cast<float>(prob_sum / m);
+    if (!mesh.damage.empty()) mesh.damage[v] = static_cast<float>(prob_sum / weight_sum);
   }
   r.seconds["colors"] = Since(t0);
   return r;
+}
+
+double ViewResolutionWeight(const Eigen::Vector3d& camera_center, const Eigen::Vector3d& point) {
+  const Eigen::Vector3d d = camera_center - point;
+  const double d2 = d.squaredNorm();
+  if (!(d2 > 0) || d.z() <= 0) return 0;
+  return d.z() / (d2 * std::sqrt(d2));
+}
+
+std::uint8_t WeightedMedian(std::vector<std::pair<std::uint8_t, double>>& samples) {
+  if (samples.empty()) throw std::invalid_argument("WeightedMedian: no samples");
+  std::sort(samples.begin(), samples.end());
+  double total = 0;
+  for (const auto& sample : samples) total += sample.second;
+  double below = 0;
+  for (const auto& [value, weight] : samples) {
+    below += weight;
+    if (below > 0.5 * total) return value;
+  }
+  return samples.back().first;
 }
 
 JointLine DetectJointLine(const DenseResult& dense, double depth, double max_width) {

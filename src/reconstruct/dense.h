@@ -16,17 +16,22 @@
 // every damaged face. The valid cells become a triangle mesh (two triangles per grid square).
 //
 // Colours and damage: every vertex is projected into every registered frame where a ray march
-// over the height field says it is visible; its colour is the per-channel median of those views
-// (nearest pixel) (taken from the colour-masked frames when given, so the paper's red rule works on
-// the mesh), and its `damage` the mean of the views' damage probabilities (multi-view voting).
+// over the height field says it is visible; its colour is the per-channel weighted median of
+// those views (nearest pixel) (taken from the colour-masked frames when given, so the paper's red
+// rule works on the mesh), and its `damage` the weighted mean of the views' damage probabilities
+// (multi-view voting). A view's weight is how finely it resolves the surface there, cos(incidence)
+// / distance^2: the segmenter finds small spalls in the near, nadir views that it misses from
+// afar.
 #pragma once
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <filesystem>
 #include <map>
 #include <opencv2/core.hpp>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "io/colored_mesh.h"
@@ -51,6 +56,7 @@ struct DenseOptions {
   double smooth_cells = 1.5;   // > 0: edge-preserving smoothing of the heights: spatial sigma
   double smooth_range_cells = 4;  // and height sigma, both in cells (0.36 mm cells: 0.5, 1.5 mm)
   int color_views = 0;            // frames sampled for colours and damage; 0: all registered
+  bool color_weight_by_resolution = true;  // views vote by pixels per mm^2 (else equally)
   int threads = 2;
 
   void Check() const;  // throws InputError
@@ -110,6 +116,17 @@ int FillEnclosedHoles(cv::Mat& height, int max_cells);
 // is averaged out while a spall's wall, many cells high, stays sharp. Sigmas in cells and
 // height units; rows in parallel on `threads`.
 void SmoothHeights(cv::Mat& height, double sigma_cells, double range_sigma, int threads = 1);
+
+// A view's vote for the colour and damage of a surface point: pixels per unit area of a
+// horizontal surface there, cos(incidence) / distance^2 (up to the focal length squared); 0 when
+// the camera is not above the point.
+[[nodiscard]] double ViewResolutionWeight(const Eigen::Vector3d& camera_center,
+                                          const Eigen::Vector3d& point);
+
+// The value at which the cumulative weight of the (value, weight) samples, sorted by value (in
+// place), first exceeds half their total; with equal weights the upper median. Throws
+// std::invalid_argument when empty.
+[[nodiscard]] std::uint8_t WeightedMedian(std::vector<std::pair<std::uint8_t, double>>& samples);
 
 // Keeps the vertices with |y| <= band (and the triangles between them).
 void CropToBand(ColoredMesh& mesh, double band);

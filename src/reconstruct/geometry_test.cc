@@ -148,3 +148,29 @@ TEST(Dense, SmoothingTakesOutNoiseAndKeepsASpallWall) {
     EXPECT_LT(h.at<float>(y, 30), -9.7f);
   }
 }
+
+TEST(Dense, NearNadirViewsOutvoteFarObliqueOnes) {
+  using jointdq::reconstruct::ViewResolutionWeight;
+  using jointdq::reconstruct::WeightedMedian;
+  const Eigen::Vector3d p(10, 0, 0);
+  // Straight above at 300 and 600: a quarter of the pixels per mm^2 at twice the distance.
+  const double near = ViewResolutionWeight(Eigen::Vector3d(10, 0, 300), p);
+  const double far = ViewResolutionWeight(Eigen::Vector3d(10, 0, 600), p);
+  EXPECT_NEAR(near / far, 4.0, 1e-9);
+  // 45 degrees off at the same height: cos / d^2 = (1 / sqrt 2) / 2.
+  const double oblique = ViewResolutionWeight(Eigen::Vector3d(310, 0, 300), p);
+  EXPECT_NEAR(oblique / near, 1.0 / (2.0 * std::sqrt(2.0)), 1e-9);
+  EXPECT_EQ(ViewResolutionWeight(Eigen::Vector3d(10, 0, -5), p), 0.0);  // below the surface
+  EXPECT_EQ(ViewResolutionWeight(p, p), 0.0);
+
+  // One near view sees the spall's red, three far ones miss it: the plain median says grey,
+  // the weighted one red. Equal weights give the upper median.
+  std::vector<std::pair<std::uint8_t, double>> red{{255, near}, {128, far}, {128, far}, {128, far}};
+  EXPECT_EQ(WeightedMedian(red), 255);
+  std::vector<std::pair<std::uint8_t, double>> equal{{255, 1}, {128, 1}, {128, 1}, {128, 1}};
+  EXPECT_EQ(WeightedMedian(equal), 128);
+  std::vector<std::pair<std::uint8_t, double>> two{{10, 1}, {20, 1}};
+  EXPECT_EQ(WeightedMedian(two), 20);
+  std::vector<std::pair<std::uint8_t, double>> none;
+  EXPECT_THROW((void)WeightedMedian(none), std::invalid_argument);
+}
