@@ -18,6 +18,12 @@
 //   error  = unmatched measured damage area / true damage area   (the paper's FP / GT)
 // at red thresholds 190, 210, 230, 250 and for the fused probability, with the JDI each gives
 // against the true JDI, per joint and per surface (Table 2), then time per stage (Table 3).
+//
+// VALIDATE_DIFF_PNG=1 adds diagnostics per joint: REPORT_DIR/validate_diff.png (top-down, green
+// found, red missed, blue false), recall of steep and flat true damage, the true damage's signed
+// distance to the mesh, 3D / top-down area of the damaged faces, where the damaged 3D area lies
+// (over the sawcut groove or on the slab, steep or flat; truth and measured) and the label IoU
+// and relief |dz| for shifts along the joint.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -464,6 +470,30 @@ JointResult Evaluate(const fs::path& synth, const fs::path& report_dir) {
     };
     std::fprintf(stderr, "damaged faces, 3D area / top-down area: truth %.3f, measured %.3f\n",
                  area_ratio(gt, gt_damage), area_ratio(mesh, damage.at("230")));
+    // Where the damaged 3D area lies: over the sawcut groove (|y| within its half width plus
+    // 1 mm) or on the slab; steep (> 60 deg) or not.
+    const double groove_half =
+        0.5 * scene.value("scene", nlohmann::json::object()).value("groove_width_mm", 0.0) + 1.0;
+    auto area_split = [&](const ColoredMesh& m, const std::vector<std::uint8_t>& damaged) {
+      std::array<double, 4> a{};  // groove steep, groove flat, slab steep, slab flat
+      for (size_t f = 0; f < m.triangles.size(); ++f) {
+        if (!damaged[f]) continue;
+        const auto& t = m.triangles[f];
+        const Eigen::Vector3d n =
+            (m.positions[t[1]] - m.positions[t[0]]).cross(m.positions[t[2]] - m.positions[t[0]]);
+        const double y =
+            (m.positions[t[0]].y() + m.positions[t[1]].y() + m.positions[t[2]].y()) / 3;
+        const bool steep = std::abs(n.z()) < 0.5 * n.norm();
+        a[(std::abs(y) < groove_half ? 0 : 2) + (steep ? 0 : 1)] += 0.5 * n.norm();
+      }
+      return a;
+    };
+    const auto at = area_split(gt, gt_damage), am = area_split(mesh, damage.at("230"));
+    std::fprintf(
+        stderr,
+        "damaged 3D area (mm2) truth / measured: over the groove (|y| < %.1f) steep %.0f / "
+        "%.0f, flat %.0f / %.0f; slab steep %.0f / %.0f, flat %.0f / %.0f\n",
+        groove_half, at[0], am[0], at[1], am[1], at[2], am[2], at[3], am[3]);
   }
   if (std::getenv("VALIDATE_DIFF_PNG")) {
     // Top-down comparison at t = 230: green both, red missed, blue false, grey surface.
