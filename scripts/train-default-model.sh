@@ -9,11 +9,16 @@
 #      frames with AprilTag scale markers on the slab (`jointdq synth --markers`, seeds 30001-30032,
 #      the four surfaces in turn) and 300 more dataset frames with 1-3 markers in view (seed
 #      40000), mixed with the first two sets, into out/train-default-ft (resumable the same way),
-#   4. calibrates the fine-tuned model's probability threshold (best pooled F1 on synthetic frames of
+#   4. fine-tunes that again at a finer working size (1024 px instead of 768 px on the longer side,
+#      the same data, into out/train-default-hr): small spalls seen from a 600-800 mm high sweep
+#      are a few pixels wide at 768 px,
+#   5. calibrates the fine-tuned model's probability threshold (best pooled F1 on synthetic frames of
 #      all surfaces, seeds from 800000) into models/jointdq-damage.pt, and evaluates that on the
 #      held-out frames of the model card (seeds from 900000, 1920x1080), with bench/segment_eval.
 # Needs a built tree (scripts/setup.sh). Environment: EPOCHS (default 40), MAX_HOURS (default
-# 0: no limit), FT_EPOCHS (default 30), FT_MAX_HOURS (default 0), THREADS (default 0: all cores), JOINTDQ (the binary, default build/src/app/jointdq).
+# 0: no limit), FT_EPOCHS (default 30), FT_MAX_HOURS (default 0), HR_EPOCHS (default 20),
+# HR_MAX_HOURS (default 0), THREADS (default 0: all cores), JOINTDQ (the binary, default
+# build/src/app/jointdq).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 jointdq=${JOINTDQ:-build/src/app/jointdq}
@@ -60,7 +65,17 @@ if [ -f "$ft/checkpoint/state.json" ]; then resume=(--resume); fi
   --epochs "${FT_EPOCHS:-30}" --batch 8 --steps 100 --optimizer adamw --lr 1e-3 --schedule cosine \
   --positive-weight 2 --val-fraction 0.05 --seed 2 --threads "${THREADS:-0}" \
   --max-hours "${FT_MAX_HOURS:-0}"
+# The same data at a finer working size, starting from the fine-tuned model.
+hr=out/train-default-hr
+resume=()
+if [ -f "$hr/checkpoint/state.json" ]; then resume=(--resume); fi
+"$jointdq" train out/train-data out/train-data-hd out/train-data-markers "${sweeps[@]}" --out "$hr" \
+  "${resume[@]}" --init-from "$ft/model.pt" \
+  --encoder resnet18 --width 32 --fpn-channels 64 --head-stride 2 --working-size 1024 --crop 320 \
+  --epochs "${HR_EPOCHS:-20}" --batch 8 --steps 100 --optimizer adamw --lr 5e-4 --schedule cosine \
+  --positive-weight 2 --val-fraction 0.05 --seed 2 --threads "${THREADS:-0}" \
+  --max-hours "${HR_MAX_HOURS:-0}"
 mkdir -p models
-"${SEGMENT_EVAL:-$(dirname "$jointdq")/../../bench/segment_eval}" --model "$ft/model.pt" \
+"${SEGMENT_EVAL:-$(dirname "$jointdq")/../../bench/segment_eval}" --model "$hr/model.pt" \
   --calibrate models/jointdq-damage.pt --frames 6 --out out/segment-eval | tee out/segment-eval.txt
 echo "models/jointdq-damage.pt updated"
