@@ -31,13 +31,20 @@ fi
 if [ ! -f out/train-data-hd/scene.json ]; then
   "$jointdq" synth --dataset 500 --seed 5000 --width 1920 --height 1080 --out out/train-data-hd
 fi
-resume=()
-if [ -f "$run/checkpoint/state.json" ]; then resume=(--resume); fi
-"$jointdq" train out/train-data out/train-data-hd --out "$run" "${resume[@]}" \
-  --encoder resnet18 --width 32 --fpn-channels 64 --head-stride 2 --working-size 768 --crop 320 \
-  --epochs "$epochs" --batch 8 --steps 100 --optimizer adamw --lr 2e-3 --schedule cosine \
-  --positive-weight 2 --val-fraction 0.05 --seed 1 --threads "${THREADS:-0}" \
-  --max-hours "${MAX_HOURS:-0}"
+# train OUT WORKING_SIZE EPOCHS LR SEED MAX_HOURS [train options and data...]: one run of the
+# default architecture, resumed from OUT/checkpoint when one is there.
+train() {
+  local out=$1 working_size=$2 epochs=$3 lr=$4 seed=$5 max_hours=$6
+  shift 6
+  local resume=()
+  if [ -f "$out/checkpoint/state.json" ]; then resume=(--resume); fi
+  "$jointdq" train "$@" --out "$out" "${resume[@]}" \
+    --encoder resnet18 --width 32 --fpn-channels 64 --head-stride 2 \
+    --working-size "$working_size" --crop 320 --epochs "$epochs" --batch 8 --steps 100 \
+    --optimizer adamw --lr "$lr" --schedule cosine --positive-weight 2 --val-fraction 0.05 \
+    --seed "$seed" --threads "${THREADS:-0}" --max-hours "$max_hours"
+}
+train "$run" 768 "$epochs" 2e-3 1 "${MAX_HOURS:-0}" out/train-data out/train-data-hd
 
 # Fine-tuning on sweep frames with markers in view: the markers' black-and-white squares and the
 # sweep's camera heights and motion blur are what the first sets lack.
@@ -57,24 +64,13 @@ if [ ! -f out/train-data-markers/scene.json ]; then
     --out out/train-data-markers -q
 fi
 ft=out/train-default-ft
-resume=()
-if [ -f "$ft/checkpoint/state.json" ]; then resume=(--resume); fi
-"$jointdq" train out/train-data out/train-data-hd out/train-data-markers "${sweeps[@]}" --out "$ft" \
-  "${resume[@]}" --init-from "$run/model.pt" \
-  --encoder resnet18 --width 32 --fpn-channels 64 --head-stride 2 --working-size 768 --crop 320 \
-  --epochs "${FT_EPOCHS:-30}" --batch 8 --steps 100 --optimizer adamw --lr 1e-3 --schedule cosine \
-  --positive-weight 2 --val-fraction 0.05 --seed 2 --threads "${THREADS:-0}" \
-  --max-hours "${FT_MAX_HOURS:-0}"
+all_sets=(out/train-data out/train-data-hd out/train-data-markers "${sweeps[@]}")
+train "$ft" 768 "${FT_EPOCHS:-30}" 1e-3 2 "${FT_MAX_HOURS:-0}" --init-from "$run/model.pt" \
+  "${all_sets[@]}"
 # The same data at a finer working size, starting from the fine-tuned model.
 hr=out/train-default-hr
-resume=()
-if [ -f "$hr/checkpoint/state.json" ]; then resume=(--resume); fi
-"$jointdq" train out/train-data out/train-data-hd out/train-data-markers "${sweeps[@]}" --out "$hr" \
-  "${resume[@]}" --init-from "$ft/model.pt" \
-  --encoder resnet18 --width 32 --fpn-channels 64 --head-stride 2 --working-size 1024 --crop 320 \
-  --epochs "${HR_EPOCHS:-20}" --batch 8 --steps 100 --optimizer adamw --lr 5e-4 --schedule cosine \
-  --positive-weight 2 --val-fraction 0.05 --seed 2 --threads "${THREADS:-0}" \
-  --max-hours "${HR_MAX_HOURS:-0}"
+train "$hr" 1024 "${HR_EPOCHS:-20}" 5e-4 2 "${HR_MAX_HOURS:-0}" --init-from "$ft/model.pt" \
+  "${all_sets[@]}"
 mkdir -p models
 "${SEGMENT_EVAL:-$(dirname "$jointdq")/../../bench/segment_eval}" --model "$hr/model.pt" \
   --calibrate models/jointdq-damage.pt --frames 6 --out out/segment-eval | tee out/segment-eval.txt
