@@ -43,7 +43,7 @@ std::vector<std::filesystem::path> MatchByStem(const std::vector<std::filesystem
                                                const std::string& what) {
   std::error_code ec;
   if (!std::filesystem::is_directory(dir, ec)) {
-    throw FileError(dir, "no such folder of " + what);
+    throw FileError(dir, "no such folder of " + what + " pictures");
   }
   std::map<std::string, std::filesystem::path> by_stem;
   for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
