@@ -79,6 +79,10 @@ void AddSynthCommand(CLI::App& app) {
   cmd->add_option("--cell-mm", o.cell_mm,
                   "Heightfield spacing in mm (0: from the pixel size, 0.5 to 2)")
       ->capture_default_str();
+  cmd->add_option("--extra-stains", o.extra_stains,
+                  "N more stains per scene (oil, rust, water, mud; half of them across the joint): "
+                  "hard negatives for training the damage model")
+      ->capture_default_str();
   cmd->add_option("--threads", o.threads, "Threads (0: all cores)")->capture_default_str();
   cmd->add_flag("-q,--quiet", args->quiet, "Print nothing on success");
   cmd->callback([args] { RunSynthCommand(*args); });

@@ -193,6 +193,8 @@ struct SceneRandomOptions {
   int num_markers = 0;
   bool allow_no_damage = false;  // dataset samples may show a sound joint
   double damage_bias = 1.0;      // < 1 favours badly damaged joints (damage level^bias)
+  int extra_stains = 0;          // more stains (oil, rust, water), half of them across the joint:
+                                 // hard negatives for training; 0 leaves the scene unchanged
 };
 [[nodiscard]] SceneSpec RandomSceneSpec(std::uint64_t seed, const SceneRandomOptions& options);
 

@@ -110,7 +110,7 @@ Polyline RandomWalk(Rng& rng, Eigen::Vector2d p, double heading, double length_m
   return line;
 }
 
-void AddDistractors(Rng& rng, SceneSpec& spec) {
+void AddDistractors(Rng& rng, SceneSpec& spec, int extra_stains) {
   const Box2& d = spec.domain;
   const double area_m2 = d.width() * d.height() * 1e-6;
   const SurfaceLook& look = spec.look;
@@ -212,6 +212,26 @@ void AddDistractors(Rng& rng, SceneSpec& spec) {
       spec.blobs.push_back(b);
     }
   }
+  // Extra stains, drawn last so that scenes without them stay exactly as they were. Darker and
+  // stronger than the usual ones, of any size, half of them over the joint where damage would be.
+  for (int k = 0; k < extra_stains; ++k) {
+    Blob b;
+    b.kind = Blob::Kind::kStain;
+    b.center_mm = RandomPoint(rng, d);
+    if (rng.Chance(0.5)) b.center_mm.y() = rng.Normal(0, 60);
+    b.radius_mm = 8 * std::pow(20.0, rng.Uniform());  // 8-160 mm
+    b.aspect = rng.Uniform(0.4, 1.0);
+    b.angle_rad = rng.Uniform(0, kPi);
+    const int tint = rng.UniformInt(0, 3);
+    b.albedo = tint == 0   ? FromSrgb(30, 29, 28)   // fresh oil
+               : tint == 1 ? FromSrgb(118, 92, 70)  // rust
+               : tint == 2 ? FromSrgb(70, 72, 75)   // water or old oil
+                           : FromSrgb(95, 80, 62);  // mud, tyre marks
+    b.albedo = Jitter(rng, b.albedo, 0.2, 0.05);
+    b.strength = static_cast<float>(rng.Uniform(0.3, 0.9));
+    b.seed = rng.Seed64();
+    spec.blobs.push_back(b);
+  }
 }
 
 Lighting RandomLighting(Rng& rng) {
@@ -295,7 +315,7 @@ SceneSpec RandomSceneSpec(std::uint64_t seed, const SceneRandomOptions& options)
     }
     return false;
   });
-  AddDistractors(rng, spec);
+  AddDistractors(rng, spec, options.extra_stains);
   // Nothing proud of the slab under a marker.
   std::erase_if(spec.blobs, [&](const Blob& b) {
     if (b.kind == Blob::Kind::kShadow || b.kind == Blob::Kind::kStain) return false;

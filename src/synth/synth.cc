@@ -282,6 +282,7 @@ SynthSummary RunDataset(const SynthOptions& o, const fs::path& dir) {
     so.num_markers = o.markers ? rng.UniformInt(1, 3) : 0;
     so.allow_no_damage = true;
     so.damage_bias = 0.5;  // training frames need damage to learn from
+    so.extra_stains = o.extra_stains;
     const Scene scene = BuildScene(RandomSceneSpec(rng.Seed64(), so));
     const GroundTruthMesh gt = BuildGroundTruthMesh(scene);
     summary.build_seconds += Seconds(start);
@@ -354,6 +355,7 @@ void SynthOptions::Check() const {
     CheckPositive(cell_mm, "--cell-mm");
     if (cell_mm < 0.2 || cell_mm > 5) throw InputError("--cell-mm must be between 0.2 and 5");
   }
+  if (extra_stains < 0 || extra_stains > 20) throw InputError("--extra-stains must be 0..20");
   if (threads < 0) throw InputError("--threads must not be negative");
 }
 
@@ -377,6 +379,7 @@ SweepSetup MakeSweep(const SynthOptions& o) {
   so.domain = GroundFootprint(setup.poses, setup.intrinsics, 20, DomainLimit());
   so.cell_mm = o.cell_mm > 0 ? o.cell_mm : AutoCell(setup.poses, setup.intrinsics);
   so.num_markers = o.markers ? 4 : 0;
+  so.extra_stains = o.extra_stains;
   setup.scene = BuildScene(RandomSceneSpec(rng.Seed64(), so));
   // Camera effects: fixed per sweep, exposure drifting and jumping a little between frames.
   const CameraEffects base = RandomEffects(rng, o);

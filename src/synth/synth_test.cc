@@ -105,6 +105,25 @@ TEST(SynthRenderer, RayHitsFlatSlabWhereThePlaneIs) {
   EXPECT_GT(groove.t, 300 + 20);
 }
 
+TEST(SynthScene, ExtraStainsAddOnlyStains) {
+  SceneRandomOptions so;
+  so.domain = Box2{-300, -300, 300, 300};
+  const SceneSpec plain = RandomSceneSpec(11, so);
+  so.extra_stains = 6;
+  const SceneSpec stained = RandomSceneSpec(11, so);
+  // The same scene with six more stains: nothing else drawn differently.
+  ASSERT_EQ(stained.blobs.size(), plain.blobs.size() + 6);
+  ASSERT_EQ(stained.spalls.size(), plain.spalls.size());
+  for (size_t k = 0; k < plain.blobs.size(); ++k) {
+    EXPECT_EQ(stained.blobs[k].center_mm, plain.blobs[k].center_mm);
+  }
+  for (size_t k = plain.blobs.size(); k < stained.blobs.size(); ++k) {
+    EXPECT_EQ(stained.blobs[k].kind, Blob::Kind::kStain);
+    EXPECT_GE(stained.blobs[k].radius_mm, 8);
+    EXPECT_LE(stained.blobs[k].radius_mm, 160);
+  }
+}
+
 TEST(SynthOptions, BadInputIsRejected) {
   SynthOptions o = SmallOptions(TempDir("bad"));
   o.surface = "gravel";
@@ -117,6 +136,9 @@ TEST(SynthOptions, BadInputIsRejected) {
   EXPECT_THROW(o.Check(), InputError);
   o = SmallOptions(TempDir("bad"));
   o.max_height_mm = -5;
+  EXPECT_THROW(o.Check(), InputError);
+  o = SmallOptions(TempDir("bad"));
+  o.extra_stains = -1;
   EXPECT_THROW(o.Check(), InputError);
   o = SmallOptions("/nonexistent_jointdq_folder/out");
   EXPECT_THROW(RunSynth(o), InputError);
