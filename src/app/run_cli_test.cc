@@ -161,7 +161,11 @@ TEST_F(RunCliTest, BadInputIsRefusedWithoutTouchingFiles) {
   expect_error("run --manifest " + P("bad.csv"), "unknown column 'colour'");
   // A folder without images.
   expect_error("run " + P("frames") + " --out " + P("r"), "no images");
-  EXPECT_FALSE(fs::exists(dir_ / "r" / "report.json"));
+  EXPECT_FALSE(fs::exists(dir_ / "r"));  // the folder this run made is gone again
+  // A file that is not a video.
+  std::ofstream(dir_ / "broken.mp4") << "not a video";
+  expect_error("run " + P("broken.mp4") + " --out " + P("r2"), "broken.mp4");
+  EXPECT_FALSE(fs::exists(dir_ / "r2"));
 }
 
 TEST_F(RunCliTest, DemoRunsWithDefaults) {

@@ -219,7 +219,18 @@ InspectResult RunInspection(const InspectOptions& o) {
     history.emplace(HistoryDb::Open(o.history_db.empty() ? DefaultHistoryDbPath() : o.history_db,
                                     /*create=*/true));
   }
+  std::error_code dir_ec;
+  const bool new_dir = !fs::exists(dir, dir_ec);
   PrepareReportDir(dir, o.input);
+  // A run that fails before any stage finished leaves no empty folder behind that it created.
+  struct RemoveNewDirIfNothingDone {
+    fs::path dir, stages_file;
+    bool armed;
+    ~RemoveNewDirIfNothingDone() {
+      std::error_code ec;
+      if (armed && !fs::exists(stages_file, ec)) fs::remove_all(dir, ec);
+    }
+  } cleanup{dir, dir / kStateDir / kStagesFile, new_dir};
   StageState state(dir, o.force);
   StageDisplay display(o.quiet, 5);
   InspectResult result;
@@ -442,6 +453,7 @@ InspectResult RunInspection(const InspectOptions& o) {
     result.recorded_in_history = true;
     result.history_db = history->path();
   }
+  cleanup.armed = false;
   return result;
 }
 

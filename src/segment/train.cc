@@ -292,6 +292,8 @@ void TrainOptions::Check() const {
   if (threads < 0) throw InputError("--threads must be 0 (all cores) or more");
   if (positive_weight <= 0) throw InputError("--positive-weight must be positive");
   if (max_hours < 0) throw InputError("--max-hours must be 0 or more");
+  if (!init_from.empty() && !resume && !fs::is_regular_file(init_from))
+    throw FileError(init_from, "--init-from: no such model file");
 }
 
 TrainResult Train(const TrainOptions& o) {
@@ -302,10 +304,6 @@ TrainResult Train(const TrainOptions& o) {
   std::error_code ec;
   fs::create_directories(o.out_dir, ec);
   if (ec) throw FileError(o.out_dir, "cannot create the output folder: " + ec.message());
-
-  const SegmentationDataset data =
-      LoadSegmentationDataset(o.data, o.working_size, o.val_fraction, o.seed);
-  if (data.train.empty()) throw InputError("the training split is empty: add images");
 
   ModelInfo info;
   info.network = o.network;
@@ -331,6 +329,10 @@ TrainResult Train(const TrainOptions& o) {
   } else if (!o.init_from.empty()) {
     LoadWeightsInto(o.init_from, net);
   }
+  // The data after the weights: a wrong model file is refused before minutes of image loading.
+  const SegmentationDataset data =
+      LoadSegmentationDataset(o.data, o.working_size, o.val_fraction, o.seed);
+  if (data.train.empty()) throw InputError("the training split is empty: add images");
   net->to(device);
   net->train();
   stage = StageOf(o, start_epoch);

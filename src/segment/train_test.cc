@@ -122,6 +122,14 @@ TEST(Train, BadInputs) {
   o.data = {MakeDataset("opts", 4)};
   o.epochs = 0;
   EXPECT_THROW(o.Check(), InputError);
+  o.epochs = 1;
+  o.init_from = fs::temp_directory_path() / "jointdq_no_such_model.pt";
+  try {
+    o.Check();
+    ADD_FAILURE() << "a missing --init-from model was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("jointdq_no_such_model.pt"), std::string::npos);
+  }
 }
 
 TEST(ModelFile, NotAModel) {
