@@ -315,9 +315,13 @@ JointResult Evaluate(const fs::path& synth, const fs::path& report_dir) {
     }
     excluded.push_back(jointdq::ScaleQuad(q, exclusion));
   }
+  // The report's sawcut groove exclusion, when it made one.
+  const double groove_width =
+      report.value("groove_excluded", nlohmann::json::object()).value("width_mm", 0.0);
   auto options = [&] {
     jointdq::QuantifyOptions o;
     o.excluded_quads = excluded;
+    o.groove_width_mm = groove_width;
     return o;
   };
   auto damaged_at = [&](jointdq::QuantifyOptions o) {
@@ -494,6 +498,11 @@ JointResult Evaluate(const fs::path& synth, const fs::path& report_dir) {
         "damaged 3D area (mm2) truth / measured: over the groove (|y| < %.1f) steep %.0f / "
         "%.0f, flat %.0f / %.0f; slab steep %.0f / %.0f, flat %.0f / %.0f\n",
         groove_half, at[0], am[0], at[1], am[1], at[2], am[2], at[3], am[3]);
+    std::fprintf(stderr,
+                 "sawcut groove width: measured %.2f mm (excluded from damage: %s), "
+                 "true %.2f mm\n",
+                 recon.value("alignment", nlohmann::json::object()).value("groove_width_mm", 0.0),
+                 groove_width > 0 ? "yes" : "no", 2 * (groove_half - 1.0));
   }
   if (std::getenv("VALIDATE_DIFF_PNG")) {
     // Top-down comparison at t = 230: green both, red missed, blue false, grey surface.

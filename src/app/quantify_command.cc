@@ -125,6 +125,10 @@ void AddQuantifyCommand(CLI::App& app) {
   cmd->add_option("--sweep", args->options.sweep_thresholds,
                   "Also report area and JDI at these thresholds, e.g. 190,210,230,250")
       ->delimiter(',');
+  cmd->add_option("--groove-width-mm", args->options.groove_width_mm,
+                  "Sawcut groove width: faces within half of it from y = 0 and more than 2 mm "
+                  "below z = 0 are not damage (mesh aligned with x along the joint; 0: none)")
+      ->capture_default_str();
   cmd->add_option("--out", args->out_ply, "Write the mesh with damaged faces green (PLY)");
   cmd->add_option("--json", args->json, "Write the report as JSON");
   cmd->add_flag("-q,--quiet", args->quiet, "Print nothing on success");

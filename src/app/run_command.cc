@@ -217,6 +217,10 @@ void AddRunCommand(CLI::App& app) {
   cmd->add_option("--marker-exclusion", o.marker_exclusion_scale,
                   "Nothing on the scale markers is damage: each marker's square scaled by this")
       ->capture_default_str();
+  cmd->add_flag("!--count-groove", o.exclude_groove,
+                "Count red faces inside the sawcut groove as damage, as the paper does (by "
+                "default the groove's walls and floor, at its measured width and more than 2 mm "
+                "down, are never damage)");
   cmd->add_option("-m,--model", o.model, "Segmentation model (default: the shipped model)");
   cmd->add_option("--max-frames", o.max_frames, "Keyframes taken from a video")
       ->capture_default_str();

@@ -369,6 +369,10 @@ InspectResult RunInspection(const InspectOptions& o) {
     }
     qo.excluded_quads.push_back(ScaleQuad(quad, o.marker_exclusion_scale));
   }
+  if (o.exclude_groove) {
+    qo.groove_width_mm =
+        recon.value("alignment", nlohmann::json::object()).value("groove_width_mm", 0.0);
+  }
   const QuantifyResult red = Quantify(mesh, qo);
   std::optional<QuantifyResult> fused;
   if (!mesh.damage.empty()) {

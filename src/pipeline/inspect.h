@@ -45,6 +45,9 @@ struct InspectOptions {
   // Faces on the scale markers are never damage: each marker's black square scaled by this
   // about its centre (1.25 is the tag's white border; the rest covers reconstruction blur).
   double marker_exclusion_scale = 1.4;
+  // Faces inside the sawcut groove (its measured width, deeper than 2 mm) are never damage: the
+  // masks paint the groove's walls red beside a spall. False counts them, as the paper does.
+  bool exclude_groove = true;
 
   // Stages.
   std::filesystem::path model;  // empty: the shipped model

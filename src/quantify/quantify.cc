@@ -50,6 +50,12 @@ void QuantifyOptions::Check() const {
   CheckPositive(length_mm, "--length-mm");
   CheckPositive(dmax_mm, "--dmax-mm");
   CheckPositive(accept_below_percent, "--accept-below");
+  if (!std::isfinite(groove_width_mm) || groove_width_mm < 0 || groove_width_mm > 50) {
+    throw InputError("--groove-width-mm must be 0 (no groove exclusion) to 50 mm");
+  }
+  if (!std::isfinite(groove_min_depth_mm) || groove_min_depth_mm < 0) {
+    throw InputError("--groove-min-depth-mm must be 0 or more");
+  }
   if (!std::isfinite(min_probability) || min_probability <= 0.0 || min_probability > 1.0) {
     throw InputError("--min-probability must be in (0, 1] (got " + std::to_string(min_probability) +
                      ")");
@@ -94,16 +100,29 @@ QuantifyResult Quantify(const ColoredMesh& mesh, const QuantifyOptions& options)
     face_area_mm2[f] = area;
     result.surface_area_mm2 += area;
     std::uint8_t score = std::min({vertex_score[t[0]], vertex_score[t[1]], vertex_score[t[2]]});
+    bool in_marker = false;
     if (!options.excluded_quads.empty()) {
       const Eigen::Vector2d c =
           (mesh.positions[t[0]] + mesh.positions[t[1]] + mesh.positions[t[2]]).head<2>() / 3.0;
       for (const auto& q : options.excluded_quads) {
         if (InsideQuad(q, c)) {
           score = 0;
+          in_marker = true;
           ++result.faces_excluded;
           result.excluded_area_mm2 += area;
           break;
         }
+      }
+    }
+    if (options.groove_width_mm > 0 && !in_marker) {
+      const Eigen::Vector3d c =
+          (mesh.positions[t[0]] + mesh.positions[t[1]] + mesh.positions[t[2]]) / 3.0;
+      if (std::abs(c.y()) * options.scale_to_mm < options.groove_width_mm / 2 &&
+          -c.z() * options.scale_to_mm > options.groove_min_depth_mm) {
+        ++result.faces_in_groove;
+        result.groove_area_mm2 += area;
+        if (threshold < score) result.groove_damage_area_mm2 += area;
+        score = 0;
       }
     }
     area_by_score[score] += area;

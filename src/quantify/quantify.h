@@ -26,6 +26,12 @@ struct QuantifyOptions {
   // Convex quadrilaterals in the mesh's x-y plane (mesh units, corners in order) where nothing
   // is damage: the printed scale markers, whose black-and-white pattern is not pavement.
   std::vector<std::array<Eigen::Vector2d, 4>> excluded_quads;
+  // The sawcut groove, in a mesh aligned as DESIGN.md says (x along the joint, y = 0 on it, the
+  // slab at z = 0): faces whose centroid lies less than groove_width_mm / 2 from y = 0 and more
+  // than groove_min_depth_mm below the slab are the sawcut's walls and floor, which the colour
+  // masks paint red beside a spall but which are not damage. 0: no such exclusion (the paper).
+  double groove_width_mm = 0;
+  double groove_min_depth_mm = 2.0;
 
   // Throws InputError naming the offending option.
   void Check() const;
@@ -50,6 +56,9 @@ struct QuantifyResult {
   std::vector<std::uint8_t> face_is_damage;  // one per face, 1 = damage at options.threshold
   size_t faces_excluded = 0;                 // faces inside options.excluded_quads
   double excluded_area_mm2 = 0;
+  size_t faces_in_groove = 0;  // faces excluded as the sawcut groove (options.groove_width_mm)
+  double groove_area_mm2 = 0;
+  double groove_damage_area_mm2 = 0;  // of which damage-coloured at options.threshold
 };
 
 // The marker's square scaled by `scale` about its centre (for QuantifyOptions::excluded_quads).

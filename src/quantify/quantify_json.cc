@@ -24,6 +24,12 @@ nlohmann::json QuantifyReportJson(const QuantifyResult& result, const QuantifyOp
   j["length_mm"] = options.length_mm;
   j["dmax_mm"] = options.dmax_mm;
   j["scale_to_mm"] = options.scale_to_mm;
+  if (options.groove_width_mm > 0) {
+    j["groove_excluded"] = {{"width_mm", options.groove_width_mm},
+                            {"min_depth_mm", options.groove_min_depth_mm},
+                            {"area_mm2", result.groove_area_mm2},
+                            {"red_area_mm2", result.groove_damage_area_mm2}};
+  }
   nlohmann::json components = nlohmann::json::array();
   for (size_t i = 0; i < result.regions.size(); ++i) {
     const DamageRegion& r = result.regions[i];

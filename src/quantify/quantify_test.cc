@@ -52,6 +52,29 @@ TEST(Quantify, SawcutWallsCountTheirTrueArea) {
   EXPECT_NEAR(Quantify(mesh, {}).damage_area_mm2, 500.0, 1e-9);
 }
 
+TEST(Quantify, SawcutGrooveIsExcludedOnlyBelowTheSlab) {
+  // A red slab band y in [0, 10] at z = 0 and a red groove wall at y = 0 from z = 0 to -10.
+  ColoredMesh mesh = MakeGrid(50, 20, 1.0, {0.0, 0.0}, Rectangle(0, 50, 0, 10, kDamageRed));
+  ColoredMesh wall = MakeGrid(50, 10, 1.0, {0.0, 0.0}, Rectangle(0, 50, 0, 10, kDamageRed));
+  for (Eigen::Vector3d& p : wall.positions) p = {p.x(), 0.0, -p.y()};
+  testing::Append(mesh, wall);
+  EXPECT_NEAR(Quantify(mesh, {}).damage_area_mm2, 1000.0, 1e-9);
+  QuantifyOptions o;
+  o.groove_width_mm = 6;  // |y| < 3 mm, deeper than 2 mm
+  const QuantifyResult r = Quantify(mesh, o);
+  // The wall below z = -2 goes (its centroids from -2.33 mm down); the slab band at z = 0,
+  // although within 3 mm of the joint, stays.
+  EXPECT_NEAR(r.groove_area_mm2, 400.0, 1e-9);
+  EXPECT_NEAR(r.groove_damage_area_mm2, 400.0, 1e-9);
+  EXPECT_NEAR(r.damage_area_mm2, 600.0, 1e-9);
+  EXPECT_EQ(r.faces_in_groove, 2u * 50u * 8u);
+  // Sweeps see the same exclusion.
+  o.sweep_thresholds = {230};
+  EXPECT_NEAR(Quantify(mesh, o).sweep[0].damage_area_mm2, 600.0, 1e-9);
+  o.groove_width_mm = -1;
+  EXPECT_THROW(o.Check(), InputError);
+}
+
 TEST(Quantify, UnitsScaleAreasQuadratically) {
   ColoredMesh mesh = SlabWithPatch();
   testing::Transform(mesh, Eigen::Affine3d(Eigen::Scaling(0.001)));  // now in metres

@@ -672,6 +672,7 @@ std::uint8_t WeightedMedian(std::vector<std::pair<std::uint8_t, double>>& sample
 JointLine DetectJointLine(const DenseResult& dense, double depth, double max_width) {
   JointLine line;
   std::vector<Eigen::Vector2d> points;
+  std::vector<double> widths;  // per point
   const cv::Mat& h = dense.height;
   for (int x = 0; x < h.cols; ++x) {
     float deepest = static_cast<float>(-depth);
@@ -699,6 +700,7 @@ JointLine DetectJointLine(const DenseResult& dense, double depth, double max_wid
     // Wider than a sawcut: a spall runs into the groove here and would pull the centre aside.
     if ((hi - lo + 1) * dense.cell > max_width) continue;
     points.emplace_back(dense.x0 + x * dense.cell, dense.y0 + 0.5 * (lo + hi) * dense.cell);
+    widths.push_back((hi - lo + 1) * dense.cell);
   }
   line.candidates = static_cast<int>(points.size());
   if (points.size() < 20) return line;
@@ -741,6 +743,11 @@ JointLine DetectJointLine(const DenseResult& dense, double depth, double max_wid
   line.slope = (m * sxy - sx * sy) / denom;
   line.offset = (sy - line.slope * sx) / m;
   line.support = static_cast<int>(best.size());
+  std::vector<double> inlier_widths;
+  for (int i : best) inlier_widths.push_back(widths[static_cast<size_t>(i)]);
+  std::nth_element(inlier_widths.begin(), inlier_widths.begin() + inlier_widths.size() / 2,
+                   inlier_widths.end());
+  line.width = inlier_widths[inlier_widths.size() / 2];
   line.found = true;
   return line;
 }

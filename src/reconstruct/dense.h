@@ -97,10 +97,12 @@ struct DenseResult {
 // views), and the column's groove point is half-way between the rims unless they are more than
 // `max_width` apart (a spall joins the groove there). A RANSAC line (tolerance 4 cells) through
 // those points, refitted by least squares; found when at least 30% of the columns with a
-// point (and at least 20) agree.
+// point (and at least 20) agree. The groove's width is the median rim-to-rim distance of the
+// agreeing columns.
 struct JointLine {
   bool found = false;
   double slope = 0, offset = 0;  // y = slope * x + offset, world units
+  double width = 0;              // the groove's opening at depth / 2 below the slab, world units
   int support = 0, candidates = 0;
 };
 [[nodiscard]] JointLine DetectJointLine(const DenseResult& dense, double depth, double max_width);

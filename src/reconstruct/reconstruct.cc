@@ -444,7 +444,8 @@ ReconstructResult RunReconstruct(const ReconstructOptions& options) {
       {"plane_rms",
        align.plane_rms *
            (mm_per_unit > 0 && result.scale_source == "assumed-length" ? mm_per_unit : 1.0)},
-      {"joint_direction", joint_method}};
+      {"joint_direction", joint_method},
+      {"groove_width_mm", joint_line.found && mm_per_unit > 0 ? joint_line.width : 0.0}};
   if (dense) {
     r["dense"] = {{"mesh", result.mesh_faces > 0 ? "mesh.ply" : ""},
                   {"vertices", result.mesh_vertices},

@@ -127,6 +127,10 @@ TEST(Reconstruct, SyntheticJointIsMetricAndAligned) {
             std::string::npos);
   EXPECT_LT(std::abs(s.rotation(1, 0)), std::sin(0.5 * M_PI / 180));
   EXPECT_NEAR(s.Apply(Eigen::Vector3d(250, 0, 0)).y(), 0.0, 2.5);
+  // The groove's measured opening (used to keep its walls out of the damage).
+  const double groove_true_mm = scene["scene"]["groove_width_mm"].get<double>();
+  const double groove_mm = recon["alignment"]["groove_width_mm"].get<double>();
+  EXPECT_NEAR(groove_mm, groove_true_mm, 2.5) << "true " << groove_true_mm;
 
   // The dense surface against gt_mesh.ply: median and 90th percentile distances of the mesh's
   // vertices over the true surface (960x540 frames: looser than the 1080p benchmark).
