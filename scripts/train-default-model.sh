@@ -12,13 +12,15 @@
 #   4. fine-tunes that again at a finer working size (1024 px instead of 768 px on the longer side,
 #      the same data, into out/train-default-hr): small spalls seen from a 600-800 mm high sweep
 #      are a few pixels wide at 768 px,
-#   5. calibrates the fine-tuned model's probability threshold (best pooled F1 on synthetic frames of
+#   5. fine-tunes that once more with hard negatives added: 320 frames with extra stains (oil, rust,
+#      water, mud), which the finer model took for damage, into out/train-default-stains,
+#   6. calibrates the fine-tuned model's probability threshold (best pooled F1 on synthetic frames of
 #      all surfaces, seeds from 800000) into models/jointdq-damage.pt, and evaluates that on the
 #      held-out frames of the model card (seeds from 900000, 1920x1080), with bench/segment_eval.
 # Needs a built tree (scripts/setup.sh). Environment: EPOCHS (default 40), MAX_HOURS (default
 # 0: no limit), FT_EPOCHS (default 30), FT_MAX_HOURS (default 0), HR_EPOCHS (default 20),
-# HR_MAX_HOURS (default 0), THREADS (default 0: all cores), JOINTDQ (the binary, default
-# build/src/app/jointdq).
+# HR_MAX_HOURS (default 0), ST_EPOCHS (default 12), ST_MAX_HOURS (default 0), THREADS (default
+# 0: all cores), JOINTDQ (the binary, default build/src/app/jointdq).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 jointdq=${JOINTDQ:-build/src/app/jointdq}
@@ -71,7 +73,16 @@ train "$ft" 768 "${FT_EPOCHS:-30}" 1e-3 2 "${FT_MAX_HOURS:-0}" --init-from "$run
 hr=out/train-default-hr
 train "$hr" 1024 "${HR_EPOCHS:-20}" 5e-4 2 "${HR_MAX_HOURS:-0}" --init-from "$ft/model.pt" \
   "${all_sets[@]}"
+# Hard negatives: 320 more frames with 4 extra stains each (oil, rust, water, mud, half of them
+# across the joint), added to the same sets, starting from the finer model.
+if [ ! -f out/train-data-stains/scene.json ]; then
+  "$jointdq" synth --dataset 320 --extra-stains 4 --seed 60000 --width 1920 --height 1080 \
+    --out out/train-data-stains -q
+fi
+st=out/train-default-stains
+train "$st" 1024 "${ST_EPOCHS:-12}" 3e-4 3 "${ST_MAX_HOURS:-0}" --init-from "$hr/model.pt" \
+  "${all_sets[@]}" out/train-data-stains
 mkdir -p models
-"${SEGMENT_EVAL:-$(dirname "$jointdq")/../../bench/segment_eval}" --model "$hr/model.pt" \
+"${SEGMENT_EVAL:-$(dirname "$jointdq")/../../bench/segment_eval}" --model "$st/model.pt" \
   --calibrate models/jointdq-damage.pt --frames 6 --out out/segment-eval | tee out/segment-eval.txt
 echo "models/jointdq-damage.pt updated"
