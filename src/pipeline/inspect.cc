@@ -405,6 +405,7 @@ InspectResult RunInspection(const InspectOptions& o) {
 
   ReportInputs in;
   in.options = &o;
+  in.quantify = &qo;
   in.red = &red;
   in.fused = fused ? &*fused : nullptr;
   in.spalls = &spalls;

@@ -109,15 +109,11 @@ nlohmann::json BuildReportJson(const ReportInputs& in) {
                            {"scale", o.marker_exclusion_scale},
                            {"area_mm2", in.red->excluded_area_mm2}};
   // The sawcut groove's walls and floor, not counted as damage (QuantifyOptions::groove_width_mm).
-  j["groove_excluded"] = {
-      {"enabled", o.exclude_groove},
-      {"width_mm",
-       o.exclude_groove
-           ? in.recon->value("alignment", nlohmann::json::object()).value("groove_width_mm", 0.0)
-           : 0.0},
-      {"min_depth_mm", QuantifyOptions{}.groove_min_depth_mm},
-      {"area_mm2", in.red->groove_area_mm2},
-      {"red_area_mm2", in.red->groove_damage_area_mm2}};
+  j["groove_excluded"] = {{"enabled", o.exclude_groove},
+                          {"width_mm", in.quantify->groove_width_mm},
+                          {"min_depth_mm", in.quantify->groove_min_depth_mm},
+                          {"area_mm2", in.red->groove_area_mm2},
+                          {"red_area_mm2", in.red->groove_damage_area_mm2}};
   j["frames_used"] = in.frames_used;
   j["frames_registered"] = in.recon->value("frames_registered", 0);
   j["mean_reprojection_error_px"] = in.recon->value("mean_reprojection_error_px", 0.0);

@@ -18,10 +18,11 @@ inline constexpr int kReportSchemaVersion = 1;
 
 struct ReportInputs {
   const InspectOptions* options = nullptr;
-  const QuantifyResult* red = nullptr;    // the red rule on the colour-masked mesh
-  const QuantifyResult* fused = nullptr;  // the fused probability; null when the mesh has none
-  const SpallSummary* spalls = nullptr;   // of the deciding result
-  const nlohmann::json* recon = nullptr;  // recon.json
+  const QuantifyOptions* quantify = nullptr;  // the options of both results below
+  const QuantifyResult* red = nullptr;        // the red rule on the colour-masked mesh
+  const QuantifyResult* fused = nullptr;      // the fused probability; null when the mesh has none
+  const SpallSummary* spalls = nullptr;       // of the deciding result
+  const nlohmann::json* recon = nullptr;      // recon.json
   const ColoredMesh* mesh = nullptr;
   int frames_used = 0;
   std::vector<std::string> stages_reused;

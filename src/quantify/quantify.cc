@@ -94,18 +94,20 @@ QuantifyResult Quantify(const ColoredMesh& mesh, const QuantifyOptions& options)
   QuantifyResult result;
   result.faces_total = num_faces;
   result.face_is_damage.assign(num_faces, 0);
+  const bool groove = options.groove_width_mm > 0;
+  const double groove_half_mm = options.groove_width_mm / 2;
   for (size_t f = 0; f < num_faces; ++f) {
     const Triangle& t = mesh.triangles[f];
     const double area = TriangleArea(mesh, t) * area_scale;
     face_area_mm2[f] = area;
     result.surface_area_mm2 += area;
     std::uint8_t score = std::min({vertex_score[t[0]], vertex_score[t[1]], vertex_score[t[2]]});
-    bool in_marker = false;
-    if (!options.excluded_quads.empty()) {
-      const Eigen::Vector2d c =
-          (mesh.positions[t[0]] + mesh.positions[t[1]] + mesh.positions[t[2]]).head<2>() / 3.0;
+    if (!options.excluded_quads.empty() || groove) {
+      const Eigen::Vector3d c =
+          (mesh.positions[t[0]] + mesh.positions[t[1]] + mesh.positions[t[2]]) / 3.0;
+      bool in_marker = false;
       for (const auto& q : options.excluded_quads) {
-        if (InsideQuad(q, c)) {
+        if (InsideQuad(q, c.head<2>())) {
           score = 0;
           in_marker = true;
           ++result.faces_excluded;
@@ -113,11 +115,7 @@ QuantifyResult Quantify(const ColoredMesh& mesh, const QuantifyOptions& options)
           break;
         }
       }
-    }
-    if (options.groove_width_mm > 0 && !in_marker) {
-      const Eigen::Vector3d c =
-          (mesh.positions[t[0]] + mesh.positions[t[1]] + mesh.positions[t[2]]) / 3.0;
-      if (std::abs(c.y()) * options.scale_to_mm < options.groove_width_mm / 2 &&
+      if (groove && !in_marker && std::abs(c.y()) * options.scale_to_mm < groove_half_mm &&
           -c.z() * options.scale_to_mm > options.groove_min_depth_mm) {
         ++result.faces_in_groove;
         result.groove_area_mm2 += area;
