@@ -219,6 +219,18 @@ TEST_F(CliTest, TrainSegmentEvaluate) {
   for (const char* sub : {"masks", "colored", "probability"}) {
     EXPECT_TRUE(fs::exists(dir_ / "seg" / sub / "f3.png")) << sub;
   }
+  // A finer working size with mirrored averaging writes the same outputs at the frames' size.
+  const RunResult f = RunJointdq("segment " + P("data/images") + " --out " + P("seg2") +
+                                 " --model " + P("run/model.pt") +
+                                 " --threads 1 --working-size 128 --flip-average");
+  ASSERT_EQ(f.exit_code, 0) << f.output;
+  EXPECT_EQ(cv::imread((dir_ / "seg2" / "probability" / "f3.png").string()).size(),
+            cv::imread((dir_ / "data" / "images" / "f3.png").string()).size());
+  const RunResult bad = RunJointdq("segment " + P("data/images") + " --out " + P("seg3") +
+                                   " --model " + P("run/model.pt") + " --working-size 16");
+  EXPECT_EQ(bad.exit_code, 1) << bad.output;
+  EXPECT_NE(bad.output.find("--working-size must be"), std::string::npos) << bad.output;
+  EXPECT_FALSE(fs::exists(dir_ / "seg3"));
   const RunResult e = RunJointdq("evaluate-2d --pred " + P("seg") + " --gt " + P("data") +
                                  " --json " + P("eval.json"));
   ASSERT_EQ(e.exit_code, 0) << e.output;

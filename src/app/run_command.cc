@@ -222,6 +222,11 @@ void AddRunCommand(CLI::App& app) {
                 "default the groove's walls and floor, at its measured width and more than 2 mm "
                 "down, are never damage)");
   cmd->add_option("-m,--model", o.model, "Segmentation model (default: the shipped model)");
+  cmd->add_option("--working-size", o.predict.working_size,
+                  "Longer side of the frames the model sees, px (0: the model's own)")
+      ->capture_default_str();
+  cmd->add_flag("--flip-average", o.predict.flip_average,
+                "Also segment each frame mirrored and average the two (twice the time)");
   cmd->add_option("--max-frames", o.max_frames, "Keyframes taken from a video")
       ->capture_default_str();
   cmd->add_option("--threads", o.threads, "CPU threads")->capture_default_str();

@@ -22,6 +22,12 @@ void AddSegmentCommand(CLI::App& app) {
   cmd->add_option("-m,--model", a->options.model, "Model file (default: the shipped model)");
   cmd->add_option("--threshold", a->options.threshold,
                   "Probability threshold (default: the model's)");
+  cmd->add_option("--working-size", a->options.predict.working_size,
+                  "Longer side the model sees, px (0: the model's own; larger finds smaller "
+                  "spalls, slower)")
+      ->capture_default_str();
+  cmd->add_flag("--flip-average", a->options.predict.flip_average,
+                "Also segment each image mirrored and average the two (twice the time)");
   cmd->add_option("--batch", a->options.batch_size, "Images per batch")->capture_default_str();
   cmd->add_option("--threads", a->options.threads, "CPU threads (0: all cores)")
       ->capture_default_str();

@@ -199,6 +199,7 @@ void InspectOptions::Check() const {
     throw FileError(intrinsics, "no such intrinsics file");
   }
   if (!model.empty() && !fs::is_regular_file(model, ec)) throw FileError(model, "no such model");
+  predict.Check();
   QuantifyOptions q;
   q.threshold = threshold;
   q.length_mm = length_mm;
@@ -283,6 +284,8 @@ InspectResult RunInspection(const InspectOptions& o) {
   t0 = std::chrono::steady_clock::now();
   const fs::path model = o.model.empty() ? segment::DefaultModelPath() : o.model;
   key["model"] = FileStamp(model);
+  key["predict"] = {{"working_size", o.predict.working_size},
+                    {"flip_average", o.predict.flip_average}};
   if (state.Done("segment", key)) {
     result.stages_reused.push_back("segment");
     display.End(0, "reused");
@@ -295,6 +298,7 @@ InspectResult RunInspection(const InspectOptions& o) {
     so.out_dir = dir;
     so.threads = o.threads;
     so.quiet = o.quiet;
+    so.predict = o.predict;
     const segment::SegmentSummary s = segment::SegmentImages(frames, so);
     state.Finish("segment", key, Since(t0),
                  {{"seconds_per_image", s.seconds_per_image},

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "quantify/damage_rule.h"
+#include "segment/predict_options.h"
 #include "quantify/spalls.h"
 
 namespace jointdq::pipeline {
@@ -51,6 +52,7 @@ struct InspectOptions {
 
   // Stages.
   std::filesystem::path model;  // empty: the shipped model
+  segment::PredictOptions predict;  // the segmenter's working size and mirrored averaging
   int max_frames = 50;          // video keyframes
   int threads = 2;
   bool force = false;  // re-run every stage

@@ -18,4 +18,5 @@ target_compile_definitions(jointdq_segment PRIVATE
 
 jointdq_add_test(segment_test
   SOURCES network_test.cc images_test.cc augment_test.cc train_test.cc evaluate_test.cc
+    predictor_test.cc
   LIBS jointdq_segment opencv_imgproc opencv_imgcodecs)

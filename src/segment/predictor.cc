@@ -30,6 +30,18 @@ void SetThreads(int threads) {
   torch::set_num_threads(n);
 }
 
+void PredictOptions::Check() const {
+  if (working_size != 0 && (working_size < 64 || working_size > 8192)) {
+    throw InputError("--working-size must be 0 (the model's) or 64 to 8192 px (got " +
+                     std::to_string(working_size) + ")");
+  }
+}
+
+void DamagePredictor::set_options(const PredictOptions& options) {
+  options.Check();
+  options_ = options;
+}
+
 DamagePredictor::DamagePredictor(DamageSegmenter net, ModelInfo info, torch::Device device)
     : net_(std::move(net)), info_(std::move(info)), device_(device) {
   net_->to(device_);
@@ -45,16 +57,22 @@ DamagePredictor DamagePredictor::FromFile(const std::filesystem::path& model,
 std::vector<cv::Mat> DamagePredictor::Predict(const std::vector<cv::Mat>& images) {
   if (images.empty()) return {};
   const cv::Size full = images.front().size();
-  const cv::Size work = WorkingSize(full, info_.working_size);
+  const cv::Size work = WorkingSize(
+      full, options_.working_size > 0 ? options_.working_size : info_.working_size);
   std::vector<cv::Mat> resized(images.size());
   for (size_t i = 0; i < images.size(); ++i) {
     if (images[i].size() != full) throw InputError("images in one batch must have one size");
     cv::resize(images[i], resized[i], work, 0, 0, cv::INTER_AREA);
   }
   torch::NoGradGuard no_grad;
-  torch::Tensor prob = torch::sigmoid(net_->forward(ToInputTensor(resized).to(device_)))
-                           .to(torch::kCPU)
-                           .contiguous();
+  const torch::Tensor input = ToInputTensor(resized).to(device_);
+  torch::Tensor prob = torch::sigmoid(net_->forward(input));
+  if (options_.flip_average) {
+    // The mirrored batch (its padding then lies left of the picture); its output mirrored back
+    // lines up with the picture again.
+    prob = 0.5 * (prob + torch::sigmoid(net_->forward(input.flip({3}))).flip({3}));
+  }
+  prob = prob.to(torch::kCPU).contiguous();
   std::vector<cv::Mat> out(images.size());
   for (size_t i = 0; i < images.size(); ++i) {
     torch::Tensor p = prob[static_cast<int64_t>(i)][0]

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "segment/model_file.h"
+#include "segment/predict_options.h"
 
 namespace jointdq::segment {
 
@@ -32,11 +33,15 @@ class DamagePredictor {
   }
 
   const ModelInfo& info() const { return info_; }
+  // Throws InputError when `options` fail their check.
+  void set_options(const PredictOptions& options);
+  const PredictOptions& options() const { return options_; }
 
  private:
   DamageSegmenter net_;
   ModelInfo info_;
   torch::Device device_;
+  PredictOptions options_;
 };
 
 }  // namespace jointdq::segment

@@ -43,6 +43,7 @@ void SegmentOptions::Check() const {
   if (batch_size < 1) throw InputError("--batch must be at least 1");
   if (threads < 0) throw InputError("--threads must be 0 (all cores) or more");
   if (threshold > 1) throw InputError("--threshold is a probability in [0, 1]");
+  predict.Check();
 }
 
 std::vector<fs::path> ExpandImageArguments(const std::vector<fs::path>& args) {
@@ -80,6 +81,7 @@ SegmentSummary SegmentImages(const std::vector<fs::path>& images, const SegmentO
   SetThreads(o.threads);
   const fs::path model_path = o.model.empty() ? DefaultModelPath() : o.model;
   DamagePredictor predictor = DamagePredictor::FromFile(model_path, o.device);
+  predictor.set_options(o.predict);
   const double threshold = o.threshold >= 0 ? o.threshold : predictor.info().probability_threshold;
   for (const char* sub : {"masks", "colored", "probability"}) {
     std::error_code ec;

@@ -5,6 +5,8 @@
 #include <string>
 #include <vector>
 
+#include "segment/predict_options.h"
+
 namespace jointdq::segment {
 
 struct SegmentOptions {
@@ -14,6 +16,7 @@ struct SegmentOptions {
   int threads = 0;        // 0: every core
   int batch_size = 4;     // images of one size are batched
   double threshold = -1;  // probability threshold; < 0: the model's own (0.5)
+  PredictOptions predict;  // working size and mirrored averaging
   bool probability_16bit = false;
   bool quiet = false;  // no progress display
   void Check() const;

@@ -1,0 +1,69 @@
+#include "segment/predictor.h"
+
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include <opencv2/core.hpp>
+
+#include "core/error.h"
+
+namespace jointdq::segment {
+namespace {
+
+// An untrained small segmenter: its output is not mirror-symmetric, so a misaligned mirrored
+// pass shows.
+DamagePredictor SmallPredictor(int working_size) {
+  torch::manual_seed(3);
+  NetworkConfig config;
+  config.base_width = 8;
+  config.fpn_channels = 16;
+  ModelInfo info;
+  info.network = config;
+  info.working_size = working_size;
+  return DamagePredictor(DamageSegmenter(config), info, torch::kCPU);
+}
+
+cv::Mat NoiseImage(int width, int height) {
+  cv::Mat img(height, width, CV_8UC3);
+  cv::randu(img, cv::Scalar::all(0), cv::Scalar::all(255));
+  return img;
+}
+
+TEST(Predictor, FlipAverageIsTheMeanOfThePictureAndItsMirror) {
+  DamagePredictor predictor = SmallPredictor(128);
+  const cv::Mat img = NoiseImage(128, 64);  // no padding at the working size
+  const cv::Mat plain = predictor.Predict(img);
+  cv::Mat mirrored_img, mirrored;
+  cv::flip(img, mirrored_img, 1);
+  cv::flip(predictor.Predict(mirrored_img), mirrored, 1);
+  ASSERT_GT(cv::norm(plain, mirrored, cv::NORM_INF), 1e-4);  // the test can tell them apart
+
+  PredictOptions o;
+  o.flip_average = true;
+  predictor.set_options(o);
+  const cv::Mat averaged = predictor.Predict(img);
+  EXPECT_LT(cv::norm(averaged, 0.5 * (plain + mirrored), cv::NORM_INF), 1e-5);
+
+  // Padded widths keep the picture's size.
+  EXPECT_EQ(predictor.Predict(NoiseImage(100, 60)).size(), cv::Size(100, 60));
+}
+
+TEST(Predictor, WorkingSizeOverridesTheModels) {
+  DamagePredictor predictor = SmallPredictor(64);
+  const cv::Mat img = NoiseImage(256, 128);
+  const cv::Mat coarse = predictor.Predict(img);
+  PredictOptions o;
+  o.working_size = 256;
+  predictor.set_options(o);
+  const cv::Mat fine = predictor.Predict(img);
+  EXPECT_EQ(fine.size(), img.size());
+  EXPECT_GT(cv::norm(coarse, fine, cv::NORM_INF), 1e-4);
+
+  for (int bad : {-1, 10, 100000}) {
+    o.working_size = bad;
+    EXPECT_THROW(predictor.set_options(o), InputError) << bad;
+  }
+}
+
+}  // namespace
+}  // namespace jointdq::segment
