@@ -220,9 +220,9 @@ TEST_F(CliTest, TrainSegmentEvaluate) {
     EXPECT_TRUE(fs::exists(dir_ / "seg" / sub / "f3.png")) << sub;
   }
   // A finer working size with mirrored averaging writes the same outputs at the frames' size.
-  const RunResult f = RunJointdq("segment " + P("data/images") + " --out " + P("seg2") +
-                                 " --model " + P("run/model.pt") +
-                                 " --threads 1 --working-size 128 --flip-average");
+  const RunResult f =
+      RunJointdq("segment " + P("data/images") + " --out " + P("seg2") + " --model " +
+                 P("run/model.pt") + " --threads 1 --working-size 128 --flip-average");
   ASSERT_EQ(f.exit_code, 0) << f.output;
   EXPECT_EQ(cv::imread((dir_ / "seg2" / "probability" / "f3.png").string()).size(),
             cv::imread((dir_ / "data" / "images" / "f3.png").string()).size());

@@ -17,8 +17,8 @@
 #include <vector>
 
 #include "quantify/damage_rule.h"
-#include "segment/predict_options.h"
 #include "quantify/spalls.h"
+#include "segment/predict_options.h"
 
 namespace jointdq::pipeline {
 
@@ -51,9 +51,9 @@ struct InspectOptions {
   bool exclude_groove = true;
 
   // Stages.
-  std::filesystem::path model;  // empty: the shipped model
+  std::filesystem::path model;      // empty: the shipped model
   segment::PredictOptions predict;  // the segmenter's working size and mirrored averaging
-  int max_frames = 50;          // video keyframes
+  int max_frames = 50;              // video keyframes
   int threads = 2;
   bool force = false;  // re-run every stage
   bool quiet = false;

@@ -57,8 +57,8 @@ DamagePredictor DamagePredictor::FromFile(const std::filesystem::path& model,
 std::vector<cv::Mat> DamagePredictor::Predict(const std::vector<cv::Mat>& images) {
   if (images.empty()) return {};
   const cv::Size full = images.front().size();
-  const cv::Size work = WorkingSize(
-      full, options_.working_size > 0 ? options_.working_size : info_.working_size);
+  const cv::Size work =
+      WorkingSize(full, options_.working_size > 0 ? options_.working_size : info_.working_size);
   std::vector<cv::Mat> resized(images.size());
   for (size_t i = 0; i < images.size(); ++i) {
     if (images[i].size() != full) throw InputError("images in one batch must have one size");

@@ -13,9 +13,9 @@ struct SegmentOptions {
   std::filesystem::path model;  // empty: DefaultModelPath()
   std::filesystem::path out_dir;
   std::string device = "auto";
-  int threads = 0;        // 0: every core
-  int batch_size = 4;     // images of one size are batched
-  double threshold = -1;  // probability threshold; < 0: the model's own (0.5)
+  int threads = 0;         // 0: every core
+  int batch_size = 4;      // images of one size are batched
+  double threshold = -1;   // probability threshold; < 0: the model's own (0.5)
   PredictOptions predict;  // working size and mirrored averaging
   bool probability_16bit = false;
   bool quiet = false;  // no progress display
