@@ -504,6 +504,26 @@ JointResult Evaluate(const fs::path& synth, const fs::path& report_dir) {
                  recon.value("alignment", nlohmann::json::object()).value("groove_width_mm", 0.0),
                  groove_width > 0 ? "yes" : "no", 2 * (groove_half - 1.0));
   }
+  if (std::getenv("VALIDATE_VERTEX_VOTES")) {
+    // Faces with at least k of their 3 vertices red at t = 230 (the method's rule is k = 3):
+    // how much of the recall the all-three rule costs at damage boundaries.
+    const std::vector<std::uint8_t>& all3 = damage.at("230");
+    for (int k = 1; k <= 3; ++k) {
+      std::vector<std::uint8_t> d(mesh.triangles.size(), 0);
+      for (size_t f = 0; f < mesh.triangles.size(); ++f) {
+        int red = 0;
+        for (int c = 0; c < 3; ++c) {
+          const auto& col = mesh.colors[mesh.triangles[f][c]];
+          red += col.r > 230 && std::max(col.g, col.b) < 255 - 230;
+        }
+        // Keep the exclusions (markers, groove) of the all-three rule's faces.
+        d[f] = red >= k && (k == 3 ? all3[f] : 1);
+      }
+      const Score sc = score(d);
+      std::fprintf(stderr, "%s >= %d of 3 red: recall %.1f %% error %.1f %% JDI %.2f (true %.2f)\n",
+                   r.name.c_str(), k, 100 * sc.recall, 100 * sc.error, sc.jdi, r.truth_jdi);
+    }
+  }
   if (std::getenv("VALIDATE_DIFF_PNG")) {
     // Top-down comparison at t = 230: green both, red missed, blue false, grey surface.
     const LabelGrid pred = Rasterize(mesh, damage.at("230"), lo, hi);
