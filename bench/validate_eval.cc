@@ -474,6 +474,25 @@ JointResult Evaluate(const fs::path& synth, const fs::path& report_dir) {
     };
     std::fprintf(stderr, "damaged faces, 3D area / top-down area: truth %.3f, measured %.3f\n",
                  area_ratio(gt, gt_damage), area_ratio(mesh, damage.at("230")));
+    // The same for every face over the true damage and over sound slab (by the truth's label at
+    // the face's centre, away from the sawcut groove), whatever its colour: how much rougher the
+    // reconstruction is there.
+    const double groove_clear =
+        0.5 * scene.value("scene", nlohmann::json::object()).value("groove_width_mm", 0.0) + 1.0;
+    auto region_ratio = [&](const ColoredMesh& m, int label) {
+      std::vector<std::uint8_t> in(m.triangles.size(), 0);
+      for (size_t f = 0; f < m.triangles.size(); ++f) {
+        const auto& t = m.triangles[f];
+        const Eigen::Vector3d c = (m.positions[t[0]] + m.positions[t[1]] + m.positions[t[2]]) / 3;
+        in[f] = std::abs(c.y()) > groove_clear && gt_grid.At(c.x(), c.y()) == label;
+      }
+      return area_ratio(m, in);
+    };
+    std::fprintf(
+        stderr,
+        "all faces off the groove, 3D area / top-down area: over true damage truth %.3f, measured "
+        "%.3f; over sound surface truth %.3f, measured %.3f\n",
+        region_ratio(gt, 1), region_ratio(mesh, 1), region_ratio(gt, 0), region_ratio(mesh, 0));
     // Where the damaged 3D area lies: over the sawcut groove (|y| within its half width plus
     // 1 mm) or on the slab; steep (> 60 deg) or not.
     const double groove_half =
