@@ -87,7 +87,11 @@ void BundleAdjust(Reconstruction& rec, const BundleOptions& options) {
   for (int f = 0; f < n; ++f) registered += used_frame[f];
   so.linear_solver_type = registered <= 150 ? ceres::DENSE_SCHUR : ceres::SPARSE_SCHUR;
   so.max_num_iterations = options.max_iterations;
-  so.num_threads = options.threads;
+  // One thread: Ceres' threaded Schur elimination adds the blocks in whatever order its workers
+  // finish, and those last-bit differences would make a re-run of the same video give another
+  // model. The same input gives the same JDI.
+  so.num_threads = 1;
+  (void)options.threads;
   so.function_tolerance = 1e-7;
   so.logging_type = ceres::SILENT;
   ceres::Solver::Summary summary;

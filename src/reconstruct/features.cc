@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdint>
 #include <memory>
 #include <mutex>
 #include <opencv2/calib3d.hpp>
@@ -122,10 +123,13 @@ std::vector<PairMatches> MatchFrames(const std::vector<FrameFeatures>& features,
     const int last = options.exhaustive ? n - 1 : std::min(n - 1, i + options.window);
     for (int j = i + 1; j <= last; ++j) pairs.emplace_back(i, j);
   }
-  // One k-d forest per frame, built once (4 randomised trees).
+  // One k-d forest per frame, built once (4 randomised trees). The trees and RANSAC draw from
+  // OpenCV's per-thread generator, whose state would depend on which worker ran what before:
+  // it is seeded per frame and per pair, so a re-run gives the same matches.
   std::vector<std::unique_ptr<cv::flann::Index>> index(n);
   ParallelFor(n, threads, [&](int i) {
     if (features[i].descriptors.rows < 2) return;
+    cv::theRNG() = cv::RNG(0x5eed0000u + static_cast<std::uint64_t>(i));
     index[i] = std::make_unique<cv::flann::Index>(features[i].descriptors,
                                                   cv::flann::KDTreeIndexParams(4));
   });
@@ -152,6 +156,8 @@ std::vector<PairMatches> MatchFrames(const std::vector<FrameFeatures>& features,
     }
     cv::Mat mask;
     const double thr = options.ransac_px / features[i].working_scale;
+    cv::theRNG() = cv::RNG(0x9a170000u + static_cast<std::uint64_t>(i) * 1000003u +
+                           static_cast<std::uint64_t>(j));
     const cv::Mat e = cv::findEssentialMat(pi, pj, k, cv::RANSAC, 0.999, thr, mask);
     if (e.empty()) return;
     PairMatches& out = result[p];

@@ -169,6 +169,40 @@ TEST(Reconstruct, SyntheticJointIsMetricAndAligned) {
   EXPECT_NEAR(fused.damage_area_mm2, truth_area, 0.3 * truth_area);
 }
 
+std::string FileBytes(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+// The same frames give the same model, cameras and mesh, byte for byte, on two threads: a
+// re-inspection of one video must not change the JDI.
+TEST(Reconstruct, ReRunIsRepeatable) {
+  const nlohmann::json scene = nlohmann::json::parse(std::ifstream(SynthDir() / "scene.json"));
+  ReconstructOptions o;
+  o.input = SynthDir() / "images";
+  o.intrinsics = ReadIntrinsicsFile(SynthDir() / "scene.json");
+  for (const auto& m : scene["markers"]) {
+    o.marker_mm_by_id[m["id"].get<int>()] = m["size_mm"].get<double>();
+  }
+  o.quiet = true;
+  o.exhaustive_up_to = 0;
+  o.threads = 2;
+  o.features.max_image_size = 640;
+  o.features.max_features = 1500;
+  o.dense_options.sweep_image_size = 480;
+  std::vector<fs::path> dirs;
+  for (const char* name : {"repeat_a", "repeat_b"}) {
+    o.out_dir = TempDir(name);
+    RunReconstruct(o);
+    dirs.push_back(o.out_dir);
+  }
+  for (const char* f : {"cameras.json", "sparse.ply", "mesh.ply"}) {
+    const std::string a = FileBytes(dirs[0] / f), b = FileBytes(dirs[1] / f);
+    EXPECT_FALSE(a.empty()) << f;
+    EXPECT_TRUE(a == b) << f << " differs between two runs";
+  }
+}
+
 TEST(Reconstruct, WithoutScaleSaysWhyAndIsNotMm) {
   ReconstructOptions o;
   o.input = SynthDir() / "images";

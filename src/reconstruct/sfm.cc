@@ -299,6 +299,7 @@ class Mapper {
         b.emplace_back(ub.x(), ub.y());
       }
       cv::Mat mask;
+      cv::theRNG() = cv::RNG(0x1a170000u + static_cast<std::uint64_t>(pi));  // repeatable
       const cv::Mat e = cv::findEssentialMat(a, b, km, cv::RANSAC, 0.999, 1.0, mask);
       if (e.rows != 3) continue;
       cv::Mat r, t;
@@ -372,6 +373,7 @@ class Mapper {
     const cv::Mat km = (cv::Mat_<double>(3, 3) << k.fx, 0, k.cx, 0, k.fy, k.cy, 0, 0, 1);
     cv::Mat rvec, tvec;
     std::vector<int> inliers;
+    cv::theRNG() = cv::RNG(0x9e990000u + object.size());  // repeatable
     const bool ok = cv::solvePnPRansac(object, image, km, cv::noArray(), rvec, tvec, false, 1000,
                                        static_cast<float>(options_.pnp_ransac_px), 0.9999, inliers,
                                        cv::SOLVEPNP_EPNP);
