@@ -6,7 +6,7 @@ packages=(
   build-essential cmake ninja-build pkg-config git clang-format
   libcli11-dev nlohmann-json3-dev libspdlog-dev libfmt-dev libeigen3-dev
   libopencv-dev libopencv-contrib-dev libtinyobjloader-dev libapriltag-dev libexiv2-dev
-  libtorch-dev libceres-dev colmap
+  libtorch-dev libceres-dev libgoogle-glog-dev colmap
   libgtest-dev libgmock-dev libbenchmark-dev
   ffmpeg
   libsqlite3-dev libtinygltf-dev chromium

@@ -2,6 +2,7 @@
 
 #include <ceres/ceres.h>
 #include <ceres/rotation.h>
+#include <glog/logging.h>
 
 #include <array>
 #include <vector>
@@ -95,7 +96,14 @@ void BundleAdjust(Reconstruction& rec, const BundleOptions& options) {
   so.function_tolerance = 1e-7;
   so.logging_type = ceres::SILENT;
   ceres::Solver::Summary summary;
-  ceres::Solve(so, &problem, &summary);
+  {
+    // A rejected step (a singular Schur block early on) is part of Levenberg-Marquardt, not a
+    // problem for the user: keep Ceres' warnings about it off the terminal during the solve.
+    const int log_level = FLAGS_minloglevel;
+    FLAGS_minloglevel = google::GLOG_ERROR;
+    ceres::Solve(so, &problem, &summary);
+    FLAGS_minloglevel = log_level;
+  }
 
   for (int f = 0; f < n; ++f) {
     if (!rec.cam_from_world[f] || !used_frame[f]) continue;
