@@ -220,29 +220,76 @@ ReconstructResult RunReconstruct(const ReconstructOptions& options) {
     so.refine_focal = false;
     so.refine_distortion = false;
   }
+  // Focal lengths bundle adjustment starts from: the EXIF or guessed one, then, when the scale
+  // markers disagree on the resulting model (on a nearly planar slab a start far from the true
+  // focal length can settle in a bent model: joint 7203 from 1.2 x 1920 px), others spread
+  // around it. The first model whose markers agree is kept.
+  std::vector<double> focal_starts = {k.fx};
+  if (!options.intrinsics && !use_colmap && want_markers) {
+    const double side = std::max(k.width, k.height);
+    for (double m : {0.85, 1.0, 0.7, 1.5}) {
+      if (std::abs(m * side - k.fx) > 0.05 * k.fx) focal_starts.push_back(m * side);
+    }
+  }
   SfmStats stats;
-  std::optional<Progress> sfm_progress;
-  if (!options.quiet) {
-    sfm_progress.emplace("structure from motion", n);
-    so.on_registered = [&](int registered) { sfm_progress->Update(registered); };
-  }
   Reconstruction rec;
-  if (use_colmap) {
-    ColmapOptions co;
-    co.exhaustive = mo.exhaustive;
-    co.overlap = mo.window;
-    co.max_image_size = options.features.max_image_size;
-    co.threads = options.threads;
-    std::optional<CameraIntrinsics> given;
-    if (options.intrinsics) given = k;
-    rec = RunColmapSfm(frames, given, options.out_dir / "colmap", co, &result.seconds);
-  } else {
-    rec = IncrementalSfm(features, pairs, k, so, &stats);
+  double mm_per_unit = 0;
+  std::vector<MarkerDetection> all_markers;
+  for (const auto& m : markers) all_markers.insert(all_markers.end(), m.begin(), m.end());
+  std::vector<TriangulatedMarker> tri_markers;
+  double scale_seconds = 0;
+  std::optional<InputError> first_scale_error;
+  for (size_t attempt = 0; attempt < focal_starts.size(); ++attempt) {
+    CameraIntrinsics k_start = k;
+    k_start.fx = focal_starts[attempt];
+    k_start.fy = k.fy * focal_starts[attempt] / k.fx;
+    std::optional<Progress> sfm_progress;
+    if (!options.quiet) {
+      sfm_progress.emplace("structure from motion", n);
+      so.on_registered = [&](int registered) { sfm_progress->Update(registered); };
+    }
+    SfmStats attempt_stats;
+    if (use_colmap) {
+      ColmapOptions co;
+      co.exhaustive = mo.exhaustive;
+      co.overlap = mo.window;
+      co.max_image_size = options.features.max_image_size;
+      co.threads = options.threads;
+      std::optional<CameraIntrinsics> given;
+      if (options.intrinsics) given = k;
+      rec = RunColmapSfm(frames, given, options.out_dir / "colmap", co, &result.seconds);
+    } else {
+      rec = IncrementalSfm(features, pairs, k_start, so, &attempt_stats);
+    }
+    stats.bundle_seconds += attempt_stats.bundle_seconds;
+    if (sfm_progress) {
+      sfm_progress->Finish(fmt::format("{} of {} frames registered", rec.NumRegistered(), n));
+    }
+    // Metric scale.
+    const auto t_scale = Clock::now();
+    if (!want_markers) break;
+    tri_markers = TriangulateMarkers(rec, all_markers);
+    try {
+      const MarkerScale ms = ScaleFromMarkers(tri_markers, options.marker_mm,
+                                              options.marker_mm_by_id, options.marker_max_spread);
+      mm_per_unit = ms.mm_per_unit;
+      result.scale_source = "markers";
+      result.scale_relative_uncertainty = ms.relative_uncertainty;
+      scale_seconds += Since(t_scale);
+      if (attempt > 0) {
+        Warn(result,
+             fmt::format("the markers disagreed on the model bundle adjustment found from "
+                         "a focal length of {:.0f} px ({}); restarted from {:.0f} px",
+                         focal_starts[0], first_scale_error->what(), focal_starts[attempt]));
+      }
+      break;
+    } catch (const InputError& e) {
+      scale_seconds += Since(t_scale);
+      if (!first_scale_error) first_scale_error = e;
+      if (attempt + 1 == focal_starts.size()) throw *first_scale_error;
+    }
   }
-  if (sfm_progress) {
-    sfm_progress->Finish(fmt::format("{} of {} frames registered", rec.NumRegistered(), n));
-  }
-  result.seconds["sfm"] = Since(t0);
+  result.seconds["sfm"] = Since(t0) - scale_seconds;
   result.seconds["bundle_adjustment"] = stats.bundle_seconds;
   result.frames_registered = rec.NumRegistered();
   if (result.frames_registered < n) {
@@ -254,23 +301,10 @@ ReconstructResult RunReconstruct(const ReconstructOptions& options) {
     Warn(result, fmt::format("{} of {} frames registered; not registered: {}",
                              result.frames_registered, n, names));
   }
-
-  // Metric scale.
-  t0 = Clock::now();
-  double mm_per_unit = 0;
-  std::vector<MarkerDetection> all_markers;
-  for (const auto& m : markers) all_markers.insert(all_markers.end(), m.begin(), m.end());
-  std::vector<TriangulatedMarker> tri_markers;
   if (want_markers) {
-    tri_markers = TriangulateMarkers(rec, all_markers);
-    const MarkerScale ms = ScaleFromMarkers(tri_markers, options.marker_mm, options.marker_mm_by_id,
-                                            options.marker_max_spread);
-    mm_per_unit = ms.mm_per_unit;
-    result.scale_source = "markers";
-    result.scale_relative_uncertainty = ms.relative_uncertainty;
     rec.Transform(Similarity3{mm_per_unit, Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero()});
   }
-  result.seconds["scale"] = Since(t0);
+  result.seconds["scale"] = scale_seconds;
 
   // Slab alignment. Threshold: 1 mm when metric, else 0.2% of the median camera distance.
   t0 = Clock::now();
