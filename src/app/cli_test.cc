@@ -264,6 +264,11 @@ TEST_F(CliTest, SegmentationBadInputs) {
   r = RunJointdq("train " + P("empty") + " --out " + P("r4") + kTinyTrain);
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("no images"), std::string::npos) << r.output;
+  // A corrupt image to segment: refused before any output folder is made.
+  r = RunJointdq("segment " + P("corrupt/images") + " --out " + P("seg_corrupt"));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("f1.png: cannot decode"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir_ / "seg_corrupt"));
   // A model file that is not a model, and a missing one.
   WriteText("bad.pt", "garbage");
   r = RunJointdq("segment " + P("corrupt/images/f0.png") + " --out " + P("seg") + " --model " +

@@ -92,7 +92,6 @@ void BundleAdjust(Reconstruction& rec, const BundleOptions& options) {
   // finish, and those last-bit differences would make a re-run of the same video give another
   // model. The same input gives the same JDI.
   so.num_threads = 1;
-  (void)options.threads;
   so.function_tolerance = 1e-7;
   so.logging_type = ceres::SILENT;
   ceres::Solver::Summary summary;

@@ -11,10 +11,10 @@ struct BundleOptions {
   bool refine_distortion = false;
   int max_iterations = 50;
   double huber_px = 2.0;  // robust loss scale
-  int threads = 2;
 };
 
-// Refines `rec` in place. The first registered frame's pose is held fixed (gauge).
+// Refines `rec` in place, on one thread (repeatable). The first registered frame's pose is held
+// fixed (gauge).
 void BundleAdjust(Reconstruction& rec, const BundleOptions& options);
 
 }  // namespace jointdq::reconstruct

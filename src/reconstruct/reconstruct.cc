@@ -6,6 +6,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -238,7 +239,7 @@ ReconstructResult RunReconstruct(const ReconstructOptions& options) {
   for (const auto& m : markers) all_markers.insert(all_markers.end(), m.begin(), m.end());
   std::vector<TriangulatedMarker> tri_markers;
   double scale_seconds = 0;
-  std::optional<InputError> first_scale_error;
+  double first_spread = 0;
   for (size_t attempt = 0; attempt < focal_starts.size(); ++attempt) {
     CameraIntrinsics k_start = k;
     k_start.fx = focal_starts[attempt];
@@ -265,29 +266,30 @@ ReconstructResult RunReconstruct(const ReconstructOptions& options) {
     if (sfm_progress) {
       sfm_progress->Finish(fmt::format("{} of {} frames registered", rec.NumRegistered(), n));
     }
-    // Metric scale.
-    const auto t_scale = Clock::now();
+    // Metric scale. Only the markers' disagreement makes another start worth it; any other
+    // problem with them (none seen twice) is reported at once.
     if (!want_markers) break;
+    const auto t_scale = Clock::now();
     tri_markers = TriangulateMarkers(rec, all_markers);
-    try {
-      const MarkerScale ms = ScaleFromMarkers(tri_markers, options.marker_mm,
-                                              options.marker_mm_by_id, options.marker_max_spread);
-      mm_per_unit = ms.mm_per_unit;
-      result.scale_source = "markers";
-      result.scale_relative_uncertainty = ms.relative_uncertainty;
-      scale_seconds += Since(t_scale);
-      if (attempt > 0) {
-        Warn(result,
-             fmt::format("the markers disagreed on the model bundle adjustment found from "
-                         "a focal length of {:.0f} px ({}); restarted from {:.0f} px",
-                         focal_starts[0], first_scale_error->what(), focal_starts[attempt]));
-      }
-      break;
-    } catch (const InputError& e) {
-      scale_seconds += Since(t_scale);
-      if (!first_scale_error) first_scale_error = e;
-      if (attempt + 1 == focal_starts.size()) throw *first_scale_error;
+    const bool last = attempt + 1 == focal_starts.size();
+    const MarkerScale ms = ScaleFromMarkers(
+        tri_markers, options.marker_mm, options.marker_mm_by_id,
+        last ? options.marker_max_spread : std::numeric_limits<double>::infinity());
+    scale_seconds += Since(t_scale);
+    if (ms.max_relative_spread > options.marker_max_spread) {
+      if (attempt == 0) first_spread = ms.max_relative_spread;
+      continue;
     }
+    mm_per_unit = ms.mm_per_unit;
+    result.scale_source = "markers";
+    result.scale_relative_uncertainty = ms.relative_uncertainty;
+    if (attempt > 0) {
+      Warn(result, fmt::format("the markers disagreed by up to {:.1f}% on the model bundle "
+                               "adjustment found from a focal length of {:.0f} px; restarted "
+                               "from {:.0f} px",
+                               100 * first_spread, focal_starts[0], focal_starts[attempt]));
+    }
+    break;
   }
   result.seconds["sfm"] = Since(t0) - scale_seconds;
   result.seconds["bundle_adjustment"] = stats.bundle_seconds;

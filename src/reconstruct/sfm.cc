@@ -247,7 +247,6 @@ class Mapper {
     bo.refine_focal = final_round && options_.refine_focal;
     bo.refine_distortion = final_round && options_.refine_distortion;
     bo.max_iterations = iterations;
-    bo.threads = options_.threads;
     BundleAdjust(rec_, bo);
     FilterOutliers();
     if (stats_) {

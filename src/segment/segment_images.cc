@@ -78,6 +78,15 @@ SegmentSummary SegmentImages(const std::vector<fs::path>& images, const SegmentO
                              ": outputs would overwrite each other");
     }
   }
+  // Before any output exists: every input is there and has a decoder (its signature; a picture
+  // that is cut short still fails when it is read, after the earlier ones are written whole).
+  for (const fs::path& p : images) {
+    std::error_code ec;
+    if (!fs::is_regular_file(p, ec)) throw FileError(p, "no such image");
+    if (!cv::haveImageReader(p.string())) {
+      throw FileError(p, "cannot decode the image (corrupt or unsupported format)");
+    }
+  }
   SetThreads(o.threads);
   const fs::path model_path = o.model.empty() ? DefaultModelPath() : o.model;
   DamagePredictor predictor = DamagePredictor::FromFile(model_path, o.device);
