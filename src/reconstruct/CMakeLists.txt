@@ -24,6 +24,7 @@ target_link_libraries(jointdq_reconstruct
           fmt::fmt)
 
 jointdq_add_test(reconstruct_test
-  SOURCES colmap_sfm_test.cc exif_test.cc geometry_test.cc sfm_test.cc reconstruct_test.cc
+  SOURCES colmap_sfm_test.cc exif_test.cc geometry_test.cc joint_line_test.cc sfm_test.cc
+          reconstruct_test.cc
   LIBS jointdq_reconstruct jointdq_synth jointdq_metrics jointdq_quantify opencv_core
        opencv_imgcodecs PkgConfig::EXIV2 nlohmann_json::nlohmann_json)

@@ -671,38 +671,54 @@ std::uint8_t WeightedMedian(std::vector<std::pair<std::uint8_t, double>>& sample
 
 JointLine DetectJointLine(const DenseResult& dense, double depth, double max_width) {
   JointLine line;
-  std::vector<Eigen::Vector2d> points;
-  std::vector<double> widths;  // per point
+  struct Candidate {
+    Eigen::Vector2d point;  // groove centre in this column
+    double width;           // rim to rim
+    int column;
+  };
+  std::vector<Candidate> points;
   const cv::Mat& h = dense.height;
+  const float rim = static_cast<float>(-depth / 2);
+  const int min_hole_cells = std::max(2, static_cast<int>(std::ceil(0.5 * depth / dense.cell)));
+  int columns = 0;
   for (int x = 0; x < h.cols; ++x) {
-    float deepest = static_cast<float>(-depth);
-    int at = -1;
-    for (int y = 0; y < h.rows; ++y) {
-      const float v = h.at<float>(y, x);
-      if (!std::isnan(v) && v < deepest) {
-        deepest = v;
-        at = y;
+    // Every run of cells below the rim level (or missing) between two cells back at slab level
+    // is a groove candidate when it is no wider than a sawcut and either reaches `depth` below
+    // the slab or is mostly missing: a deep, narrow groove often hides its floor and a wall
+    // from most views, and beside a spall the floor may be the only part seen.
+    bool any = false;
+    int y = 0;
+    while (y < h.rows) {
+      const float v0 = h.at<float>(y, x);
+      if (!std::isnan(v0) && v0 >= rim) {
+        ++y;
+        continue;
       }
+      const int lo = y;
+      int deep = 0, missing = 0;
+      while (y < h.rows) {
+        const float v = h.at<float>(y, x);
+        if (!std::isnan(v) && v >= rim) break;
+        if (std::isnan(v))
+          ++missing;
+        else if (v < -depth)
+          ++deep;
+        ++y;
+      }
+      const int hi = y - 1;
+      if (lo == 0 || y == h.rows) continue;  // no rim inside the grid
+      const int cells = hi - lo + 1;
+      // Wider than a sawcut: a spall runs into the groove here and would pull the centre aside.
+      if (cells * dense.cell > max_width) continue;
+      if (deep == 0 && !(2 * missing >= cells && cells >= min_hole_cells)) continue;
+      points.push_back(
+          {Eigen::Vector2d(dense.x0 + x * dense.cell, dense.y0 + 0.5 * (lo + hi) * dense.cell),
+           cells * dense.cell, x});
+      any = true;
     }
-    if (at < 0) continue;
-    // The groove's centre in this column: half-way between its rims, the nearest cells on
-    // either side of the deepest one that are back at slab level (within depth / 2 of z = 0).
-    // Cells in between may be missing: a deep, narrow groove hides a wall from most views.
-    const float rim = static_cast<float>(-depth / 2);
-    auto below_rim = [&](int y) {
-      const float v = h.at<float>(y, x);
-      return std::isnan(v) || v < rim;
-    };
-    int lo = at, hi = at;
-    while (lo > 0 && below_rim(lo - 1)) --lo;
-    while (hi + 1 < h.rows && below_rim(hi + 1)) ++hi;
-    if (lo == 0 || hi + 1 == h.rows) continue;  // no rim inside the grid
-    // Wider than a sawcut: a spall runs into the groove here and would pull the centre aside.
-    if ((hi - lo + 1) * dense.cell > max_width) continue;
-    points.emplace_back(dense.x0 + x * dense.cell, dense.y0 + 0.5 * (lo + hi) * dense.cell);
-    widths.push_back((hi - lo + 1) * dense.cell);
+    columns += any;
   }
-  line.candidates = static_cast<int>(points.size());
+  line.candidates = columns;
   if (points.size() < 20) return line;
   const double tol = 4 * dense.cell;
   std::uint64_t state = 88172645463325252ull;  // xorshift: deterministic
@@ -712,26 +728,40 @@ JointLine DetectJointLine(const DenseResult& dense, double depth, double max_wid
     state ^= state << 17;
     return state;
   };
+  // Support counts grid columns, not candidates: a column with a hole beside the groove must
+  // not vote twice. Each agreeing column keeps its candidate nearest the line.
+  auto inliers_of = [&](double slope, double offset) {
+    std::vector<int> best_in_column(static_cast<size_t>(h.cols), -1);
+    std::vector<double> residual(static_cast<size_t>(h.cols), 0);
+    for (size_t i = 0; i < points.size(); ++i) {
+      const Eigen::Vector2d& p = points[i].point;
+      const double res = std::abs(p.y() - slope * p.x() - offset) / std::sqrt(1 + slope * slope);
+      const size_t c = static_cast<size_t>(points[i].column);
+      if (res < tol && (best_in_column[c] < 0 || res < residual[c])) {
+        best_in_column[c] = static_cast<int>(i);
+        residual[c] = res;
+      }
+    }
+    std::vector<int> inliers;
+    for (int i : best_in_column) {
+      if (i >= 0) inliers.push_back(i);
+    }
+    return inliers;
+  };
   std::vector<int> best;
   for (int it = 0; it < 500; ++it) {
-    const auto& a = points[next() % points.size()];
-    const auto& b = points[next() % points.size()];
+    const auto& a = points[next() % points.size()].point;
+    const auto& b = points[next() % points.size()].point;
     if (std::abs(b.x() - a.x()) < 20 * dense.cell) continue;
     const double slope = (b.y() - a.y()) / (b.x() - a.x());
     if (std::abs(slope) > 1) continue;  // x was already chosen along the joint
-    const double offset = a.y() - slope * a.x();
-    std::vector<int> inliers;
-    for (size_t i = 0; i < points.size(); ++i) {
-      const double res =
-          std::abs(points[i].y() - slope * points[i].x() - offset) / std::sqrt(1 + slope * slope);
-      if (res < tol) inliers.push_back(static_cast<int>(i));
-    }
+    std::vector<int> inliers = inliers_of(slope, a.y() - slope * a.x());
     if (inliers.size() > best.size()) best = std::move(inliers);
   }
-  if (best.size() < 20 || best.size() < 0.3 * points.size()) return line;
+  if (best.size() < 20 || best.size() < 0.3 * columns) return line;
   double sx = 0, sy = 0, sxx = 0, sxy = 0;
   for (int i : best) {
-    const auto& p = points[static_cast<size_t>(i)];
+    const auto& p = points[static_cast<size_t>(i)].point;
     sx += p.x();
     sy += p.y();
     sxx += p.x() * p.x();
@@ -743,8 +773,47 @@ JointLine DetectJointLine(const DenseResult& dense, double depth, double max_wid
   line.slope = (m * sxy - sx * sy) / denom;
   line.offset = (sy - line.slope * sx) / m;
   line.support = static_cast<int>(best.size());
+  // The groove's cross-section over the agreeing columns: at each offset across the line, the
+  // share of columns whose cell there is missing or more than depth / 2 off the slab (inside a
+  // deep groove the sweep also finds false heights, some at slab level or above it, which
+  // split the groove into several candidates and move their centres). The groove is the run
+  // of offsets around the line where more than half the columns say so; the line moves to its
+  // centre and the width is its extent, across the line. This also ignores the few noisy
+  // cells at a rim that would end one column's run early or late.
+  const int reach = static_cast<int>(std::ceil(max_width / dense.cell));
+  std::vector<int> inside(static_cast<size_t>(2 * reach + 1), 0), seen(inside.size(), 0);
+  for (int i : best) {
+    const int x = points[static_cast<size_t>(i)].column;
+    const double y_line = line.slope * (dense.x0 + x * dense.cell) + line.offset;
+    const int yc = static_cast<int>(std::lround((y_line - dense.y0) / dense.cell));
+    for (int d = -reach; d <= reach; ++d) {
+      const int y = yc + d;
+      if (y < 0 || y >= h.rows) continue;
+      const float v = h.at<float>(y, x);
+      ++seen[static_cast<size_t>(d + reach)];
+      inside[static_cast<size_t>(d + reach)] += std::isnan(v) || std::abs(v) >= -rim;
+    }
+  }
+  auto groove_at = [&](int d) {
+    const size_t k = static_cast<size_t>(d + reach);
+    return seen[k] > 0 && 2 * inside[k] > seen[k];
+  };
+  int start = 0;  // the groove offset nearest the line
+  while (std::abs(start) <= reach && !groove_at(start)) start = start > 0 ? -start : 1 - start;
   std::vector<double> inlier_widths;
-  for (int i : best) inlier_widths.push_back(widths[static_cast<size_t>(i)]);
+  if (std::abs(start) <= reach) {
+    int lo = start, hi = start;
+    while (lo - 1 >= -reach && groove_at(lo - 1)) --lo;
+    while (hi + 1 <= reach && groove_at(hi + 1)) ++hi;
+    if (lo > -reach && hi < reach) {  // bounded on both sides within max_width
+      const double cos_angle = 1 / std::sqrt(1 + line.slope * line.slope);
+      line.offset += 0.5 * (lo + hi) * dense.cell;
+      inlier_widths.push_back((hi - lo + 1) * dense.cell * cos_angle);
+    }
+  }
+  if (inlier_widths.empty()) {
+    for (int i : best) inlier_widths.push_back(points[static_cast<size_t>(i)].width);
+  }
   std::nth_element(inlier_widths.begin(), inlier_widths.begin() + inlier_widths.size() / 2,
                    inlier_widths.end());
   line.width = inlier_widths[inlier_widths.size() / 2];

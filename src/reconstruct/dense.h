@@ -91,18 +91,22 @@ struct DenseResult {
 // is matched well enough the mesh is empty and `warning` says so.
 [[nodiscard]] DenseResult BuildDenseSurface(const DenseInput& input, const DenseOptions& options);
 
-// The sawcut groove in the height map: per grid column the deepest cell more than `depth` below
-// the slab; the groove's rims are the nearest cells on either side of it back at slab level
-// (within depth / 2), missing cells in between allowed (a narrow groove hides a wall from most
-// views), and the column's groove point is half-way between the rims unless they are more than
-// `max_width` apart (a spall joins the groove there). A RANSAC line (tolerance 4 cells) through
-// those points, refitted by least squares; found when at least 30% of the columns with a
-// point (and at least 20) agree. The groove's width is the median rim-to-rim distance of the
-// agreeing columns.
+// The sawcut groove in the height map. In every grid column each run of cells lower than
+// depth / 2 below the slab (or missing) between two cells back at slab level is a candidate when
+// it is at most `max_width` wide (wider: a spall joins the groove there) and either reaches
+// `depth` below the slab or is mostly missing cells, at least depth / 2 wide (a deep, narrow
+// groove hides its floor and a wall from most views, often all of it); its point is half-way
+// between the rims. A RANSAC line (tolerance 4 cells, one vote per column) through those
+// points, refitted by least squares; found when at least 30% of the columns with a candidate
+// (and at least 20) agree.
+// The groove's cross-section over the agreeing columns then gives its width and centre: the
+// offsets across the line where more than half the columns are missing or more than depth / 2
+// off the slab (false heights inside a deep groove, at slab level or above it, split it into
+// several candidates); the line is moved onto that centre.
 struct JointLine {
   bool found = false;
   double slope = 0, offset = 0;  // y = slope * x + offset, world units
-  double width = 0;              // the groove's opening at depth / 2 below the slab, world units
+  double width = 0;              // the groove's opening at depth / 2 off the slab, world units
   int support = 0, candidates = 0;
 };
 [[nodiscard]] JointLine DetectJointLine(const DenseResult& dense, double depth, double max_width);
