@@ -389,7 +389,8 @@ InspectResult RunInspection(const InspectOptions& o) {
     throw InputError("--mode probability: the mesh has no fused damage probability");
   }
   const QuantifyResult& decides = o.mode == "probability" ? *fused : red;
-  const SpallSummary spalls = MeasureSpalls(mesh, decides.regions, o.severity);
+  const SpallSummary spalls =
+      MeasureSpalls(mesh, decides.regions, o.severity, qo.groove_width_mm, qo.groove_min_depth_mm);
   timings["quantify"] = Since(t0);
   display.End(timings["quantify"], fmt::format("JDI {:.2f} %", decides.jdi_percent));
 

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <vector>
 
 #include "core/error.h"
 
@@ -15,6 +16,17 @@ void CheckPositive(double v, const char* option) {
     throw InputError(std::string(option) + " must be a positive number (got " + std::to_string(v) +
                      ")");
   }
+}
+
+// A spall's deepest point: the 99th percentile of its face corners' depths. The single deepest
+// vertex of a reconstructed spall is often an outlier of the dense surface (on a synthetic
+// joint: 33 mm where the spall is 16 mm deep, 56 of about 48,000 vertices), which would also set
+// its severity class.
+double RobustDeepest(std::vector<double> depths) {
+  if (depths.empty()) return 0;
+  const size_t k = static_cast<size_t>(0.99 * static_cast<double>(depths.size() - 1));
+  std::nth_element(depths.begin(), depths.begin() + static_cast<std::ptrdiff_t>(k), depths.end());
+  return depths[k];
 }
 
 }  // namespace
@@ -59,7 +71,8 @@ SpallSeverity ClassifySpall(double length_mm, double width_mm, double max_depth_
 }
 
 SpallSummary MeasureSpalls(const ColoredMesh& mesh, const std::vector<DamageRegion>& regions,
-                           const SeverityOptions& options) {
+                           const SeverityOptions& options, double groove_width_mm,
+                           double groove_min_depth_mm) {
   options.Check();
   constexpr double kInf = std::numeric_limits<double>::infinity();
   SpallSummary out;
@@ -72,7 +85,10 @@ SpallSummary MeasureSpalls(const ColoredMesh& mesh, const std::vector<DamageRegi
     Spall s;
     s.area_mm2 = region.area_mm2;
     s.num_faces = region.faces.size();
-    double x_min = kInf, x_max = -kInf, z_min = kInf;
+    double x_min = kInf, x_max = -kInf;
+    const double groove_half_mm = 0.5 * groove_width_mm;
+    // Depths below the slab of the region's vertex corners, beside the groove and in it.
+    std::vector<double> depths, groove_depths;
     // Nearest and farthest distance from the joint line on each side (+y, -y).
     double near[2] = {kInf, kInf}, far[2] = {-kInf, -kInf};
     for (std::uint32_t f : region.faces) {
@@ -83,7 +99,8 @@ SpallSummary MeasureSpalls(const ColoredMesh& mesh, const std::vector<DamageRegi
       for (const Eigen::Vector3d* p : {&a, &b, &c}) {
         x_min = std::min(x_min, p->x());
         x_max = std::max(x_max, p->x());
-        z_min = std::min(z_min, p->z());
+        const bool in_groove = std::abs(p->y()) < groove_half_mm && -p->z() > groove_min_depth_mm;
+        (in_groove ? groove_depths : depths).push_back(-p->z());
         const int side = p->y() >= 0 ? 0 : 1;
         near[side] = std::min(near[side], std::abs(p->y()));
         far[side] = std::max(far[side], std::abs(p->y()));
@@ -102,7 +119,7 @@ SpallSummary MeasureSpalls(const ColoredMesh& mesh, const std::vector<DamageRegi
     s.x_from_mm = x_min;
     s.x_to_mm = x_max;
     s.length_mm = x_max - x_min;
-    s.max_depth_mm = std::max(0.0, -z_min);
+    s.max_depth_mm = std::max(0.0, RobustDeepest(depths.empty() ? groove_depths : depths));
     s.severity = ClassifySpall(s.length_mm, s.width_mm, s.max_depth_mm, options);
     out.spalls.push_back(s);
   }

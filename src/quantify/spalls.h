@@ -47,7 +47,7 @@ struct Spall {
   double length_mm = 0;     // x_to_mm - x_from_mm
   double width_mm = 0;      // across the joint, from the joint edge (the region's nearest
                             // point to the joint line) to its farthest point, widest side
-  double max_depth_mm = 0;  // deepest point below the slab surface z = 0 (>= 0)
+  double max_depth_mm = 0;  // deepest point below the slab surface z = 0 (>= 0), groove aside
   double area_mm2 = 0;      // 3D surface area (what the JDI sums)
   double volume_mm3 = 0;    // material missing below z = 0 over the region's footprint
   SpallSeverity severity = SpallSeverity::kLow;
@@ -60,9 +60,14 @@ struct SpallSummary {
   double specks_area_mm2 = 0;
 };
 
-// `mesh_mm` in the slab frame; `regions` from FindDamageRegions (with their faces).
+// `mesh_mm` in the slab frame; `regions` from FindDamageRegions (with their faces). With a
+// `groove_width_mm` (the sawcut groove's measured opening, 0: none) a spall's depth is measured
+// on its own surface: vertices within half of it from the joint line and more than
+// `groove_min_depth_mm` below the slab lie in the groove (a damaged face at the rim reaches down
+// its wall), so they do not count towards max_depth_mm unless the region has no others.
 [[nodiscard]] SpallSummary MeasureSpalls(const ColoredMesh& mesh_mm,
                                          const std::vector<DamageRegion>& regions,
-                                         const SeverityOptions& options);
+                                         const SeverityOptions& options, double groove_width_mm = 0,
+                                         double groove_min_depth_mm = 2.0);
 
 }  // namespace jointdq

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "core/error.h"
 #include "quantify/quantify.h"
 #include "testing/analytic_meshes.h"
@@ -38,6 +40,39 @@ TEST(Spalls, MeasuresLengthWidthDepthVolume) {
   EXPECT_GT(sp.volume_mm3, 38 * 8 * 4.0);
   EXPECT_LT(sp.volume_mm3, 40 * 10 * 4.0);
   EXPECT_EQ(sp.severity, SpallSeverity::kLow);
+}
+
+TEST(Spalls, DepthIsMeasuredBesideTheSawcutGroove) {
+  // A 3 mm deep spall at the rim of a 30 mm deep, 4 mm wide groove; the masks painted the
+  // groove red too. The groove's faces are not damage, but the spall's faces at the rim reach
+  // down the groove's wall.
+  ColoredMesh mesh =
+      testing::MakeGrid(100, 40, 1.0, {0, -20}, testing::Rectangle(10, 50, -2, 12, kDamageRed));
+  for (Eigen::Vector3d& p : mesh.positions) {
+    if (std::abs(p.y()) <= 2) p.z() = -30;
+    if (p.x() > 10 && p.x() < 50 && p.y() > 2 && p.y() < 12) p.z() = -3;
+  }
+  QuantifyOptions qo;
+  qo.groove_width_mm = 5;
+  const QuantifyResult q = Quantify(mesh, qo);
+  ASSERT_GT(q.damage_area_mm2, 0);
+  const SpallSummary beside = MeasureSpalls(mesh, q.regions, {}, qo.groove_width_mm);
+  ASSERT_EQ(beside.spalls.size(), 1u);
+  EXPECT_DOUBLE_EQ(beside.spalls[0].max_depth_mm, 3.0);
+  // Without the groove's width the wall's foot counts as the spall's depth.
+  const SpallSummary all = MeasureSpalls(mesh, q.regions, {});
+  EXPECT_DOUBLE_EQ(all.spalls[0].max_depth_mm, 30.0);
+}
+
+TEST(Spalls, ADenseSurfaceOutlierIsNotTheSpallsDepth) {
+  // A 4 mm deep spall whose reconstruction has one vertex 30 mm down.
+  ColoredMesh mesh = Pit(10, 50, 2, 12, 4.0);
+  for (Eigen::Vector3d& p : mesh.positions) {
+    if (std::abs(p.x() - 30) < 0.1 && std::abs(p.y() - 7) < 0.1) p.z() = -30;
+  }
+  const SpallSummary s = MeasureSpalls(mesh, Quantify(mesh, {}).regions, {});
+  ASSERT_EQ(s.spalls.size(), 1u);
+  EXPECT_DOUBLE_EQ(s.spalls[0].max_depth_mm, 4.0);
 }
 
 TEST(Spalls, SideAndSeverityClasses) {
