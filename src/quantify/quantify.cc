@@ -95,7 +95,6 @@ QuantifyResult Quantify(const ColoredMesh& mesh, const QuantifyOptions& options)
   result.faces_total = num_faces;
   result.face_is_damage.assign(num_faces, 0);
   const bool groove = options.groove_width_mm > 0;
-  const double groove_half_mm = options.groove_width_mm / 2;
   for (size_t f = 0; f < num_faces; ++f) {
     const Triangle& t = mesh.triangles[f];
     const double area = TriangleArea(mesh, t) * area_scale;
@@ -115,8 +114,9 @@ QuantifyResult Quantify(const ColoredMesh& mesh, const QuantifyOptions& options)
           break;
         }
       }
-      if (groove && !in_marker && std::abs(c.y()) * options.scale_to_mm < groove_half_mm &&
-          -c.z() * options.scale_to_mm > options.groove_min_depth_mm) {
+      if (groove && !in_marker &&
+          InSawcutGroove(c.y() * options.scale_to_mm, c.z() * options.scale_to_mm,
+                         options.groove_width_mm, options.groove_min_depth_mm)) {
         ++result.faces_in_groove;
         result.groove_area_mm2 += area;
         if (threshold < score) result.groove_damage_area_mm2 += area;

@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -36,6 +37,13 @@ struct QuantifyOptions {
   // Throws InputError naming the offending option.
   void Check() const;
 };
+
+// Whether a point (mm, in the aligned mesh) lies in the sawcut groove as QuantifyOptions
+// describes it: within half the groove's width of y = 0 and more than `min_depth_mm` down.
+[[nodiscard]] inline bool InSawcutGroove(double y_mm, double z_mm, double groove_width_mm,
+                                         double min_depth_mm) {
+  return std::abs(y_mm) < 0.5 * groove_width_mm && -z_mm > min_depth_mm;
+}
 
 struct SweepPoint {
   int threshold = 0;

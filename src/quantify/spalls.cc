@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "quantify/quantify.h"
 
 namespace jointdq {
 namespace {
@@ -86,7 +87,6 @@ SpallSummary MeasureSpalls(const ColoredMesh& mesh, const std::vector<DamageRegi
     s.area_mm2 = region.area_mm2;
     s.num_faces = region.faces.size();
     double x_min = kInf, x_max = -kInf;
-    const double groove_half_mm = 0.5 * groove_width_mm;
     // Depths below the slab of the region's vertex corners, beside the groove and in it.
     std::vector<double> depths, groove_depths;
     // Nearest and farthest distance from the joint line on each side (+y, -y).
@@ -99,7 +99,7 @@ SpallSummary MeasureSpalls(const ColoredMesh& mesh, const std::vector<DamageRegi
       for (const Eigen::Vector3d* p : {&a, &b, &c}) {
         x_min = std::min(x_min, p->x());
         x_max = std::max(x_max, p->x());
-        const bool in_groove = std::abs(p->y()) < groove_half_mm && -p->z() > groove_min_depth_mm;
+        const bool in_groove = InSawcutGroove(p->y(), p->z(), groove_width_mm, groove_min_depth_mm);
         (in_groove ? groove_depths : depths).push_back(-p->z());
         const int side = p->y() >= 0 ? 0 : 1;
         near[side] = std::min(near[side], std::abs(p->y()));
