@@ -669,6 +669,62 @@ std::uint8_t WeightedMedian(std::vector<std::pair<std::uint8_t, double>>& sample
   return samples.back().first;
 }
 
+namespace {
+
+struct GrooveColumn {
+  int x;         // grid column
+  int line_row;  // the row the joint line crosses it at
+};
+
+// A cell of the groove's cross-section: missing, or more than `rim` (< 0) off the slab.
+bool InGroove(const cv::Mat& h, int x, int y, float rim) {
+  const float v = h.at<float>(y, x);
+  return std::isnan(v) || std::abs(v) >= -rim;
+}
+
+// Each rim of the groove's cross-section [lo, hi] (row offsets from the line, `start` inside it)
+// measured again over the columns whose slab just beyond that rim is sound. Raveling and spalls
+// hug the joint: where a column's rim is damaged its surface stays more than `rim` down past the
+// sawcut's wall, so over all the columns the share "in the groove" falls off slowly outside the
+// wall, and the half-way crossing lies up to a millimetre beyond it (joint 7203: 8.72 mm wide
+// against 8.02). A column is sound beyond a rim when, from the second to the (1 + span)-th cell
+// past it, all but one cell are reconstructed and within `rim` of the slab; the rim moves to
+// where more than half the sound columns are still in the groove. One pass only: a second one,
+// testing soundness from the new rim, keeps only the columns whose wall lies inside it and walks
+// the rim inwards. A side with too few sound columns keeps its rim.
+void MeasureRimsOverSoundColumns(const cv::Mat& h, const std::vector<GrooveColumn>& columns,
+                                 float rim, int span, int start, int& lo, int& hi) {
+  const size_t min_sound = std::max<size_t>(20, columns.size() / 10);
+  const int lo_all = lo, hi_all = hi;
+  for (const int side : {-1, 1}) {
+    const int edge = side > 0 ? hi_all : lo_all;
+    std::vector<GrooveColumn> sound;
+    for (const GrooveColumn& column : columns) {
+      int unsound = 0;
+      for (int k = 2; k <= 1 + span; ++k) {
+        const int y = column.line_row + edge + side * k;
+        unsound += y < 0 || y >= h.rows || InGroove(h, column.x, y, rim);
+      }
+      if (unsound <= 1) sound.push_back(column);
+    }
+    if (sound.size() < min_sound) continue;
+    auto mostly_in_groove = [&](int d) {
+      size_t in = 0;
+      for (const GrooveColumn& column : sound) {
+        const int y = column.line_row + d;
+        in += y >= 0 && y < h.rows && InGroove(h, column.x, y, rim);
+      }
+      return 2 * in > sound.size();
+    };
+    if (!mostly_in_groove(start)) continue;
+    int e = start;
+    while (e != edge + side && mostly_in_groove(e + side)) e += side;
+    (side > 0 ? hi : lo) = e;
+  }
+}
+
+}  // namespace
+
 JointLine DetectJointLine(const DenseResult& dense, double depth, double max_width) {
   JointLine line;
   struct Candidate {
@@ -781,17 +837,19 @@ JointLine DetectJointLine(const DenseResult& dense, double depth, double max_wid
   // centre and the width is its extent, across the line. This also ignores the few noisy
   // cells at a rim that would end one column's run early or late.
   const int reach = static_cast<int>(std::ceil(max_width / dense.cell));
-  std::vector<int> inside(static_cast<size_t>(2 * reach + 1), 0), seen(inside.size(), 0);
+  std::vector<GrooveColumn> agreeing;
   for (int i : best) {
     const int x = points[static_cast<size_t>(i)].column;
     const double y_line = line.slope * (dense.x0 + x * dense.cell) + line.offset;
-    const int yc = static_cast<int>(std::lround((y_line - dense.y0) / dense.cell));
+    agreeing.push_back({x, static_cast<int>(std::lround((y_line - dense.y0) / dense.cell))});
+  }
+  std::vector<int> inside(static_cast<size_t>(2 * reach + 1), 0), seen(inside.size(), 0);
+  for (const GrooveColumn& column : agreeing) {
     for (int d = -reach; d <= reach; ++d) {
-      const int y = yc + d;
+      const int y = column.line_row + d;
       if (y < 0 || y >= h.rows) continue;
-      const float v = h.at<float>(y, x);
       ++seen[static_cast<size_t>(d + reach)];
-      inside[static_cast<size_t>(d + reach)] += std::isnan(v) || std::abs(v) >= -rim;
+      inside[static_cast<size_t>(d + reach)] += InGroove(h, column.x, y, rim);
     }
   }
   auto groove_at = [&](int d) {
@@ -806,6 +864,8 @@ JointLine DetectJointLine(const DenseResult& dense, double depth, double max_wid
     while (lo - 1 >= -reach && groove_at(lo - 1)) --lo;
     while (hi + 1 <= reach && groove_at(hi + 1)) ++hi;
     if (lo > -reach && hi < reach) {  // bounded on both sides within max_width
+      MeasureRimsOverSoundColumns(h, agreeing, rim, static_cast<int>(std::ceil(depth / dense.cell)),
+                                  start, lo, hi);
       const double cos_angle = 1 / std::sqrt(1 + line.slope * line.slope);
       line.offset += 0.5 * (lo + hi) * dense.cell;
       inlier_widths.push_back((hi - lo + 1) * dense.cell * cos_angle);

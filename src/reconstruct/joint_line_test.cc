@@ -1,5 +1,6 @@
 // DetectJointLine on height fields with a known sawcut groove: reconstructed floor, a groove
-// that the sweep did not reconstruct at all (missing cells), and a heavily spalled joint.
+// that the sweep did not reconstruct at all (missing cells), a heavily spalled joint, and
+// raveled rims.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -98,6 +99,31 @@ TEST(JointLine, FindsTheGrooveOfAHeavilySpalledJoint) {
   EXPECT_NEAR(line.slope, 0.01, 0.005);
   EXPECT_NEAR(line.offset + line.slope * 0, 2.0, 0.5);
   EXPECT_NEAR(line.width, 6.0, 3 * kCell);
+}
+
+TEST(JointLine, RaveledRimsDoNotWidenTheGroove) {
+  // Raveling 2.5 mm deep along the +y rim on 70 % of the joint, in 10 mm patches 0.5 to 2.5 mm
+  // wide: the share of all the columns more than 1.5 mm down stays above one half past that
+  // wall, and their cross-section alone gave 6.84 mm (centre +0.42). Over the columns whose
+  // slab beyond that crossing is sound the groove ends nearer its wall: 6.48 mm (+0.24).
+  DenseResult d = Slab(0.0, 0.0, 6.0, -12.f, 4);
+  std::mt19937 rng(21);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (int patch = 0; patch < 18; ++patch) {
+    if (unit(rng) > 0.7) continue;
+    const double width = 0.5 + 2.0 * unit(rng);
+    for (int i = 0; i < d.grid_width; ++i) {
+      if (static_cast<int>((i * kCell) / 10) != patch) continue;
+      for (int j = 0; j < d.grid_height; ++j) {
+        const double y = d.y0 + j * kCell;
+        if (y >= 3.0 && y < 3.0 + width) d.height.at<float>(j, i) = -2.5f;
+      }
+    }
+  }
+  const JointLine line = DetectJointLine(d, 3.0, 12.0);
+  ASSERT_TRUE(line.found);
+  EXPECT_NEAR(line.offset, 0.0, kCell);
+  EXPECT_NEAR(line.width, 6.0, 1.5 * kCell);
 }
 
 TEST(JointLine, ScatteredHolesAreNoGroove) {
