@@ -51,6 +51,10 @@ void PrintSummary(const QuantifyArgs& args, const QuantifyResult& r) {
              r.regions.size() == 1 ? "" : "s");
   if (!r.regions.empty()) fmt::print(" (largest {:.1f} mm2)", r.regions.front().area_mm2);
   fmt::print("\n");
+  if (o.grow_depth_mm > 0) {
+    fmt::print("  of which grown {:.1f} mm2 over the depression (> {:g} mm below the slab)\n",
+               r.grown_area_mm2, o.grow_depth_mm);
+  }
   fmt::print("  JDI            {:.2f} % (L = {:g} mm, Dmax = {:g} mm)\n", r.jdi_percent,
              o.length_mm, o.dmax_mm);
   fmt::print("  verdict        {} (JDI {} {:g} %)\n",
@@ -128,6 +132,15 @@ void AddQuantifyCommand(CLI::App& app) {
   cmd->add_option("--groove-width-mm", args->options.groove_width_mm,
                   "Sawcut groove width: faces within half of it from y = 0 and more than 2 mm "
                   "below z = 0 are not damage (mesh aligned with x along the joint; 0: none)")
+      ->capture_default_str();
+  cmd->add_option("--grow-depth-mm", args->options.grow_depth_mm,
+                  "Damage grows over the faces connected to it more than this below the slab "
+                  "(each side's median height), so a partly masked spall counts whole; keeps "
+                  "--grow-groove-margin-mm beyond the groove's half width (not in the paper; "
+                  "0: off)")
+      ->capture_default_str();
+  cmd->add_option("--grow-groove-margin-mm", args->options.grow_groove_margin_mm,
+                  "How far beyond the sawcut groove's half width the growth stays")
       ->capture_default_str();
   cmd->add_option("--out", args->out_ply, "Write the mesh with damaged faces green (PLY)");
   cmd->add_option("--json", args->json, "Write the report as JSON");

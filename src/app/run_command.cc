@@ -221,6 +221,11 @@ void AddRunCommand(CLI::App& app) {
                 "Count red faces inside the sawcut groove as damage, as the paper does (by "
                 "default the groove's walls and floor, at its measured width and more than 2 mm "
                 "down, are never damage)");
+  cmd->add_option("--grow-depth-mm", o.grow_depth_mm,
+                  "Damage grows over the surface connected to it that lies more than this below "
+                  "the slab, so a spall the masks cover only in part counts whole (not in the "
+                  "paper; off where no sawcut groove was found; 0: off)")
+      ->capture_default_str();
   cmd->add_option("-m,--model", o.model, "Segmentation model (default: the shipped model)");
   cmd->add_option("--working-size", o.predict.working_size,
                   "Longer side of the frames the model sees, px (0: the model's own)")

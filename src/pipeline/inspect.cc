@@ -206,6 +206,7 @@ void InspectOptions::Check() const {
   q.dmax_mm = dmax_mm;
   q.accept_below_percent = accept_below_percent;
   q.min_probability = min_probability;
+  q.grow_depth_mm = grow_depth_mm;
   q.Check();
   severity.Check();
 }
@@ -377,6 +378,9 @@ InspectResult RunInspection(const InspectOptions& o) {
     qo.groove_width_mm =
         recon.value("alignment", nlohmann::json::object()).value("groove_width_mm", 0.0);
   }
+  // Growth needs the groove's width: without it the groove, a depression along the whole
+  // joint, would carry the damage along it.
+  if (qo.groove_width_mm > 0) qo.grow_depth_mm = o.grow_depth_mm;
   const QuantifyResult red = Quantify(mesh, qo);
   std::optional<QuantifyResult> fused;
   if (!mesh.damage.empty()) {

@@ -49,6 +49,10 @@ struct InspectOptions {
   // Faces inside the sawcut groove (its measured width, deeper than 2 mm) are never damage: the
   // masks paint the groove's walls red beside a spall. False counts them, as the paper does.
   bool exclude_groove = true;
+  // Depression growth (QuantifyOptions::grow_depth_mm): the rule's damage grows over the faces
+  // connected to it that lie more than this below the slab, so a spall the masks cover in part
+  // counts whole. Only where the sawcut groove was found (the growth keeps off it). 0: off.
+  double grow_depth_mm = 2.0;
 
   // Stages.
   std::filesystem::path model;      // empty: the shipped model

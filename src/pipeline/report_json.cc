@@ -114,6 +114,19 @@ nlohmann::json BuildReportJson(const ReportInputs& in) {
                           {"min_depth_mm", in.quantify->groove_min_depth_mm},
                           {"area_mm2", in.red->groove_area_mm2},
                           {"red_area_mm2", in.red->groove_damage_area_mm2}};
+  // Depression growth (QuantifyOptions::grow_depth_mm), for the deciding rule.
+  {
+    const QuantifyOptions& q = *in.quantify;
+    j["depression_growth"] = {
+        {"enabled", q.grow_depth_mm > 0},
+        {"depth_mm", q.grow_depth_mm},
+        {"groove_margin_mm", q.grow_groove_margin_mm},
+        {"area_mm2", decides.grown_area_mm2},
+        {"faces", decides.faces_grown},
+        {"slab_z_mm", {decides.slab_z_mm[0], decides.slab_z_mm[1]}},
+        {"jdi_percent_without",
+         JdiPercent(decides.damage_area_mm2 - decides.grown_area_mm2, o.length_mm, o.dmax_mm)}};
+  }
   j["frames_used"] = in.frames_used;
   j["frames_registered"] = in.recon->value("frames_registered", 0);
   j["mean_reprojection_error_px"] = in.recon->value("mean_reprojection_error_px", 0.0);

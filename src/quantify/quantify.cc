@@ -56,6 +56,12 @@ void QuantifyOptions::Check() const {
   if (!std::isfinite(groove_min_depth_mm) || groove_min_depth_mm < 0) {
     throw InputError("--groove-min-depth-mm must be 0 or more");
   }
+  if (!std::isfinite(grow_depth_mm) || grow_depth_mm < 0 || grow_depth_mm > 100) {
+    throw InputError("--grow-depth-mm must be 0 (no growth) to 100 mm");
+  }
+  if (!std::isfinite(grow_groove_margin_mm) || grow_groove_margin_mm < 0) {
+    throw InputError("--grow-groove-margin-mm must be 0 or more");
+  }
   if (!std::isfinite(min_probability) || min_probability <= 0.0 || min_probability > 1.0) {
     throw InputError("--min-probability must be in (0, 1] (got " + std::to_string(min_probability) +
                      ")");
@@ -95,6 +101,7 @@ QuantifyResult Quantify(const ColoredMesh& mesh, const QuantifyOptions& options)
   result.faces_total = num_faces;
   result.face_is_damage.assign(num_faces, 0);
   const bool groove = options.groove_width_mm > 0;
+  std::vector<std::uint8_t> face_score(num_faces), face_excluded(num_faces, 0);
   for (size_t f = 0; f < num_faces; ++f) {
     const Triangle& t = mesh.triangles[f];
     const double area = TriangleArea(mesh, t) * area_scale;
@@ -110,6 +117,7 @@ QuantifyResult Quantify(const ColoredMesh& mesh, const QuantifyOptions& options)
           score = 0;
           in_marker = true;
           ++result.faces_excluded;
+          face_excluded[f] = 1;
           result.excluded_area_mm2 += area;
           break;
         }
@@ -121,24 +129,106 @@ QuantifyResult Quantify(const ColoredMesh& mesh, const QuantifyOptions& options)
         result.groove_area_mm2 += area;
         if (threshold < score) result.groove_damage_area_mm2 += area;
         score = 0;
+        face_excluded[f] = 1;
       }
     }
     area_by_score[score] += area;
     ++faces_by_score[score];
+    face_score[f] = score;
     if (threshold < score) result.face_is_damage[f] = 1;
   }
 
-  auto at_threshold = [&](int threshold) {
+  // Depression growth: which faces damage may grow into, then per threshold the faces it adds.
+  const bool growth = options.grow_depth_mm > 0;
+  std::vector<std::uint8_t> growable;
+  std::vector<std::uint32_t> vertex_faces_begin, vertex_faces;
+  if (growth) {
+    const double s = options.scale_to_mm;
+    const double band = 0.5 * options.groove_width_mm + options.grow_groove_margin_mm;
+    std::vector<double> side_z[2];
+    for (const auto& p : mesh.positions) {
+      if (std::abs(p.y() * s) >= band) side_z[p.y() > 0].push_back(p.z() * s);
+    }
+    for (int side = 0; side < 2; ++side) {
+      auto& z = side_z[side];
+      if (z.empty()) continue;
+      std::nth_element(z.begin(), z.begin() + static_cast<long>(z.size() / 2), z.end());
+      result.slab_z_mm[side] = z[z.size() / 2];
+    }
+    growable.assign(num_faces, 0);
+    for (size_t f = 0; f < num_faces; ++f) {
+      if (face_excluded[f]) continue;
+      const Triangle& t = mesh.triangles[f];
+      const double cy =
+          s * (mesh.positions[t[0]].y() + mesh.positions[t[1]].y() + mesh.positions[t[2]].y()) / 3;
+      if (std::abs(cy) < band) continue;
+      const double below = result.slab_z_mm[cy > 0] - options.grow_depth_mm;
+      growable[f] = s * mesh.positions[t[0]].z() < below && s * mesh.positions[t[1]].z() < below &&
+                    s * mesh.positions[t[2]].z() < below;
+    }
+    // Faces around each vertex (compressed rows).
+    vertex_faces_begin.assign(mesh.positions.size() + 1, 0);
+    for (const Triangle& t : mesh.triangles) {
+      for (std::uint32_t v : t) ++vertex_faces_begin[v + 1];
+    }
+    for (size_t v = 0; v < mesh.positions.size(); ++v) {
+      vertex_faces_begin[v + 1] += vertex_faces_begin[v];
+    }
+    vertex_faces.resize(vertex_faces_begin.back());
+    std::vector<std::uint32_t> fill(vertex_faces_begin.begin(), vertex_faces_begin.end() - 1);
+    for (size_t f = 0; f < num_faces; ++f) {
+      for (std::uint32_t v : mesh.triangles[f]) vertex_faces[fill[v]++] = static_cast<std::uint32_t>(f);
+    }
+  }
+  // Grows `damaged` (faces damage at `t`) over the growable faces; returns the area and faces added.
+  auto grow = [&](std::vector<std::uint8_t>& damaged) {
+    std::pair<double, size_t> added{0.0, 0};
+    std::vector<std::uint32_t> queue;
+    for (size_t f = 0; f < num_faces; ++f) {
+      if (damaged[f]) queue.push_back(static_cast<std::uint32_t>(f));
+    }
+    for (size_t q = 0; q < queue.size(); ++q) {
+      for (std::uint32_t v : mesh.triangles[queue[q]]) {
+        for (std::uint32_t k = vertex_faces_begin[v]; k < vertex_faces_begin[v + 1]; ++k) {
+          const std::uint32_t g = vertex_faces[k];
+          if (damaged[g] || !growable[g]) continue;
+          damaged[g] = 1;
+          added.first += face_area_mm2[g];
+          ++added.second;
+          queue.push_back(g);
+        }
+      }
+    }
+    return added;
+  };
+
+  // Damage at threshold t; `damaged` (one per face) receives the damaged faces when given and
+  // `grown` the area and faces the growth added.
+  auto at_threshold = [&](int t, std::vector<std::uint8_t>* damaged = nullptr,
+                          std::pair<double, size_t>* grown = nullptr) {
     SweepPoint p;
-    p.threshold = threshold;
-    for (int s = threshold + 1; s < 256; ++s) {
+    p.threshold = t;
+    for (int s = t + 1; s < 256; ++s) {
       p.damage_area_mm2 += area_by_score[s];
       p.faces_damaged += faces_by_score[s];
+    }
+    if (growth) {
+      std::vector<std::uint8_t> own;
+      std::vector<std::uint8_t>& d = damaged ? *damaged : own;
+      d.resize(num_faces);
+      for (size_t f = 0; f < num_faces; ++f) d[f] = t < face_score[f];
+      const std::pair<double, size_t> added = grow(d);
+      p.damage_area_mm2 += added.first;
+      p.faces_damaged += added.second;
+      if (grown) *grown = added;
     }
     p.jdi_percent = JdiPercent(p.damage_area_mm2, options.length_mm, options.dmax_mm);
     return p;
   };
-  const SweepPoint main = at_threshold(threshold);
+  std::pair<double, size_t> grown{0.0, 0};
+  const SweepPoint main = at_threshold(threshold, &result.face_is_damage, &grown);
+  result.grown_area_mm2 = grown.first;
+  result.faces_grown = grown.second;
   result.faces_damaged = main.faces_damaged;
   result.damage_area_mm2 = main.damage_area_mm2;
   result.jdi_percent = main.jdi_percent;

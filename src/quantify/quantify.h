@@ -33,6 +33,15 @@ struct QuantifyOptions {
   // masks paint red beside a spall but which are not damage. 0: no such exclusion (the paper).
   double groove_width_mm = 0;
   double groove_min_depth_mm = 2.0;
+  // Depression growth (not in the paper): the colour-masked frames often cover a spall only in
+  // part, its floor being the same colour as sound concrete. With grow_depth_mm > 0, the damage
+  // the rule finds grows over the faces connected to it (sharing a vertex) whose three vertices
+  // lie more than grow_depth_mm below the slab on their side of the joint (the median height of
+  // each side's vertices beyond the groove), so a spall the masks touch is counted whole. The
+  // growth stays grow_groove_margin_mm beyond the sawcut groove's half width (the groove is a
+  // depression along the whole joint) and out of the excluded quads. 0: off (the paper's rule).
+  double grow_depth_mm = 0;
+  double grow_groove_margin_mm = 2.0;
 
   // Throws InputError naming the offending option.
   void Check() const;
@@ -67,6 +76,11 @@ struct QuantifyResult {
   size_t faces_in_groove = 0;  // faces excluded as the sawcut groove (options.groove_width_mm)
   double groove_area_mm2 = 0;
   double groove_damage_area_mm2 = 0;  // of which damage-coloured at options.threshold
+  // Depression growth (options.grow_depth_mm) at options.threshold: the faces and area it added
+  // to the rule's, and the slab height on each side it measured depth from (mm).
+  size_t faces_grown = 0;
+  double grown_area_mm2 = 0;
+  double slab_z_mm[2] = {0, 0};  // [0]: y < 0, [1]: y > 0
 };
 
 // The marker's square scaled by `scale` about its centre (for QuantifyOptions::excluded_quads).

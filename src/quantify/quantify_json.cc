@@ -30,6 +30,13 @@ nlohmann::json QuantifyReportJson(const QuantifyResult& result, const QuantifyOp
                             {"area_mm2", result.groove_area_mm2},
                             {"red_area_mm2", result.groove_damage_area_mm2}};
   }
+  if (options.grow_depth_mm > 0) {
+    j["depression_growth"] = {{"depth_mm", options.grow_depth_mm},
+                              {"groove_margin_mm", options.grow_groove_margin_mm},
+                              {"area_mm2", result.grown_area_mm2},
+                              {"faces", result.faces_grown},
+                              {"slab_z_mm", {result.slab_z_mm[0], result.slab_z_mm[1]}}};
+  }
   nlohmann::json components = nlohmann::json::array();
   for (size_t i = 0; i < result.regions.size(); ++i) {
     const DamageRegion& r = result.regions[i];

@@ -75,6 +75,83 @@ TEST(Quantify, SawcutGrooveIsExcludedOnlyBelowTheSlab) {
   EXPECT_THROW(o.Check(), InputError);
 }
 
+// A 100 x 60 mm slab (y from -30 to 30) at 1 mm spacing with a 4 mm sawcut groove 10 mm deep
+// along y = 0 and two 5 mm deep pits at y 5..20: pit A (x 20..40) red over x 20..28 only, and
+// pit B (x 60..80) not red at all. A 2 mm wide channel 5 mm deep joins pit A to the groove.
+ColoredMesh SlabWithPits() {
+  ColoredMesh mesh = MakeGrid(100, 60, 1.0, {0.0, -30.0}, Rectangle(20, 28, 5, 20, kDamageRed));
+  for (Eigen::Vector3d& p : mesh.positions) {
+    const double x = p.x(), y = p.y();
+    if (std::abs(y) <= 2) p.z() = -10;
+    if (y >= 5 && y <= 20 && ((x >= 20 && x <= 40) || (x >= 60 && x <= 80))) p.z() = -5;
+    if (x >= 30 && x <= 32 && y > 2 && y < 5) p.z() = -5;
+  }
+  return mesh;
+}
+
+TEST(Quantify, DamageGrowsOverTheDepressionItTouches) {
+  const ColoredMesh mesh = SlabWithPits();
+  QuantifyOptions o;
+  o.groove_width_mm = 4;
+  const QuantifyResult paper = Quantify(mesh, o);
+  EXPECT_NEAR(paper.damage_area_mm2, 8.0 * 15.0, 1e-9);  // the red faces of pit A's floor
+  EXPECT_EQ(paper.faces_grown, 0u);
+
+  o.grow_depth_mm = 2;
+  o.sweep_thresholds = {230, 250};
+  const QuantifyResult r = Quantify(mesh, o);
+  // Pit A's whole floor (20 x 15 mm) plus the channel beyond the groove's half width and the
+  // 2 mm margin (y 4..5, x 30..32, and the half cell beside it whose third corner is in the
+  // pit); not pit B, which nothing red touches, and not the groove.
+  EXPECT_NEAR(r.damage_area_mm2, 300.0 + 2.5, 1e-9);
+  EXPECT_NEAR(r.grown_area_mm2, 302.5 - 120.0, 1e-9);
+  EXPECT_EQ(r.faces_damaged, paper.faces_damaged + r.faces_grown);
+  EXPECT_NEAR(r.slab_z_mm[0], 0.0, 1e-12);
+  EXPECT_NEAR(r.slab_z_mm[1], 0.0, 1e-12);
+  for (size_t f = 0; f < mesh.triangles.size(); ++f) {
+    if (!r.face_is_damage[f]) continue;
+    const auto& t = mesh.triangles[f];
+    const double y = (mesh.positions[t[0]].y() + mesh.positions[t[1]].y() +
+                      mesh.positions[t[2]].y()) / 3;
+    EXPECT_GE(y, 4.0);
+  }
+  ASSERT_EQ(r.regions.size(), 1u);
+  EXPECT_NEAR(r.regions[0].bbox_max_mm.x(), 40.0, 1e-9);
+  // The sweep grows the same way; above 255 nothing is red, so nothing grows.
+  ASSERT_EQ(r.sweep.size(), 2u);
+  EXPECT_NEAR(r.sweep[0].damage_area_mm2, r.damage_area_mm2, 1e-9);
+  EXPECT_EQ(r.sweep[0].faces_damaged, r.faces_damaged);
+  EXPECT_NEAR(r.sweep[1].damage_area_mm2, r.damage_area_mm2, 1e-9);
+
+  // Deeper than the pits: nothing grows.
+  o.grow_depth_mm = 6;
+  EXPECT_NEAR(Quantify(mesh, o).damage_area_mm2, 120.0, 1e-9);
+  // Without the groove's width the growth runs down the channel and along the whole groove.
+  o.grow_depth_mm = 2;
+  o.groove_width_mm = 0;
+  o.grow_groove_margin_mm = 0;
+  EXPECT_GT(Quantify(mesh, o).damage_area_mm2, 302.5 + 100.0 * 3);
+  o.grow_depth_mm = -1;
+  EXPECT_THROW(o.Check(), InputError);
+}
+
+TEST(Quantify, DamageGrowthMeasuresDepthFromEachSidesSlab) {
+  // The y < 0 slab sits 3 mm lower (faulting): with a 2 mm growth depth its whole surface must
+  // not count as depressed.
+  ColoredMesh mesh = MakeGrid(60, 60, 1.0, {0.0, -30.0}, Rectangle(10, 20, -20, -10, kDamageRed));
+  for (Eigen::Vector3d& p : mesh.positions) {
+    if (p.y() < 0) p.z() = -3;
+  }
+  QuantifyOptions o;
+  o.groove_width_mm = 4;
+  o.grow_depth_mm = 2;
+  const QuantifyResult r = Quantify(mesh, o);
+  EXPECT_NEAR(r.slab_z_mm[0], -3.0, 1e-12);
+  EXPECT_NEAR(r.slab_z_mm[1], 0.0, 1e-12);
+  EXPECT_NEAR(r.damage_area_mm2, 100.0, 1e-9);
+  EXPECT_EQ(r.faces_grown, 0u);
+}
+
 TEST(Quantify, UnitsScaleAreasQuadratically) {
   ColoredMesh mesh = SlabWithPatch();
   testing::Transform(mesh, Eigen::Affine3d(Eigen::Scaling(0.001)));  // now in metres
