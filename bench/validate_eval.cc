@@ -571,9 +571,8 @@ JointResult Evaluate(const fs::path& synth, const fs::path& report_dir) {
     }
     cv::imwrite((report_dir / "validate_diff.png").string(), img);
     {
-      // Missed true damage by the measured depth there, and what growing the measured damage
-      // over the connected cells deeper than d below the slab would give (top-down areas, off
-      // the groove band).
+      // Missed true damage (top-down, off the groove band) by the measured height there: what
+      // the depression growth (QuantifyOptions::grow_depth_mm) can still reach.
       const std::vector<float> zm = RasterizeHeight(mesh, gt_grid);
       const double cell_area = kCellMm * kCellMm;
       double bins[5] = {0, 0, 0, 0, 0};  // > -1, -1..-2, -2..-3, < -3, hole
@@ -598,69 +597,6 @@ JointResult Evaluate(const fs::path& synth, const fs::path& report_dir) {
                    "top-down true damage off the groove %.0f mm2; missed at measured z > -1: %.0f, "
                    "-1..-2: %.0f, -2..-3: %.0f, < -3: %.0f, holes %.0f mm2\n",
                    gt_area, bins[0], bins[1], bins[2], bins[3], bins[4]);
-      const double env_margin = std::getenv("GROW_MARGIN") ? std::atof(std::getenv("GROW_MARGIN")) : 1.0;
-      for (const double cap : {0.0, 10.0, 20.0})
-      for (double d : {1.5, 2.0, 3.0}) {
-        const double band = 0.5 * groove_width + env_margin;
-        std::vector<std::uint8_t> grown(pred.label.size(), 0);
-        std::vector<size_t> origin(pred.label.size(), 0);
-        std::vector<size_t> queue;
-        for (size_t k = 0; k < grown.size(); ++k) {
-          if (pred.label[k] == 1) {
-            grown[k] = 1;
-            origin[k] = k;
-            queue.push_back(k);
-          }
-        }
-        for (size_t q = 0; q < queue.size(); ++q) {
-          const size_t k = queue[q];
-          const int i = static_cast<int>(k % gt_grid.w), j = static_cast<int>(k / gt_grid.w);
-          const int oi = static_cast<int>(origin[k] % gt_grid.w), oj = static_cast<int>(origin[k] / gt_grid.w);
-          const int di[4] = {1, -1, 0, 0}, dj[4] = {0, 0, 1, -1};
-          for (int n = 0; n < 4; ++n) {
-            const int ii = i + di[n], jj = j + dj[n];
-            if (ii < 0 || jj < 0 || ii >= gt_grid.w || jj >= gt_grid.h) continue;
-            if (std::abs(gt_grid.y0 + (jj + 0.5) * kCellMm) < band) continue;
-            if (cap > 0 && std::hypot(ii - oi, jj - oj) * kCellMm > cap) continue;
-            const size_t kk = static_cast<size_t>(jj) * gt_grid.w + ii;
-            if (grown[kk] || std::isnan(zm[kk]) || zm[kk] > -d) continue;
-            grown[kk] = 1;
-            origin[kk] = origin[k];
-            queue.push_back(kk);
-          }
-        }
-        double tp = 0, fp = 0, tp0 = 0, fp0 = 0;
-        for (int j = 0; j < gt_grid.h; ++j) {
-          if (!off_groove(j)) continue;
-          for (int i = 0; i < gt_grid.w; ++i) {
-            const size_t k = static_cast<size_t>(j) * gt_grid.w + i;
-            const bool g = gt_grid.label[k] == 1;
-            if (grown[k]) (g ? tp : fp) += cell_area;
-            if (pred.label[k] == 1) (g ? tp0 : fp0) += cell_area;
-          }
-        }
-        if (d == 2.0 && cap == 0) {
-          cv::Mat g(gt_grid.h, gt_grid.w, CV_8UC3, cv::Scalar(255, 255, 255));
-          for (int j = 0; j < gt_grid.h; ++j) {
-            for (int i = 0; i < gt_grid.w; ++i) {
-              const size_t k = static_cast<size_t>(j) * gt_grid.w + i;
-              const bool t = gt_grid.label[k] == 1;
-              cv::Vec3b c(255, 255, 255);
-              if (pred.label[k] == 1) c = t ? cv::Vec3b(0, 160, 0) : cv::Vec3b(255, 0, 0);
-              else if (grown[k]) c = t ? cv::Vec3b(0, 255, 255) : cv::Vec3b(255, 0, 255);
-              else if (t) c = {0, 0, 255};
-              else if (!std::isnan(zm[k]) && zm[k] < -2) c = {120, 120, 120};
-              g.at<cv::Vec3b>(gt_grid.h - 1 - j, i) = c;
-            }
-          }
-          cv::imwrite((report_dir / "validate_grow.png").string(), g);
-        }
-        std::fprintf(stderr,
-                     "grow over z < -%.1f mm (cap %.0f mm): top-down recall %.1f -> %.1f %%, error %.1f -> "
-                     "%.1f %%\n",
-                     d, cap, 100 * tp0 / gt_area, 100 * tp / gt_area, 100 * fp0 / gt_area,
-                     100 * fp / gt_area);
-      }
     }
     PrintShiftProfile(gt_grid, RasterizeHeight(gt, gt_grid), pred, RasterizeHeight(mesh, gt_grid));
   }

@@ -90,6 +90,12 @@ TEST_F(RunCliTest, ReportReuseHistoryAndManifest) {
   EXPECT_DOUBLE_EQ(j["jdi"]["red"]["jdi_percent"].get<double>(), jdi);
   EXPECT_TRUE(j["jdi"]["probability"].is_object());
   EXPECT_EQ(j["sweep"].size(), 21u);
+  // Depression growth: on where the groove was found, its area part of the deciding JDI's.
+  const nlohmann::json& growth = j["depression_growth"];
+  EXPECT_EQ(growth["enabled"].get<bool>(), j["groove_excluded"]["width_mm"].get<double>() > 0);
+  EXPECT_GE(growth["area_mm2"].get<double>(), 0.0);
+  EXPECT_LE(growth["area_mm2"].get<double>(), j["damage_area_mm2"].get<double>() + 1e-9);
+  EXPECT_LE(growth["jdi_percent_without"].get<double>(), jdi + 1e-9);
   for (const auto& s : j["spalls"]) {
     for (const char* k : {"length_mm", "width_mm", "max_depth_mm", "area_mm2", "volume_mm3"}) {
       EXPECT_GE(s[k].get<double>(), 0.0) << k;

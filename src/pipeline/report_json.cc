@@ -119,13 +119,16 @@ nlohmann::json BuildReportJson(const ReportInputs& in) {
     const QuantifyOptions& q = *in.quantify;
     j["depression_growth"] = {
         {"enabled", q.grow_depth_mm > 0},
-        {"depth_mm", q.grow_depth_mm},
+        {"depth_mm", o.grow_depth_mm},
         {"groove_margin_mm", q.grow_groove_margin_mm},
         {"area_mm2", decides.grown_area_mm2},
         {"faces", decides.faces_grown},
         {"slab_z_mm", {decides.slab_z_mm[0], decides.slab_z_mm[1]}},
         {"jdi_percent_without",
          JdiPercent(decides.damage_area_mm2 - decides.grown_area_mm2, o.length_mm, o.dmax_mm)}};
+    if (o.grow_depth_mm > 0 && !(q.grow_depth_mm > 0)) {
+      j["depression_growth"]["note"] = "off: no sawcut groove was found to keep the growth off";
+    }
   }
   j["frames_used"] = in.frames_used;
   j["frames_registered"] = in.recon->value("frames_registered", 0);

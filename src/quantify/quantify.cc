@@ -177,10 +177,12 @@ QuantifyResult Quantify(const ColoredMesh& mesh, const QuantifyOptions& options)
     vertex_faces.resize(vertex_faces_begin.back());
     std::vector<std::uint32_t> fill(vertex_faces_begin.begin(), vertex_faces_begin.end() - 1);
     for (size_t f = 0; f < num_faces; ++f) {
-      for (std::uint32_t v : mesh.triangles[f]) vertex_faces[fill[v]++] = static_cast<std::uint32_t>(f);
+      for (std::uint32_t v : mesh.triangles[f])
+        vertex_faces[fill[v]++] = static_cast<std::uint32_t>(f);
     }
   }
-  // Grows `damaged` (faces damage at `t`) over the growable faces; returns the area and faces added.
+  // Grows `damaged` (one flag per face) over the growable faces; returns the area and faces
+  // it added.
   auto grow = [&](std::vector<std::uint8_t>& damaged) {
     std::pair<double, size_t> added{0.0, 0};
     std::vector<std::uint32_t> queue;

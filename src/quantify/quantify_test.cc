@@ -111,8 +111,8 @@ TEST(Quantify, DamageGrowsOverTheDepressionItTouches) {
   for (size_t f = 0; f < mesh.triangles.size(); ++f) {
     if (!r.face_is_damage[f]) continue;
     const auto& t = mesh.triangles[f];
-    const double y = (mesh.positions[t[0]].y() + mesh.positions[t[1]].y() +
-                      mesh.positions[t[2]].y()) / 3;
+    const double y =
+        (mesh.positions[t[0]].y() + mesh.positions[t[1]].y() + mesh.positions[t[2]].y()) / 3;
     EXPECT_GE(y, 4.0);
   }
   ASSERT_EQ(r.regions.size(), 1u);
