@@ -5,28 +5,10 @@
 #include <limits>
 #include <numeric>
 
+#include "quantify/disjoint_sets.h"
+
 namespace jointdq {
 namespace {
-
-class DisjointSets {
- public:
-  explicit DisjointSets(size_t n) : parent_(n) { std::iota(parent_.begin(), parent_.end(), 0u); }
-  std::uint32_t Find(std::uint32_t x) {
-    while (parent_[x] != x) {
-      parent_[x] = parent_[parent_[x]];
-      x = parent_[x];
-    }
-    return x;
-  }
-  void Union(std::uint32_t a, std::uint32_t b) {
-    a = Find(a);
-    b = Find(b);
-    if (a != b) parent_[std::max(a, b)] = std::min(a, b);
-  }
-
- private:
-  std::vector<std::uint32_t> parent_;
-};
 
 bool PositionLess(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   if (a.x() != b.x()) return a.x() < b.x();

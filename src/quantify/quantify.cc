@@ -6,6 +6,7 @@
 #include <string>
 
 #include "core/error.h"
+#include "quantify/disjoint_sets.h"
 
 namespace jointdq {
 namespace {
@@ -138,11 +139,11 @@ QuantifyResult Quantify(const ColoredMesh& mesh, const QuantifyOptions& options)
     if (threshold < score) result.face_is_damage[f] = 1;
   }
 
-  // Depression growth: which faces damage may grow into, then per threshold the faces it adds.
-  const bool growth = options.grow_depth_mm > 0;
-  std::vector<std::uint8_t> growable;
-  std::vector<std::uint32_t> vertex_faces_begin, vertex_faces;
-  if (growth) {
+  // Depression growth. A growable face (below its slab, off the groove band and the markers) is
+  // damage at threshold t when a face of score > t lies in, or shares a vertex with, its
+  // connected set of growable faces: its score becomes the highest score there, so every
+  // threshold of the sweep sees the growth through area_by_score.
+  if (options.grow_depth_mm > 0) {
     const double s = options.scale_to_mm;
     const double band = 0.5 * options.groove_width_mm + options.grow_groove_margin_mm;
     std::vector<double> side_z[2];
@@ -155,7 +156,8 @@ QuantifyResult Quantify(const ColoredMesh& mesh, const QuantifyOptions& options)
       std::nth_element(z.begin(), z.begin() + static_cast<long>(z.size() / 2), z.end());
       result.slab_z_mm[side] = z[z.size() / 2];
     }
-    growable.assign(num_faces, 0);
+    std::vector<std::uint8_t> growable(num_faces, 0);
+    DisjointSets sets(mesh.positions.size());
     for (size_t f = 0; f < num_faces; ++f) {
       if (face_excluded[f]) continue;
       const Triangle& t = mesh.triangles[f];
@@ -165,72 +167,48 @@ QuantifyResult Quantify(const ColoredMesh& mesh, const QuantifyOptions& options)
       const double below = result.slab_z_mm[cy > 0] - options.grow_depth_mm;
       growable[f] = s * mesh.positions[t[0]].z() < below && s * mesh.positions[t[1]].z() < below &&
                     s * mesh.positions[t[2]].z() < below;
-    }
-    // Faces around each vertex (compressed rows).
-    vertex_faces_begin.assign(mesh.positions.size() + 1, 0);
-    for (const Triangle& t : mesh.triangles) {
-      for (std::uint32_t v : t) ++vertex_faces_begin[v + 1];
-    }
-    for (size_t v = 0; v < mesh.positions.size(); ++v) {
-      vertex_faces_begin[v + 1] += vertex_faces_begin[v];
-    }
-    vertex_faces.resize(vertex_faces_begin.back());
-    std::vector<std::uint32_t> fill(vertex_faces_begin.begin(), vertex_faces_begin.end() - 1);
-    for (size_t f = 0; f < num_faces; ++f) {
-      for (std::uint32_t v : mesh.triangles[f])
-        vertex_faces[fill[v]++] = static_cast<std::uint32_t>(f);
-    }
-  }
-  // Grows `damaged` (one flag per face) over the growable faces; returns the area and faces
-  // it added.
-  auto grow = [&](std::vector<std::uint8_t>& damaged) {
-    std::pair<double, size_t> added{0.0, 0};
-    std::vector<std::uint32_t> queue;
-    for (size_t f = 0; f < num_faces; ++f) {
-      if (damaged[f]) queue.push_back(static_cast<std::uint32_t>(f));
-    }
-    for (size_t q = 0; q < queue.size(); ++q) {
-      for (std::uint32_t v : mesh.triangles[queue[q]]) {
-        for (std::uint32_t k = vertex_faces_begin[v]; k < vertex_faces_begin[v + 1]; ++k) {
-          const std::uint32_t g = vertex_faces[k];
-          if (damaged[g] || !growable[g]) continue;
-          damaged[g] = 1;
-          added.first += face_area_mm2[g];
-          ++added.second;
-          queue.push_back(g);
-        }
+      if (growable[f]) {
+        sets.Union(t[0], t[1]);
+        sets.Union(t[0], t[2]);
       }
     }
-    return added;
-  };
+    // The highest score of the faces at each set's vertices (each vertex is its own set unless
+    // growable faces joined it).
+    std::vector<std::uint8_t> set_score(mesh.positions.size(), 0);
+    for (size_t f = 0; f < num_faces; ++f) {
+      for (std::uint32_t v : mesh.triangles[f]) {
+        std::uint8_t& m = set_score[sets.Find(v)];
+        m = std::max(m, face_score[f]);
+      }
+    }
+    for (size_t f = 0; f < num_faces; ++f) {
+      if (!growable[f]) continue;
+      const std::uint8_t own = face_score[f];
+      const std::uint8_t grown = set_score[sets.Find(mesh.triangles[f][0])];
+      if (grown <= own) continue;
+      area_by_score[own] -= face_area_mm2[f];
+      --faces_by_score[own];
+      area_by_score[grown] += face_area_mm2[f];
+      ++faces_by_score[grown];
+      if (own <= threshold && threshold < grown) {
+        result.face_is_damage[f] = 1;
+        result.grown_area_mm2 += face_area_mm2[f];
+        ++result.faces_grown;
+      }
+    }
+  }
 
-  // Damage at threshold t; `damaged` (one per face) receives the damaged faces when given and
-  // `grown` the area and faces the growth added.
-  auto at_threshold = [&](int t, std::vector<std::uint8_t>* damaged = nullptr,
-                          std::pair<double, size_t>* grown = nullptr) {
+  auto at_threshold = [&](int threshold) {
     SweepPoint p;
-    p.threshold = t;
-    for (int s = t + 1; s < 256; ++s) {
+    p.threshold = threshold;
+    for (int s = threshold + 1; s < 256; ++s) {
       p.damage_area_mm2 += area_by_score[s];
       p.faces_damaged += faces_by_score[s];
-    }
-    if (growth) {
-      std::vector<std::uint8_t> own;
-      std::vector<std::uint8_t>& d = damaged ? *damaged : own;
-      d.resize(num_faces);
-      for (size_t f = 0; f < num_faces; ++f) d[f] = t < face_score[f];
-      const std::pair<double, size_t> added = grow(d);
-      p.damage_area_mm2 += added.first;
-      p.faces_damaged += added.second;
-      if (grown) *grown = added;
     }
     p.jdi_percent = JdiPercent(p.damage_area_mm2, options.length_mm, options.dmax_mm);
     return p;
   };
-  std::pair<double, size_t> grown{0.0, 0};
-  const SweepPoint main = at_threshold(threshold, &result.face_is_damage, &grown);
-  result.grown_area_mm2 = grown.first;
-  result.faces_grown = grown.second;
+  const SweepPoint main = at_threshold(threshold);
   result.faces_damaged = main.faces_damaged;
   result.damage_area_mm2 = main.damage_area_mm2;
   result.jdi_percent = main.jdi_percent;
