@@ -22,8 +22,9 @@
 // VALIDATE_DIFF_PNG=1 adds diagnostics per joint: REPORT_DIR/validate_diff.png (top-down, green
 // found, red missed, blue false), recall of steep and flat true damage, the true damage's signed
 // distance to the mesh, 3D / top-down area of the damaged faces, where the damaged 3D area lies
-// (over the sawcut groove or on the slab, steep or flat; truth and measured) and the label IoU
-// and relief |dz| for shifts along the joint.
+// (over the sawcut groove or on the slab, steep or flat; truth and measured), the roughness of
+// the true damage by scale (area factor over 0.8 to 8 mm baselines) with the height error there,
+// and the label IoU and relief |dz| for shifts along the joint.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -499,6 +500,52 @@ JointResult Evaluate(const fs::path& synth, const fs::path& report_dir) {
         "all faces off the groove, 3D area / top-down area: over true damage truth %.3f, measured "
         "%.3f; over sound surface truth %.3f, measured %.3f\n",
         region_ratio(gt, 1), region_ratio(mesh, 1), region_ratio(gt, 0), region_ratio(mesh, 0));
+    // Roughness by scale: the mean area factor sqrt(1 + |grad z|^2) with the gradient taken
+    // over baselines of 0.4 to 4 mm, over the true damage off the groove, truth and measured;
+    // and the height difference there. Extra area that only the short baselines show is noise
+    // finer than the damage's relief.
+    {
+      const std::vector<float> gz = RasterizeHeight(gt, gt_grid),
+                               mz = RasterizeHeight(mesh, gt_grid);
+      std::fprintf(stderr,
+                   "true damage off the groove, area factor by baseline (truth / measured):");
+      for (int b : {2, 5, 10, 20}) {
+        double sg = 0, sm = 0;
+        long n = 0;
+        for (int j = b; j + b < gt_grid.h; ++j) {
+          for (int i = b; i + b < gt_grid.w; ++i) {
+            const size_t k = static_cast<size_t>(j) * gt_grid.w + i;
+            if (gt_grid.label[k] != 1) continue;
+            const double y = gt_grid.y0 + (j + 0.5) * kCellMm;
+            if (std::abs(y) <= groove_clear) continue;
+            auto at = [&](const std::vector<float>& z, int di, int dj) {
+              return z[static_cast<size_t>(j + dj) * gt_grid.w + (i + di)];
+            };
+            const float g[4] = {at(gz, b, 0), at(gz, -b, 0), at(gz, 0, b), at(gz, 0, -b)};
+            const float m[4] = {at(mz, b, 0), at(mz, -b, 0), at(mz, 0, b), at(mz, 0, -b)};
+            bool ok = true;
+            for (int q = 0; q < 4; ++q) ok = ok && !std::isnan(g[q]) && !std::isnan(m[q]);
+            if (!ok) continue;
+            const double d = 2 * b * kCellMm;
+            sg += std::hypot(1.0, std::hypot((g[0] - g[1]) / d, (g[2] - g[3]) / d));
+            sm += std::hypot(1.0, std::hypot((m[0] - m[1]) / d, (m[2] - m[3]) / d));
+            ++n;
+          }
+        }
+        std::fprintf(stderr, " %.1f mm %.3f / %.3f;", 2 * b * kCellMm, n ? sg / n : 0,
+                     n ? sm / n : 0);
+      }
+      double se = 0, sa = 0;
+      long n = 0;
+      for (size_t k = 0; k < gz.size(); ++k) {
+        if (gt_grid.label[k] != 1 || std::isnan(gz[k]) || std::isnan(mz[k])) continue;
+        se += (mz[k] - gz[k]) * (mz[k] - gz[k]);
+        sa += std::abs(mz[k] - gz[k]);
+        ++n;
+      }
+      std::fprintf(stderr, " height error rms %.2f mean abs %.2f mm\n", n ? std::sqrt(se / n) : 0,
+                   n ? sa / n : 0);
+    }
     // Where the damaged 3D area lies: over the sawcut groove (|y| within its half width plus
     // 1 mm) or on the slab; steep (> 60 deg) or not.
     const double groove_half =
