@@ -297,7 +297,14 @@ TEST_F(CliTest, ReconstructWritesAMeshThatQuantifies) {
                                    " --assume-length-mm 500 --colors " + P("missing"));
   EXPECT_EQ(bad.exit_code, 1) << bad.output;
   EXPECT_NE(bad.output.find("no such folder of colour-masked"), std::string::npos) << bad.output;
-  EXPECT_FALSE(fs::exists(P("rec/mesh.ply")));
+  EXPECT_FALSE(fs::exists(P("rec")));  // the folder the failed run made is gone
+  for (const char* window : {"4", "1"}) {
+    const RunResult w = RunJointdq("reconstruct " + P("joint/images") + " --out " + P("rec") +
+                                   " --assume-length-mm 500 --ncc-window " + window);
+    EXPECT_EQ(w.exit_code, 1) << w.output;
+    EXPECT_NE(w.output.find("NCC window must be odd"), std::string::npos) << w.output;
+    EXPECT_FALSE(fs::exists(P("rec")));
+  }
 
   const RunResult r = RunJointdq(
       "reconstruct " + P("joint/images") + " --out " + P("rec") + " --intrinsics " +

@@ -127,6 +127,13 @@ void AddReconstructCommand(CLI::App& app) {
   cmd->add_option("--sweep-views", o.dense_options.sweep_views,
                   "Frames used by the dense plane sweep, spread over the registered ones")
       ->capture_default_str();
+  cmd->add_option("--ncc-window", o.dense_options.window,
+                  "Dense matching window, mesh cells (odd, >= 3): larger is smoother on flat "
+                  "concrete and rounder at spall walls")
+      ->capture_default_str();
+  cmd->add_option("--smooth-cells", o.dense_options.smooth_cells,
+                  "Edge-preserving smoothing of the mesh heights, spatial sigma in cells (0: off)")
+      ->capture_default_str();
   cmd->add_option("--threads", o.threads, "Worker threads")->capture_default_str();
   cmd->add_flag("-q,--quiet", o.quiet, "Print nothing on success");
   cmd->callback([args] { RunReconstructCommand(*args); });

@@ -6,6 +6,8 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <exception>
+#include <filesystem>
 #include <limits>
 #include <mutex>
 #include <nlohmann/json.hpp>
@@ -89,6 +91,18 @@ ReconstructResult RunReconstruct(const ReconstructOptions& options) {
   if (!std::filesystem::exists(options.input, ec)) {
     throw FileError(options.input, "no such video or image folder");
   }
+  // A folder this run creates is removed again when the run fails: bad input leaves nothing.
+  struct RemoveOnFailure {
+    std::filesystem::path dir;
+    int exceptions = std::uncaught_exceptions();
+    ~RemoveOnFailure() {
+      std::error_code ignored;
+      if (!dir.empty() && std::uncaught_exceptions() > exceptions) {
+        std::filesystem::remove_all(dir, ignored);
+      }
+    }
+  } cleanup;
+  if (!std::filesystem::exists(options.out_dir, ec)) cleanup.dir = options.out_dir;
   std::filesystem::create_directories(options.out_dir, ec);
   if (ec) throw FileError(options.out_dir, "cannot create the output folder: " + ec.message());
 
