@@ -424,6 +424,12 @@ JointResult Evaluate(const fs::path& synth, const fs::path& report_dir) {
                    r.name.c_str(), p, 100 * sc.recall, 100 * sc.error, sc.jdi, r.truth_jdi);
     }
   }
+  // Surface heights of both meshes on the truth's grid, for the diagnostics below.
+  std::vector<float> gt_z, mesh_z;
+  if (std::getenv("VALIDATE_DIFF_PNG")) {
+    gt_z = RasterizeHeight(gt, gt_grid);
+    mesh_z = RasterizeHeight(mesh, gt_grid);
+  }
   if (std::getenv("VALIDATE_DIFF_PNG")) {
     // Recall by steepness of the true damaged faces, and pred holes under true damage.
     const LabelGrid pred = Rasterize(mesh, damage.at("230"), lo, hi);
@@ -501,12 +507,12 @@ JointResult Evaluate(const fs::path& synth, const fs::path& report_dir) {
         "%.3f; over sound surface truth %.3f, measured %.3f\n",
         region_ratio(gt, 1), region_ratio(mesh, 1), region_ratio(gt, 0), region_ratio(mesh, 0));
     // Roughness by scale: the mean area factor sqrt(1 + |grad z|^2) with the gradient taken
-    // over baselines of 0.4 to 4 mm, over the true damage off the groove, truth and measured;
+    // over baselines of 0.8 to 8 mm, over the true damage off the groove, truth and measured;
     // and the height difference there. Extra area that only the short baselines show is noise
     // finer than the damage's relief.
     {
-      const std::vector<float> gz = RasterizeHeight(gt, gt_grid),
-                               mz = RasterizeHeight(mesh, gt_grid);
+      const std::vector<float>& gz = gt_z;
+      const std::vector<float>& mz = mesh_z;
       std::fprintf(stderr,
                    "true damage off the groove, area factor by baseline (truth / measured):");
       for (int b : {2, 5, 10, 20}) {
@@ -620,7 +626,7 @@ JointResult Evaluate(const fs::path& synth, const fs::path& report_dir) {
     {
       // Missed true damage (top-down, off the groove band) by the measured height there: what
       // the depression growth (QuantifyOptions::grow_depth_mm) can still reach.
-      const std::vector<float> zm = RasterizeHeight(mesh, gt_grid);
+      const std::vector<float>& zm = mesh_z;
       const double cell_area = kCellMm * kCellMm;
       double bins[5] = {0, 0, 0, 0, 0};  // > -1, -1..-2, -2..-3, < -3, hole
       double gt_area = 0;
@@ -645,7 +651,7 @@ JointResult Evaluate(const fs::path& synth, const fs::path& report_dir) {
                    "-1..-2: %.0f, -2..-3: %.0f, < -3: %.0f, holes %.0f mm2\n",
                    gt_area, bins[0], bins[1], bins[2], bins[3], bins[4]);
     }
-    PrintShiftProfile(gt_grid, RasterizeHeight(gt, gt_grid), pred, RasterizeHeight(mesh, gt_grid));
+    PrintShiftProfile(gt_grid, gt_z, pred, mesh_z);
   }
   return r;
 }
