@@ -25,11 +25,12 @@ void DenseOptions::Check() const {
   non_negative(z_step, "dense height step");
   non_negative(z_margin, "dense height margin");
   non_negative(max_depth, "--max-depth-mm");
-  non_negative(smooth_cells, "dense smoothing sigma");
+  non_negative(smooth_cells, "--smooth-cells");
   if (!(smooth_range_cells > 0)) throw InputError("dense smoothing height sigma must be > 0");
   if (sweep_views < 2) throw InputError("--sweep-views must be at least 2");
   if (sweep_image_size < 64) throw InputError("the dense sweep image size must be >= 64 px");
-  if (window < 3 || window % 2 == 0) throw InputError("the NCC window must be odd and >= 3");
+  if (window < 3 || window % 2 == 0)
+    throw InputError("--ncc-window: the NCC window must be odd and >= 3");
   if (min_views < 2) throw InputError("dense min views must be at least 2");
   if (!(min_ncc > -1 && min_ncc < 1)) throw InputError("dense min NCC must be in (-1, 1)");
   if (fill_passes < 0 || color_views < 0 || max_hole_cells < 0) {
