@@ -116,7 +116,7 @@ void AddReconstructCommand(CLI::App& app) {
                   "mesh's per-vertex `damage` (0 to 1) by multi-view voting");
   cmd->add_flag("--no-dense", args->no_dense, "Stop after the sparse model (no mesh.ply)");
   cmd->add_option("--cell-mm", o.dense_options.cell,
-                  "Mesh grid spacing (0: 0.75 x the ground pixel of the sweep images)")
+                  "Mesh grid spacing (0: 0.75 x the ground pixel of the frames at 960 px)")
       ->capture_default_str();
   cmd->add_option("--band-mm", o.band_mm,
                   "Keep the band |y| <= this around the joint (metric runs; 0: all)")

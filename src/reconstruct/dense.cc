@@ -347,10 +347,14 @@ DenseResult BuildDenseSurface(const DenseInput& in, const DenseOptions& o) {
   // Grid: cell from the ground pixel, extent from the sparse points (and the band).
   double cell = o.cell;
   if (cell <= 0) {
+    // The cell follows the frames at 960 px whatever the sweep's image size: finer sweep
+    // images sharpen the matching on the same grid (1440 px measure a spall floor's relief
+    // far closer to the truth than 960 px), they do not multiply the cells.
     std::vector<double> gsd;
     for (const SweepView& v : views) {
       const double height = CameraCenter(v.pose).z();
-      if (height > 0) gsd.push_back(height / v.K(0, 0));
+      const double at_960 = std::max(1.0, std::max(v.gray.cols, v.gray.rows) / 960.0);
+      if (height > 0) gsd.push_back(height / v.K(0, 0) * at_960);
     }
     if (gsd.empty()) throw InputError("dense surface: no camera above the slab");
     cell = 0.75 * Percentile(gsd, 0.5);

@@ -41,20 +41,20 @@
 namespace jointdq::reconstruct {
 
 struct DenseOptions {
-  double cell = 0;             // grid cell in world units; 0: 0.75 x the sweep images' ground pixel
-  double band = 0;             // > 0: keep |y| <= band (the inspected band around the joint)
-  double z_step = 0;           // height step of the sweep; 0: cell
-  double z_margin = 0;         // added below and above the sparse points' height range; 0: 8 cells
-  double max_depth = 0;        // > 0: the sweep goes no deeper than -max_depth
-  int sweep_views = 12;        // frames used by the sweep, spread evenly over the registered ones
-  int sweep_image_size = 960;  // longer side of the frames during the sweep, px
-  int window = 7;              // NCC window, cells (odd)
-  int min_views = 3;           // a cell needs this many views inside their pictures
-  double min_ncc = 0.2;        // weaker best correlations are dropped
-  int fill_passes = 4;         // hole filling: cells with >= 5 valid neighbours, this many passes
-  int max_hole_cells = 600;    // then enclosed holes up to this many cells are filled (0: none)
-  double smooth_cells = 1.5;   // > 0: edge-preserving smoothing of the heights: spatial sigma
-  double smooth_range_cells = 4;  // and height sigma, both in cells (0.36 mm cells: 0.5, 1.5 mm)
+  double cell = 0;  // grid cell in world units; 0: 0.75 x the ground pixel of the frames at 960 px
+  double band = 0;  // > 0: keep |y| <= band (the inspected band around the joint)
+  double z_step = 0;            // height step of the sweep; 0: cell
+  double z_margin = 0;          // added below and above the sparse points' height range; 0: 8 cells
+  double max_depth = 0;         // > 0: the sweep goes no deeper than -max_depth
+  int sweep_views = 12;         // frames used by the sweep, spread evenly over the registered ones
+  int sweep_image_size = 1440;  // longer side of the frames during the sweep, px (never enlarged)
+  int window = 7;               // NCC window, cells (odd)
+  int min_views = 3;            // a cell needs this many views inside their pictures
+  double min_ncc = 0.1;         // weaker best correlations are dropped
+  int fill_passes = 4;          // hole filling: cells with >= 5 valid neighbours, this many passes
+  int max_hole_cells = 600;     // then enclosed holes up to this many cells are filled (0: none)
+  double smooth_cells = 0.75;   // > 0: edge-preserving smoothing of the heights: spatial sigma
+  double smooth_range_cells = 4;  // and height sigma, both in cells (0.36 mm cells: 0.27, 1.5 mm)
   int color_views = 0;            // frames sampled for colours and damage; 0: all registered
   bool color_weight_by_resolution = true;  // views vote by pixels per mm^2 (else equally)
   int threads = 2;
