@@ -24,7 +24,11 @@
 // distance to the mesh, 3D / top-down area of the damaged faces, where the damaged 3D area lies
 // (over the sawcut groove or on the slab, steep or flat; truth and measured), the roughness of
 // the true damage by scale (area factor over 0.8 to 8 mm baselines) with the height error there,
-// and the label IoU and relief |dz| for shifts along the joint.
+// and the label IoU and relief |dz| for shifts along the joint, the measured damage outside the
+// truth's extent (the synthetic joints have damage only inside it).
+// VALIDATE_GROW_DEPTH_MM, VALIDATE_GROW_MARGIN_MM and VALIDATE_GROOVE_RIM_MM override the
+// report's depression growth and groove rim; VALIDATE_WINDOW=markers gives reports from before
+// the window along the joint the default one (500 mm centred on the markers).
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -316,6 +320,22 @@ JointResult Evaluate(const fs::path& synth, const fs::path& report_dir) {
     }
     excluded.push_back(jointdq::ScaleQuad(q, exclusion));
   }
+  // The report's window along the joint (report.json "window"; older reports: none).
+  // VALIDATE_WINDOW=markers gives older reports the default one: L = 500 mm centred on the
+  // markers.
+  double window_from = -std::numeric_limits<double>::infinity(), window_to = -window_from;
+  if (report.contains("window") && report["window"]["x_from_mm"].is_number()) {
+    window_from = report["window"]["x_from_mm"].get<double>();
+    window_to = report["window"]["x_to_mm"].get<double>();
+  } else if (std::getenv("VALIDATE_WINDOW") && !recon["markers"].empty()) {
+    double sum_x = 0;
+    int n = 0;
+    for (const auto& m : recon["markers"]) {
+      for (int c = 0; c < 4; ++c, ++n) sum_x += m["corners_world"][c][0].get<double>();
+    }
+    window_from = sum_x / n - 250;
+    window_to = sum_x / n + 250;
+  }
   // The report's sawcut groove exclusion, when it made one.
   const double groove_width =
       report.value("groove_excluded", nlohmann::json::object()).value("width_mm", 0.0);
@@ -323,12 +343,22 @@ JointResult Evaluate(const fs::path& synth, const fs::path& report_dir) {
   const nlohmann::json growth = report.value("depression_growth", nlohmann::json::object());
   double grow_depth = growth.value("depth_mm", 0.0);
   if (const char* env = std::getenv("VALIDATE_GROW_DEPTH_MM")) grow_depth = std::atof(env);
+  const nlohmann::json groove = report.value("groove_excluded", nlohmann::json::object());
   auto options = [&] {
     jointdq::QuantifyOptions o;
     o.excluded_quads = excluded;
     o.groove_width_mm = groove_width;
+    // Reports from before the groove's rim rule (no "rim_mm"): a rim as wide as the groove's
+    // half width reproduces them.
+    o.groove_rim_mm = groove.value("rim_mm", 0.5 * groove_width);
+    if (const char* env = std::getenv("VALIDATE_GROOVE_RIM_MM")) o.groove_rim_mm = std::atof(env);
+    o.window_x_from = window_from;
+    o.window_x_to = window_to;
     o.grow_depth_mm = groove_width > 0 ? grow_depth : 0.0;
     o.grow_groove_margin_mm = growth.value("groove_margin_mm", o.grow_groove_margin_mm);
+    if (const char* env = std::getenv("VALIDATE_GROW_MARGIN_MM")) {
+      o.grow_groove_margin_mm = std::atof(env);
+    }
     return o;
   };
   auto damaged_at = [&](jointdq::QuantifyOptions o) {
@@ -429,6 +459,19 @@ JointResult Evaluate(const fs::path& synth, const fs::path& report_dir) {
   if (std::getenv("VALIDATE_DIFF_PNG")) {
     gt_z = RasterizeHeight(gt, gt_grid);
     mesh_z = RasterizeHeight(mesh, gt_grid);
+  }
+  if (std::getenv("VALIDATE_DIFF_PNG")) {
+    double outside = 0;
+    for (size_t f = 0; f < mesh.triangles.size(); ++f) {
+      if (!damage.at("230")[f]) continue;
+      const auto& t = mesh.triangles[f];
+      const Eigen::Vector3d c =
+          (mesh.positions[t[0]] + mesh.positions[t[1]] + mesh.positions[t[2]]) / 3;
+      if (c.x() < lo.x() || c.x() > hi.x() || c.y() < lo.y() || c.y() > hi.y()) {
+        outside += jointdq::TriangleArea(mesh, t);
+      }
+    }
+    std::fprintf(stderr, "measured damage outside the truth's extent: %.0f mm2\n", outside);
   }
   if (std::getenv("VALIDATE_DIFF_PNG")) {
     // Recall by steepness of the true damaged faces, and pred holes under true damage.

@@ -1,6 +1,7 @@
 // jointdq quantify MESH: the damage quantification algorithm on a coloured mesh.
 #include <fmt/core.h>
 
+#include <cmath>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -23,6 +24,7 @@ struct QuantifyArgs {
   std::optional<double> scale;
   std::filesystem::path out_ply;
   std::filesystem::path json;
+  std::vector<double> window_x_mm;
   bool quiet = false;
   QuantifyOptions options;
 };
@@ -47,6 +49,12 @@ void PrintSummary(const QuantifyArgs& args, const QuantifyResult& r) {
   fmt::print("  faces          {} total, {} damaged (rule '{}', threshold {})\n", r.faces_total,
              r.faces_damaged, DamageRuleName(o.rule), o.threshold);
   fmt::print("  surface area   {:.1f} mm2\n", r.surface_area_mm2);
+  if (r.faces_outside_window > 0 || std::isfinite(o.window_x_from) ||
+      std::isfinite(o.window_x_to)) {
+    fmt::print("  window         x {:g} to {:g} mm; {} faces, {:.1f} mm2 outside, not measured\n",
+               o.window_x_from * o.scale_to_mm, o.window_x_to * o.scale_to_mm,
+               r.faces_outside_window, r.outside_window_area_mm2);
+  }
   fmt::print("  damaged area   {:.1f} mm2 in {} region{}", r.damage_area_mm2, r.regions.size(),
              r.regions.size() == 1 ? "" : "s");
   if (!r.regions.empty()) fmt::print(" (largest {:.1f} mm2)", r.regions.front().area_mm2);
@@ -76,6 +84,13 @@ void RunQuantify(QuantifyArgs& args) {
     o.scale_to_mm = *args.scale;
   } else {
     o.scale_to_mm = args.units == "m" ? 1000.0 : 1.0;
+  }
+  if (!args.window_x_mm.empty()) {
+    if (args.window_x_mm.size() != 2) {
+      throw InputError("--window-x-mm takes two numbers FROM,TO (mm along the joint)");
+    }
+    o.window_x_from = args.window_x_mm[0] / o.scale_to_mm;
+    o.window_x_to = args.window_x_mm[1] / o.scale_to_mm;
   }
   o.Check();
   CheckOutputPath(args.out_ply, args.mesh, "--out");
@@ -130,8 +145,9 @@ void AddQuantifyCommand(CLI::App& app) {
                   "Also report area and JDI at these thresholds, e.g. 190,210,230,250")
       ->delimiter(',');
   cmd->add_option("--groove-width-mm", args->options.groove_width_mm,
-                  "Sawcut groove width: faces within half of it from y = 0 and more than 2 mm "
-                  "below z = 0 are not damage (mesh aligned with x along the joint; 0: none)")
+                  "Sawcut groove width: faces within half of it from y = 0, and more than 2 mm "
+                  "below z = 0 or more than --groove-rim-mm inside its edge, are not damage "
+                  "(mesh aligned with x along the joint; 0: none)")
       ->capture_default_str();
   cmd->add_option("--grow-depth-mm", args->options.grow_depth_mm,
                   "Damage grows over the faces connected to it more than this below the slab "
@@ -142,6 +158,15 @@ void AddQuantifyCommand(CLI::App& app) {
   cmd->add_option("--grow-groove-margin-mm", args->options.grow_groove_margin_mm,
                   "How far beyond the sawcut groove's half width the growth stays")
       ->capture_default_str();
+  cmd->add_option("--groove-rim-mm", args->options.groove_rim_mm,
+                  "Nearer the joint line than this inside the groove's edge, a face is groove "
+                  "at any height (the reconstruction bridges a groove it did not see into)")
+      ->capture_default_str();
+  cmd->add_option("--window-x-mm", args->window_x_mm,
+                  "Measure only the faces between these two x positions, FROM,TO in mm (mesh "
+                  "aligned with x along the joint; default: the whole mesh)")
+      ->delimiter(',')
+      ->expected(2);
   cmd->add_option("--out", args->out_ply, "Write the mesh with damaged faces green (PLY)");
   cmd->add_option("--json", args->json, "Write the report as JSON");
   cmd->add_flag("-q,--quiet", args->quiet, "Print nothing on success");

@@ -219,13 +219,22 @@ void AddRunCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_flag("!--count-groove", o.exclude_groove,
                 "Count red faces inside the sawcut groove as damage, as the paper does (by "
-                "default the groove's walls and floor, at its measured width and more than 2 mm "
-                "down, are never damage)");
+                "default the groove's walls and floor, within its measured width and more than "
+                "2 mm down or more than 1 mm inside its edge, are never damage)");
   cmd->add_option("--grow-depth-mm", o.grow_depth_mm,
                   "Damage grows over the surface connected to it that lies more than this below "
                   "the slab, so a spall the masks cover only in part counts whole (not in the "
                   "paper; off where no sawcut groove was found; 0: off)")
       ->capture_default_str();
+  cmd->add_option("--window-x-mm", o.window_x_mm,
+                  "Measure only the joint between these two x positions, FROM,TO in mm along "
+                  "the joint in the report's frame (default: --length-mm of joint centred on "
+                  "the scale markers, or without markers on the camera path)")
+      ->delimiter(',')
+      ->expected(2);
+  cmd->add_flag("--whole-mesh", o.whole_mesh,
+                "Measure the whole reconstructed surface, also beyond the --length-mm window "
+                "(as the paper does)");
   cmd->add_option("-m,--model", o.model, "Segmentation model (default: the shipped model)");
   cmd->add_option("--working-size", o.predict.working_size,
                   "Longer side of the frames the model sees, px (0: the model's own)")

@@ -2,6 +2,7 @@
 # history), batch manifests.
 add_library(jointdq_pipeline
   inspect.cc
+  joint_window.cc
   manifest.cc
   report_json.cc
 )
@@ -11,4 +12,4 @@ target_link_libraries(jointdq_pipeline
           spdlog::spdlog opencv_core opencv_imgproc opencv_imgcodecs)
 target_compile_definitions(jointdq_pipeline PRIVATE JOINTDQ_VERSION="${PROJECT_VERSION}")
 
-jointdq_add_test(pipeline_test SOURCES manifest_test.cc LIBS jointdq_pipeline)
+jointdq_add_test(pipeline_test SOURCES joint_window_test.cc manifest_test.cc LIBS jointdq_pipeline)

@@ -16,6 +16,7 @@
 #include "core/error.h"
 #include "history/history.h"
 #include "io/mesh_io.h"
+#include "pipeline/joint_window.h"
 #include "pipeline/report_json.h"
 #include "quantify/quantify.h"
 #include "reconstruct/camera_model.h"
@@ -190,6 +191,13 @@ void InspectOptions::Check() const {
   }
   if (!(marker_exclusion_scale >= 1.0) || marker_exclusion_scale > 5.0) {
     throw InputError("--marker-exclusion must be between 1 and 5");
+  }
+  if (!window_x_mm.empty()) {
+    if (window_x_mm.size() != 2 || !std::isfinite(window_x_mm[0]) ||
+        !std::isfinite(window_x_mm[1]) || !(window_x_mm[0] < window_x_mm[1])) {
+      throw InputError("--window-x-mm takes two numbers FROM,TO (mm along the joint), FROM < TO");
+    }
+    if (whole_mesh) throw InputError("give either --window-x-mm or --whole-mesh, not both");
   }
   if (max_frames < 3) throw InputError("--max-frames must be at least 3");
   if (threads < 1) throw InputError("--threads must be at least 1");
@@ -378,6 +386,20 @@ InspectResult RunInspection(const InspectOptions& o) {
     qo.groove_width_mm =
         recon.value("alignment", nlohmann::json::object()).value("groove_width_mm", 0.0);
   }
+  // The stretch of joint measured.
+  JointWindow window;
+  if (!o.window_x_mm.empty()) {
+    window = {o.window_x_mm[0], o.window_x_mm[1], "option"};
+  } else if (!o.whole_mesh) {
+    std::error_code cams_ec;
+    const fs::path cams_path = recon_dir / "cameras.json";
+    const nlohmann::json cameras = fs::exists(cams_path, cams_ec)
+                                       ? nlohmann::json::parse(std::ifstream(cams_path))
+                                       : nlohmann::json::object();
+    window = ChooseJointWindow(recon, cameras, o.length_mm);
+  }
+  qo.window_x_from = window.x_from_mm;
+  qo.window_x_to = window.x_to_mm;
   // Growth needs the groove's width: without it the groove, a depression along the whole
   // joint, would carry the damage along it.
   if (qo.groove_width_mm > 0) qo.grow_depth_mm = o.grow_depth_mm;
@@ -393,8 +415,8 @@ InspectResult RunInspection(const InspectOptions& o) {
     throw InputError("--mode probability: the mesh has no fused damage probability");
   }
   const QuantifyResult& decides = o.mode == "probability" ? *fused : red;
-  const SpallSummary spalls =
-      MeasureSpalls(mesh, decides.regions, o.severity, qo.groove_width_mm, qo.groove_min_depth_mm);
+  const SpallSummary spalls = MeasureSpalls(mesh, decides.regions, o.severity, qo.groove_width_mm,
+                                            qo.groove_min_depth_mm, qo.groove_rim_mm);
   timings["quantify"] = Since(t0);
   display.End(timings["quantify"], fmt::format("JDI {:.2f} %", decides.jdi_percent));
 
@@ -406,7 +428,8 @@ InspectResult RunInspection(const InspectOptions& o) {
   const ColoredMesh green = PaintDamageGreen(mesh, decides.face_is_damage);
   WriteMesh(dir / "mesh_damage.ply", green);
   WriteGlb(dir / "mesh.glb", green);
-  const cv::Mat top = RenderTopView(mesh, decides.face_is_damage, 4.0);
+  const cv::Mat top =
+      RenderTopView(mesh, decides.face_is_damage, 4.0, window.x_from_mm, window.x_to_mm);
   const std::string top_png = EncodePng(top);
   WriteFileAtomically(dir / "top_view.png", [&](std::ostream& out) {
     out.write(top_png.data(), static_cast<std::streamsize>(top_png.size()));
@@ -418,6 +441,7 @@ InspectResult RunInspection(const InspectOptions& o) {
   in.red = &red;
   in.fused = fused ? &*fused : nullptr;
   in.spalls = &spalls;
+  in.window = &window;
   in.recon = &recon;
   in.mesh = &mesh;
   in.frames_used = static_cast<int>(frames.size());

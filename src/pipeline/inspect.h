@@ -46,13 +46,20 @@ struct InspectOptions {
   // Faces on the scale markers are never damage: each marker's black square scaled by this
   // about its centre (1.25 is the tag's white border; the rest covers reconstruction blur).
   double marker_exclusion_scale = 1.4;
-  // Faces inside the sawcut groove (its measured width, deeper than 2 mm) are never damage: the
-  // masks paint the groove's walls red beside a spall. False counts them, as the paper does.
+  // Faces inside the sawcut groove (its measured width, deeper than 2 mm or more than 1 mm
+  // inside its edge) are never damage: the masks paint the groove's walls red beside a spall.
+  // False counts them, as the paper does.
   bool exclude_groove = true;
   // Depression growth (QuantifyOptions::grow_depth_mm): the rule's damage grows over the faces
   // connected to it that lie more than this below the slab, so a spall the masks cover in part
   // counts whole. Only where the sawcut groove was found (the growth keeps off it). 0: off.
-  double grow_depth_mm = 2.0;
+  double grow_depth_mm = 1.5;
+  // The stretch of joint measured (pipeline/joint_window.h): by default L = length_mm of joint
+  // centred on the scale markers (without markers, on the camera path). `window_x_mm`: the
+  // window's two ends instead (x along the joint, slab frame, mm). `whole_mesh`: no window,
+  // everything reconstructed counts (the paper).
+  std::vector<double> window_x_mm;
+  bool whole_mesh = false;
 
   // Stages.
   std::filesystem::path model;      // empty: the shipped model

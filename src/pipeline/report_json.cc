@@ -2,6 +2,7 @@
 
 #include <fmt/core.h>
 
+#include <cmath>
 #include <ctime>
 #include <filesystem>
 
@@ -112,8 +113,23 @@ nlohmann::json BuildReportJson(const ReportInputs& in) {
   j["groove_excluded"] = {{"enabled", o.exclude_groove},
                           {"width_mm", in.quantify->groove_width_mm},
                           {"min_depth_mm", in.quantify->groove_min_depth_mm},
+                          {"rim_mm", in.quantify->groove_rim_mm},
                           {"area_mm2", in.red->groove_area_mm2},
                           {"red_area_mm2", in.red->groove_damage_area_mm2}};
+  // The stretch of joint measured (QuantifyOptions::window_x_from / window_x_to).
+  {
+    nlohmann::json w = {{"source", in.window ? in.window->source : "whole mesh"},
+                        {"faces_outside", in.red->faces_outside_window},
+                        {"area_outside_mm2", in.red->outside_window_area_mm2}};
+    if (in.window && std::isfinite(in.window->x_from_mm) && std::isfinite(in.window->x_to_mm)) {
+      w["x_from_mm"] = in.window->x_from_mm;
+      w["x_to_mm"] = in.window->x_to_mm;
+    } else {
+      w["x_from_mm"] = nullptr;
+      w["x_to_mm"] = nullptr;
+    }
+    j["window"] = w;
+  }
   // Depression growth (QuantifyOptions::grow_depth_mm), for the deciding rule.
   {
     const QuantifyOptions& q = *in.quantify;

@@ -8,6 +8,7 @@
 
 #include "io/colored_mesh.h"
 #include "pipeline/inspect.h"
+#include "pipeline/joint_window.h"
 #include "quantify/quantify.h"
 #include "quantify/spalls.h"
 
@@ -22,6 +23,7 @@ struct ReportInputs {
   const QuantifyResult* red = nullptr;        // the red rule on the colour-masked mesh
   const QuantifyResult* fused = nullptr;      // the fused probability; null when the mesh has none
   const SpallSummary* spalls = nullptr;       // of the deciding result
+  const JointWindow* window = nullptr;        // the stretch of joint measured
   const nlohmann::json* recon = nullptr;      // recon.json
   const ColoredMesh* mesh = nullptr;
   int frames_used = 0;

@@ -57,11 +57,17 @@ void QuantifyOptions::Check() const {
   if (!std::isfinite(groove_min_depth_mm) || groove_min_depth_mm < 0) {
     throw InputError("--groove-min-depth-mm must be 0 or more");
   }
+  if (!std::isfinite(groove_rim_mm) || groove_rim_mm < 0) {
+    throw InputError("--groove-rim-mm must be 0 or more");
+  }
   if (!std::isfinite(grow_depth_mm) || grow_depth_mm < 0 || grow_depth_mm > 100) {
     throw InputError("--grow-depth-mm must be 0 (no growth) to 100 mm");
   }
   if (!std::isfinite(grow_groove_margin_mm) || grow_groove_margin_mm < 0) {
     throw InputError("--grow-groove-margin-mm must be 0 or more");
+  }
+  if (std::isnan(window_x_from) || std::isnan(window_x_to) || !(window_x_from < window_x_to)) {
+    throw InputError("--window-x-mm: the window's start must be below its end");
   }
   if (!std::isfinite(min_probability) || min_probability <= 0.0 || min_probability > 1.0) {
     throw InputError("--min-probability must be in (0, 1] (got " + std::to_string(min_probability) +
@@ -107,6 +113,15 @@ QuantifyResult Quantify(const ColoredMesh& mesh, const QuantifyOptions& options)
     const Triangle& t = mesh.triangles[f];
     const double area = TriangleArea(mesh, t) * area_scale;
     face_area_mm2[f] = area;
+    const double cx =
+        (mesh.positions[t[0]].x() + mesh.positions[t[1]].x() + mesh.positions[t[2]].x()) / 3.0;
+    if (!(cx >= options.window_x_from && cx <= options.window_x_to)) {
+      ++result.faces_outside_window;
+      result.outside_window_area_mm2 += area;
+      face_excluded[f] = 1;
+      face_score[f] = 0;
+      continue;
+    }
     result.surface_area_mm2 += area;
     std::uint8_t score = std::min({vertex_score[t[0]], vertex_score[t[1]], vertex_score[t[2]]});
     if (!options.excluded_quads.empty() || groove) {
@@ -125,7 +140,8 @@ QuantifyResult Quantify(const ColoredMesh& mesh, const QuantifyOptions& options)
       }
       if (groove && !in_marker &&
           InSawcutGroove(c.y() * options.scale_to_mm, c.z() * options.scale_to_mm,
-                         options.groove_width_mm, options.groove_min_depth_mm)) {
+                         options.groove_width_mm, options.groove_min_depth_mm,
+                         options.groove_rim_mm)) {
         ++result.faces_in_groove;
         result.groove_area_mm2 += area;
         if (threshold < score) result.groove_damage_area_mm2 += area;
@@ -148,7 +164,10 @@ QuantifyResult Quantify(const ColoredMesh& mesh, const QuantifyOptions& options)
     const double band = 0.5 * options.groove_width_mm + options.grow_groove_margin_mm;
     std::vector<double> side_z[2];
     for (const auto& p : mesh.positions) {
-      if (std::abs(p.y() * s) >= band) side_z[p.y() > 0].push_back(p.z() * s);
+      if (std::abs(p.y() * s) >= band && p.x() >= options.window_x_from &&
+          p.x() <= options.window_x_to) {
+        side_z[p.y() > 0].push_back(p.z() * s);
+      }
     }
     for (int side = 0; side < 2; ++side) {
       auto& z = side_z[side];

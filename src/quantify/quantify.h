@@ -7,6 +7,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "io/colored_mesh.h"
@@ -30,9 +31,13 @@ struct QuantifyOptions {
   // The sawcut groove, in a mesh aligned as DESIGN.md says (x along the joint, y = 0 on it, the
   // slab at z = 0): faces whose centroid lies less than groove_width_mm / 2 from y = 0 and more
   // than groove_min_depth_mm below the slab are the sawcut's walls and floor, which the colour
-  // masks paint red beside a spall but which are not damage. 0: no such exclusion (the paper).
+  // masks paint red beside a spall but which are not damage. Nearer the joint line than
+  // groove_rim_mm inside that half width, a face is groove at any height: there is no slab
+  // surface in the cut, and a surface there is the reconstruction bridging a groove that the
+  // views did not see into (coloured by the spall beside it). 0: no such exclusion (the paper).
   double groove_width_mm = 0;
   double groove_min_depth_mm = 2.0;
+  double groove_rim_mm = 1.0;
   // Depression growth (not in the paper): the colour-masked frames often cover a spall only in
   // part, its floor being the same colour as sound concrete. With grow_depth_mm > 0, the damage
   // the rule finds grows over the faces connected to it (sharing a vertex) whose three vertices
@@ -41,17 +46,26 @@ struct QuantifyOptions {
   // growth stays grow_groove_margin_mm beyond the sawcut groove's half width (the groove is a
   // depression along the whole joint) and out of the excluded quads. 0: off (the paper's rule).
   double grow_depth_mm = 0;
-  double grow_groove_margin_mm = 2.0;
+  double grow_groove_margin_mm = 1.0;
+  // The stretch of joint measured: faces whose centroid x (mesh units, along the joint) lies
+  // outside [window_x_from, window_x_to] are neither surface nor damage. The JDI divides by
+  // L = length_mm of joint, while a video's frames see well past both ends of the stretch it
+  // films: without a window the damage beside it would count against the same L. Default: the
+  // whole mesh (the paper).
+  double window_x_from = -std::numeric_limits<double>::infinity();
+  double window_x_to = std::numeric_limits<double>::infinity();
 
   // Throws InputError naming the offending option.
   void Check() const;
 };
 
 // Whether a point (mm, in the aligned mesh) lies in the sawcut groove as QuantifyOptions
-// describes it: within half the groove's width of y = 0 and more than `min_depth_mm` down.
+// describes it: within half the groove's width of y = 0 and either more than `min_depth_mm`
+// down or more than `rim_mm` inside the groove's edge.
 [[nodiscard]] inline bool InSawcutGroove(double y_mm, double z_mm, double groove_width_mm,
-                                         double min_depth_mm) {
-  return std::abs(y_mm) < 0.5 * groove_width_mm && -z_mm > min_depth_mm;
+                                         double min_depth_mm, double rim_mm) {
+  const double half = 0.5 * groove_width_mm;
+  return std::abs(y_mm) < half && (-z_mm > min_depth_mm || std::abs(y_mm) < half - rim_mm);
 }
 
 struct SweepPoint {
@@ -64,7 +78,7 @@ struct SweepPoint {
 struct QuantifyResult {
   size_t faces_total = 0;
   size_t faces_damaged = 0;
-  double surface_area_mm2 = 0.0;  // area of the whole mesh
+  double surface_area_mm2 = 0.0;  // area of the mesh inside the window
   double damage_area_mm2 = 0.0;
   double jdi_percent = 0.0;
   bool acceptable = true;
@@ -76,6 +90,8 @@ struct QuantifyResult {
   size_t faces_in_groove = 0;  // faces excluded as the sawcut groove (options.groove_width_mm)
   double groove_area_mm2 = 0;
   double groove_damage_area_mm2 = 0;  // of which damage-coloured at options.threshold
+  size_t faces_outside_window = 0;    // faces outside options.window_x_from..window_x_to
+  double outside_window_area_mm2 = 0;
   // Depression growth (options.grow_depth_mm) at options.threshold: the faces and area it added
   // to the rule's, and the slab height on each side it measured depth from (mm).
   size_t faces_grown = 0;

@@ -1,5 +1,7 @@
 #include "quantify/quantify_json.h"
 
+#include <cmath>
+
 namespace jointdq {
 namespace {
 
@@ -27,8 +29,19 @@ nlohmann::json QuantifyReportJson(const QuantifyResult& result, const QuantifyOp
   if (options.groove_width_mm > 0) {
     j["groove_excluded"] = {{"width_mm", options.groove_width_mm},
                             {"min_depth_mm", options.groove_min_depth_mm},
+                            {"rim_mm", options.groove_rim_mm},
                             {"area_mm2", result.groove_area_mm2},
                             {"red_area_mm2", result.groove_damage_area_mm2}};
+  }
+  if (std::isfinite(options.window_x_from) || std::isfinite(options.window_x_to)) {
+    const auto end = [&](double x) -> nlohmann::json {
+      if (std::isfinite(x)) return x * options.scale_to_mm;
+      return nullptr;
+    };
+    j["window"] = {{"x_from_mm", end(options.window_x_from)},
+                   {"x_to_mm", end(options.window_x_to)},
+                   {"faces_outside", result.faces_outside_window},
+                   {"area_outside_mm2", result.outside_window_area_mm2}};
   }
   if (options.grow_depth_mm > 0) {
     j["depression_growth"] = {{"depth_mm", options.grow_depth_mm},

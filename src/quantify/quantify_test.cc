@@ -52,7 +52,7 @@ TEST(Quantify, SawcutWallsCountTheirTrueArea) {
   EXPECT_NEAR(Quantify(mesh, {}).damage_area_mm2, 500.0, 1e-9);
 }
 
-TEST(Quantify, SawcutGrooveIsExcludedOnlyBelowTheSlab) {
+TEST(Quantify, SawcutGrooveIsExcludedBelowTheSlabAndInsideItsRim) {
   // A red slab band y in [0, 10] at z = 0 and a red groove wall at y = 0 from z = 0 to -10.
   ColoredMesh mesh = MakeGrid(50, 20, 1.0, {0.0, 0.0}, Rectangle(0, 50, 0, 10, kDamageRed));
   ColoredMesh wall = MakeGrid(50, 10, 1.0, {0.0, 0.0}, Rectangle(0, 50, 0, 10, kDamageRed));
@@ -60,18 +60,53 @@ TEST(Quantify, SawcutGrooveIsExcludedOnlyBelowTheSlab) {
   testing::Append(mesh, wall);
   EXPECT_NEAR(Quantify(mesh, {}).damage_area_mm2, 1000.0, 1e-9);
   QuantifyOptions o;
-  o.groove_width_mm = 6;  // |y| < 3 mm, deeper than 2 mm
+  o.groove_width_mm = 6;  // |y| < 3 mm: deeper than 2 mm, or nearer the joint than 3 - 1 mm
   const QuantifyResult r = Quantify(mesh, o);
-  // The wall below z = -2 goes (its centroids from -2.33 mm down); the slab band at z = 0,
-  // although within 3 mm of the joint, stays.
-  EXPECT_NEAR(r.groove_area_mm2, 400.0, 1e-9);
-  EXPECT_NEAR(r.groove_damage_area_mm2, 400.0, 1e-9);
-  EXPECT_NEAR(r.damage_area_mm2, 600.0, 1e-9);
-  EXPECT_EQ(r.faces_in_groove, 2u * 50u * 8u);
+  // The wall at y = 0 goes whole, and so does the slab band's strip y < 2 (a surface bridging
+  // the cut); the band's strip in the 1 mm rim, y 2..3, stays.
+  EXPECT_NEAR(r.groove_area_mm2, 500.0 + 100.0, 1e-9);
+  EXPECT_NEAR(r.groove_damage_area_mm2, 600.0, 1e-9);
+  EXPECT_NEAR(r.damage_area_mm2, 400.0, 1e-9);
+  EXPECT_EQ(r.faces_in_groove, 2u * 50u * 10u + 2u * 50u * 2u);
   // Sweeps see the same exclusion.
   o.sweep_thresholds = {230};
-  EXPECT_NEAR(Quantify(mesh, o).sweep[0].damage_area_mm2, 600.0, 1e-9);
+  EXPECT_NEAR(Quantify(mesh, o).sweep[0].damage_area_mm2, 400.0, 1e-9);
+  // A rim as wide as the half width: only what lies deeper than 2 mm is groove: the wall below
+  // z = -2 (its centroids from -2.33 mm down); the slab band, although within 3 mm of the
+  // joint, stays.
+  o.groove_rim_mm = 3;
+  EXPECT_NEAR(Quantify(mesh, o).damage_area_mm2, 600.0, 1e-9);
+  o.groove_rim_mm = -1;
+  EXPECT_THROW(o.Check(), InputError);
+  o.groove_rim_mm = 1;
   o.groove_width_mm = -1;
+  EXPECT_THROW(o.Check(), InputError);
+}
+
+TEST(Quantify, OnlyTheWindowAlongTheJointIsMeasured) {
+  // A 100 x 20 mm slab, red over x 10..30 and 70..90.
+  ColoredMesh mesh = MakeGrid(100, 20, 1.0, {0.0, 0.0}, Rectangle(10, 30, 0, 20, kDamageRed));
+  const ColoredMesh red2 = MakeGrid(100, 20, 1.0, {0.0, 0.0}, Rectangle(70, 90, 0, 20, kDamageRed));
+  for (size_t v = 0; v < mesh.colors.size(); ++v) {
+    if (red2.colors[v] == kDamageRed) mesh.colors[v] = kDamageRed;
+  }
+  QuantifyOptions o;
+  o.sweep_thresholds = {230};
+  EXPECT_NEAR(Quantify(mesh, o).damage_area_mm2, 800.0, 1e-9);
+  o.window_x_from = 0;
+  o.window_x_to = 50;
+  const QuantifyResult r = Quantify(mesh, o);
+  EXPECT_NEAR(r.damage_area_mm2, 400.0, 1e-9);
+  EXPECT_NEAR(r.sweep[0].damage_area_mm2, 400.0, 1e-9);
+  EXPECT_NEAR(r.surface_area_mm2, 1000.0, 1e-9);
+  EXPECT_NEAR(r.outside_window_area_mm2, 1000.0, 1e-9);
+  EXPECT_EQ(r.faces_outside_window, 2u * 50u * 20u);
+  ASSERT_EQ(r.regions.size(), 1u);
+  for (size_t f = 0; f < mesh.triangles.size(); ++f) {
+    if (!r.face_is_damage[f]) continue;
+    for (std::uint32_t v : mesh.triangles[f]) EXPECT_LE(mesh.positions[v].x(), 50.0);
+  }
+  o.window_x_to = 0;
   EXPECT_THROW(o.Check(), InputError);
 }
 
@@ -98,6 +133,7 @@ TEST(Quantify, DamageGrowsOverTheDepressionItTouches) {
   EXPECT_EQ(paper.faces_grown, 0u);
 
   o.grow_depth_mm = 2;
+  o.grow_groove_margin_mm = 2;
   o.sweep_thresholds = {230, 250};
   const QuantifyResult r = Quantify(mesh, o);
   // Pit A's whole floor (20 x 15 mm) plus the channel beyond the groove's half width and the

@@ -73,7 +73,7 @@ SpallSeverity ClassifySpall(double length_mm, double width_mm, double max_depth_
 
 SpallSummary MeasureSpalls(const ColoredMesh& mesh, const std::vector<DamageRegion>& regions,
                            const SeverityOptions& options, double groove_width_mm,
-                           double groove_min_depth_mm) {
+                           double groove_min_depth_mm, double groove_rim_mm) {
   options.Check();
   constexpr double kInf = std::numeric_limits<double>::infinity();
   SpallSummary out;
@@ -99,7 +99,8 @@ SpallSummary MeasureSpalls(const ColoredMesh& mesh, const std::vector<DamageRegi
       for (const Eigen::Vector3d* p : {&a, &b, &c}) {
         x_min = std::min(x_min, p->x());
         x_max = std::max(x_max, p->x());
-        const bool in_groove = InSawcutGroove(p->y(), p->z(), groove_width_mm, groove_min_depth_mm);
+        const bool in_groove =
+            InSawcutGroove(p->y(), p->z(), groove_width_mm, groove_min_depth_mm, groove_rim_mm);
         (in_groove ? groove_depths : depths).push_back(-p->z());
         const int side = p->y() >= 0 ? 0 : 1;
         near[side] = std::min(near[side], std::abs(p->y()));

@@ -63,11 +63,13 @@ struct SpallSummary {
 // `mesh_mm` in the slab frame; `regions` from FindDamageRegions (with their faces). With a
 // `groove_width_mm` (the sawcut groove's measured opening, 0: none) a spall's depth is measured
 // on its own surface: vertices within half of it from the joint line and more than
-// `groove_min_depth_mm` below the slab lie in the groove (a damaged face at the rim reaches down
-// its wall), so they do not count towards max_depth_mm unless the region has no others.
+// `groove_min_depth_mm` below the slab, or more than `groove_rim_mm` inside its edge, lie in the
+// groove (a damaged face at the rim reaches down its wall), so they do not count towards
+// max_depth_mm unless the region has no others.
 [[nodiscard]] SpallSummary MeasureSpalls(const ColoredMesh& mesh_mm,
                                          const std::vector<DamageRegion>& regions,
                                          const SeverityOptions& options, double groove_width_mm = 0,
-                                         double groove_min_depth_mm = 2.0);
+                                         double groove_min_depth_mm = 2.0,
+                                         double groove_rim_mm = 1.0);
 
 }  // namespace jointdq

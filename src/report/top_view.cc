@@ -49,7 +49,7 @@ void DrawScaleBar(cv::Mat& image, double px_per_mm, int top) {
 }  // namespace
 
 cv::Mat RenderTopView(const ColoredMesh& mesh_mm, const std::vector<std::uint8_t>& face_is_damage,
-                      double px_per_mm) {
+                      double px_per_mm, double window_x_from_mm, double window_x_to_mm) {
   ValidateMesh(mesh_mm, "top view");
   if (!face_is_damage.empty() && face_is_damage.size() != mesh_mm.num_triangles()) {
     throw InputError("top view: " + std::to_string(face_is_damage.size()) + " damage flags for " +
@@ -127,6 +127,26 @@ cv::Mat RenderTopView(const ColoredMesh& mesh_mm, const std::vector<std::uint8_t
     }
   }
 
+  // The measured window: the mesh beyond it dimmed, its ends as lines.
+  const int mesh_bottom = kMarginPx + mesh_rows;
+  for (double x_mm : {window_x_from_mm, window_x_to_mm}) {
+    if (!std::isfinite(x_mm)) continue;
+    const bool before = x_mm == window_x_from_mm;
+    const int col = static_cast<int>(std::lround(kMarginPx + (x_mm - lo.x()) * px_per_mm));
+    const int c0 = std::clamp(before ? 0 : col, 0, cols),
+              c1 = std::clamp(before ? col : cols, 0, cols);
+    for (int row = 0; row < mesh_bottom && row < rows; ++row) {
+      for (int c = c0; c < c1; ++c) {
+        if (std::isinf(depth.at<float>(row, c))) continue;
+        cv::Vec3b& px = image.at<cv::Vec3b>(row, c);
+        for (int k = 0; k < 3; ++k) px[k] = static_cast<uchar>(128 + px[k] / 3);
+      }
+    }
+    if (col >= 0 && col < cols) {
+      const int thick = std::max(1, static_cast<int>(std::lround(2 * ScaleBarSize(cols))));
+      cv::line(image, {col, kMarginPx}, {col, mesh_bottom}, cv::Scalar(40, 40, 40), thick);
+    }
+  }
   DrawScaleBar(image, px_per_mm, kMarginPx + mesh_rows + 8);
   return image;
 }

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -21,11 +22,14 @@ inline constexpr int kTopViewMaxPixels = 4000;
 // the highest face. Image column = x, row = -y (north up), `px_per_mm` pixels per millimetre
 // (lowered so the long side stays within kTopViewMaxPixels), white background and margin, and
 // a millimetre scale bar under the mesh. `face_is_damage` is empty (no damage) or has one
-// entry per face. Returns an 8-bit BGR image (OpenCV's order, ready for cv::imwrite).
+// entry per face. With a finite measured window [window_x_from_mm, window_x_to_mm] along x
+// (QuantifyOptions' window), the mesh outside it is dimmed and the window's ends are drawn as
+// dark lines. Returns an 8-bit BGR image (OpenCV's order, ready for cv::imwrite).
 // Throws InputError on an invalid mesh, a wrong face_is_damage size or px_per_mm <= 0.
-[[nodiscard]] cv::Mat RenderTopView(const ColoredMesh& mesh_mm,
-                                    const std::vector<std::uint8_t>& face_is_damage,
-                                    double px_per_mm);
+[[nodiscard]] cv::Mat RenderTopView(
+    const ColoredMesh& mesh_mm, const std::vector<std::uint8_t>& face_is_damage, double px_per_mm,
+    double window_x_from_mm = -std::numeric_limits<double>::infinity(),
+    double window_x_to_mm = std::numeric_limits<double>::infinity());
 
 // PNG bytes of an 8-bit image (BGR or grey), for report.html and files.
 [[nodiscard]] std::string EncodePng(const cv::Mat& image);

@@ -45,6 +45,27 @@ cv::Rect BoxOf(const cv::Mat& image, const cv::Vec3b& color) {
 
 cv::Rect Union(const cv::Rect& a, const cv::Rect& b) { return a | b; }
 
+TEST(TopView, OutsideTheMeasuredWindowIsDimmed) {
+  // 100 x 40 mm slab, measured over x 30..70 only.
+  const ColoredMesh mesh = MakeGrid(100, 40, 1.0, {0.0, 0.0}, Rectangle(0, 0, 0, 0, kDamageRed));
+  const double px_per_mm = 2.0;
+  const cv::Mat plain = RenderTopView(mesh, {}, px_per_mm);
+  const cv::Mat image = RenderTopView(mesh, {}, px_per_mm, 30.0, 70.0);
+  ASSERT_EQ(image.size(), plain.size());
+  const cv::Rect slab = BoxOf(plain, kGreyBgr);
+  const int row = slab.y + slab.height / 2;
+  const auto at_mm = [&](double x) { return slab.x + static_cast<int>(x * px_per_mm); };
+  EXPECT_EQ(image.at<cv::Vec3b>(row, at_mm(50)), kGreyBgr);  // inside: unchanged
+  for (double x : {10.0, 90.0}) {
+    const cv::Vec3b px = image.at<cv::Vec3b>(row, at_mm(x));
+    EXPECT_NE(px, kGreyBgr) << "x " << x;
+    EXPECT_EQ(px[0], 128 + kGreyBgr[0] / 3) << "x " << x;
+  }
+  // The window's ends are drawn; the background stays white.
+  EXPECT_LT(image.at<cv::Vec3b>(row, at_mm(30))[0], 100);
+  EXPECT_EQ(image.at<cv::Vec3b>(2, 2), kWhite);
+}
+
 TEST(TopView, DamageIsGreenAtItsPlaceNorthUp) {
   // 100 x 40 mm slab; the 30 x 8 mm damage lies at x in [20, 50], y in [28, 36] (north side).
   const ColoredMesh mesh =
