@@ -113,20 +113,17 @@ QuantifyResult Quantify(const ColoredMesh& mesh, const QuantifyOptions& options)
     const Triangle& t = mesh.triangles[f];
     const double area = TriangleArea(mesh, t) * area_scale;
     face_area_mm2[f] = area;
-    const double cx =
-        (mesh.positions[t[0]].x() + mesh.positions[t[1]].x() + mesh.positions[t[2]].x()) / 3.0;
-    if (!(cx >= options.window_x_from && cx <= options.window_x_to)) {
+    const Eigen::Vector3d c =
+        (mesh.positions[t[0]] + mesh.positions[t[1]] + mesh.positions[t[2]]) / 3.0;
+    if (!(c.x() >= options.window_x_from && c.x() <= options.window_x_to)) {
       ++result.faces_outside_window;
       result.outside_window_area_mm2 += area;
-      face_excluded[f] = 1;
-      face_score[f] = 0;
+      face_excluded[f] = 1;  // its score stays 0: never damage, not in the sweep
       continue;
     }
     result.surface_area_mm2 += area;
     std::uint8_t score = std::min({vertex_score[t[0]], vertex_score[t[1]], vertex_score[t[2]]});
     if (!options.excluded_quads.empty() || groove) {
-      const Eigen::Vector3d c =
-          (mesh.positions[t[0]] + mesh.positions[t[1]] + mesh.positions[t[2]]) / 3.0;
       bool in_marker = false;
       for (const auto& q : options.excluded_quads) {
         if (InsideQuad(q, c.head<2>())) {
