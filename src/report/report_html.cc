@@ -161,6 +161,21 @@ void AppendHeader(std::string& h, const json& report) {
     row("Damage colour rule", rule);
   }
   row("Joint length L", Measure(report, "length_mm", 0, "mm"));
+  // The stretch of joint that L stands for (report.json "window").
+  if (const json* window = Get(report, "window")) {
+    std::string stretch;
+    if (Number(*window, "x_from_mm") && Number(*window, "x_to_mm")) {
+      stretch = "x " + Measure(*window, "x_from_mm", 0, "mm") + " to " +
+                Measure(*window, "x_to_mm", 0, "mm") + ", placed by " + Field(*window, "source");
+      if (Number(*window, "area_outside_mm2")) {
+        stretch += "; " + Measure(*window, "area_outside_mm2", 0, "mm&sup2;") +
+                   " of surface beyond it not counted";
+      }
+    } else {
+      stretch = "the whole mesh";
+    }
+    row("Measured stretch", stretch);
+  }
   row("Max. aggregate size Dmax", Measure(report, "dmax_mm", 0, "mm"));
   {
     std::string scale = Field(report, "scale_source");

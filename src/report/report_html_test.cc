@@ -94,6 +94,23 @@ TEST(ReportHtml, VerdictNotAcceptable) {
   EXPECT_NE(html.find("data-viewer=\"none\""), std::string::npos);
 }
 
+TEST(ReportHtml, StatesTheMeasuredStretch) {
+  json report = SampleReport();
+  EXPECT_EQ(RenderReportHtml(report, {}).find("Measured stretch"), std::string::npos);
+  report["window"] = {{"source", "markers"},
+                      {"x_from_mm", -240.0},
+                      {"x_to_mm", 260.0},
+                      {"faces_outside", 900},
+                      {"area_outside_mm2", 51234.4}};
+  std::string html = RenderReportHtml(report, {});
+  EXPECT_NE(html.find("<th>Measured stretch</th><td>x -240&nbsp;mm to 260&nbsp;mm, placed by "
+                      "markers; 51234&nbsp;mm&sup2; of surface beyond it not counted</td>"),
+            std::string::npos);
+  report["window"] = {{"source", "whole mesh"}, {"x_from_mm", nullptr}, {"x_to_mm", nullptr}};
+  html = RenderReportHtml(report, {});
+  EXPECT_NE(html.find("<th>Measured stretch</th><td>the whole mesh</td>"), std::string::npos);
+}
+
 TEST(ReportHtml, MinimalReportRenders) {
   for (const json& report :
        {json::object(), json{{"sweep", json::array()}, {"spalls", json::array()}},
