@@ -105,6 +105,13 @@ TEST_F(RunCliTest, ReportReuseHistoryAndManifest) {
   for (const char* stage : {"frames", "segment", "reconstruct", "quantify", "report", "total"}) {
     EXPECT_TRUE(j["timings_s"].contains(stage)) << stage;
   }
+  const nlohmann::json& t = j["timings_s"];
+  EXPECT_NEAR(t["total"].get<double>(),
+              t["frames"].get<double>() + t["segment"].get<double>() +
+                  t["reconstruct"].get<double>() + t["quantify"].get<double>() +
+                  t["report"].get<double>(),
+              1e-9);
+  EXPECT_GE(j["run_wall_s"].get<double>(), t["total"].get<double>() - 1.0);
 
   // Re-running the same folder reuses the finished stages and records no second inspection.
   r = Jointdq("run " + video + " --out " + P("report") + sizes +
@@ -112,7 +119,14 @@ TEST_F(RunCliTest, ReportReuseHistoryAndManifest) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("reused       frames, segment, reconstruct"), std::string::npos)
       << r.output;
-  EXPECT_DOUBLE_EQ(ReadJson(dir_ / "report" / "report.json")["jdi_percent"].get<double>(), jdi);
+  EXPECT_NE(r.output.find("this run"), std::string::npos) << r.output;
+  {
+    const nlohmann::json again = ReadJson(dir_ / "report" / "report.json");
+    EXPECT_DOUBLE_EQ(again["jdi_percent"].get<double>(), jdi);
+    // The reused stages keep their times: the total is what the report cost, not this run.
+    EXPECT_DOUBLE_EQ(again["timings_s"]["segment"].get<double>(), t["segment"].get<double>());
+    EXPECT_GT(again["timings_s"]["total"].get<double>(), again["run_wall_s"].get<double>());
+  }
   // The probability mode decides with the fused JDI.
   r = Jointdq("run " + video + " --out " + P("report") + sizes +
               " --mode probability --joint-id J-1 --date 2026-06-01 --db " + db + " -q");

@@ -70,6 +70,9 @@ void PrintInspection(const pipeline::InspectResult& r) {
   fmt::print("  time         {:.1f} s ({})\n", j["timings_s"]["total"].get<double>(),
              times.substr(0, times.size() - 2));
   if (!r.stages_reused.empty()) {
+    if (j.contains("run_wall_s")) {
+      fmt::print("  this run     {:.1f} s\n", j["run_wall_s"].get<double>());
+    }
     std::string reused;
     for (const auto& s : r.stages_reused) reused += (reused.empty() ? "" : ", ") + s;
     fmt::print("  reused       {} (finished earlier; --force re-runs them)\n", reused);

@@ -462,9 +462,16 @@ InspectResult RunInspection(const InspectOptions& o) {
   }
   assets.frames = SampleFrames(colored, 4);
   timings["report"] = Since(t0);
-  timings["total"] = Since(t_start);
+  // "total" is what the report cost, reused stages at the time they took when they ran; the
+  // wall time of this invocation alone is run_wall_s.
+  double total = 0;
+  for (const char* stage : {"frames", "segment", "reconstruct", "quantify", "report"}) {
+    if (timings.contains(stage)) total += timings[stage];
+  }
+  timings["total"] = total;
   result.report["timings_s"]["report"] = timings["report"];
   result.report["timings_s"]["total"] = timings["total"];
+  result.report["run_wall_s"] = Since(t_start);
   result.report_html = dir / "report.html";
   result.report_json = dir / "report.json";
   WriteReportHtml(result.report_html, result.report, assets);
