@@ -277,6 +277,7 @@ ReconstructResult RunReconstruct(const ReconstructOptions& options) {
       rec = IncrementalSfm(features, pairs, k_start, so, &attempt_stats);
     }
     stats.bundle_seconds += attempt_stats.bundle_seconds;
+    stats.bundle_runs += attempt_stats.bundle_runs;
     if (sfm_progress) {
       sfm_progress->Finish(fmt::format("{} of {} frames registered", rec.NumRegistered(), n));
     }

@@ -123,6 +123,7 @@ TEST(Reconstruct, SyntheticJointIsMetricAndAligned) {
   // truth's x, and y = 0 on the groove within 2.5 mm (the groove is 3-10 mm wide and seen
   // obliquely by these few frames).
   const nlohmann::json recon = nlohmann::json::parse(std::ifstream(o.out_dir / "recon.json"));
+  EXPECT_GE(recon["bundle_adjustments"].get<int>(), 3);  // at least the three final rounds
   EXPECT_NE(recon["alignment"]["joint_direction"].get<std::string>().find("sawcut groove"),
             std::string::npos);
   EXPECT_LT(std::abs(s.rotation(1, 0)), std::sin(0.5 * M_PI / 180));
