@@ -26,6 +26,7 @@ cd "$(dirname "$0")/.."
 jointdq=${JOINTDQ:-build/src/app/jointdq}
 epochs=${EPOCHS:-40}
 run=out/train-default
+mkdir -p out
 
 if [ ! -f out/train-data/scene.json ]; then
   "$jointdq" synth --dataset 400 --seed 1000 --width 960 --height 540 --out out/train-data
@@ -52,6 +53,7 @@ train "$run" 768 "$epochs" 2e-3 1 "${MAX_HOURS:-0}" out/train-data out/train-dat
 # sweep's camera heights and motion blur are what the first sets lack.
 surfaces=(sidewalk parking jpcp random)
 sweeps=()
+mkdir -p out/train-sweeps
 for seed in $(seq 30001 30032); do
   d=out/train-sweeps/s$seed
   if [ ! -f "$d/scene.json" ]; then
