@@ -7,6 +7,8 @@
 #   bench/validate.sh [K] [OUT_DIR]        (defaults: 4 joints, out/validate)
 #   TRUTH_MASKS=1 bench/validate.sh ...    the same with the true 2D masks in place of the model's,
 #                                          to separate the 3D stage's losses from segmentation's
+#   JOINTDQ_MODEL=PATH bench/validate.sh ...  inspects with this segmentation model instead of the
+#                                          default (a candidate model, end to end)
 # Needs a Release build in build/ (scripts/setup.sh or scripts/test.sh) or JOINTDQ_BUILD=dir.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -31,11 +33,11 @@ for ((i = 0; i < k; i++)); do
     paste - - | sed -E 's/"id": *([0-9]+)\s+"size_mm": *([0-9.e+-]+)/--marker-size \1:\2/' |
     tr '\n' ' ')
   # shellcheck disable=SC2086
-  "$jointdq" run "$synth/video.mp4" --out "$report" $sizes -q
+  "$jointdq" run "$synth/video.mp4" --out "$report" $sizes ${JOINTDQ_MODEL:+--model "$JOINTDQ_MODEL"} -q
   if [ -n "${TRUTH_MASKS:-}" ]; then
     "$eval_bin" paint-truth "$synth" "$report"
     # shellcheck disable=SC2086
-    "$jointdq" run "$synth/video.mp4" --out "$report" $sizes -q
+    "$jointdq" run "$synth/video.mp4" --out "$report" $sizes ${JOINTDQ_MODEL:+--model "$JOINTDQ_MODEL"} -q
   fi
   pairs+=("$synth" "$report")
 done
