@@ -186,6 +186,15 @@ TEST_F(RunCliTest, BadInputIsRefusedWithoutTouchingFiles) {
   std::ofstream(dir_ / "broken.mp4") << "not a video";
   expect_error("run " + P("broken.mp4") + " --out " + P("r2"), "broken.mp4");
   EXPECT_FALSE(fs::exists(dir_ / "r2"));
+  // A model file that is not one: refused before any frame is extracted.
+  ASSERT_EQ(
+      Jointdq("synth --out " + P("sweep") + " --frames 3 --width 320 --height 180 -q").exit_code,
+      0);
+  std::ofstream(dir_ / "truncated.pt") << "PK\x03\x04 not a whole archive";
+  expect_error("run " + P("sweep/images") + " --out " + P("r3") + " --marker-mm 40 --model " +
+                   P("truncated.pt"),
+               "truncated.pt: not a jointdq model file");
+  EXPECT_FALSE(fs::exists(dir_ / "r3"));
 }
 
 TEST_F(RunCliTest, DemoRunsWithDefaults) {

@@ -229,6 +229,9 @@ InspectResult RunInspection(const InspectOptions& o) {
     history.emplace(HistoryDb::Open(o.history_db.empty() ? DefaultHistoryDbPath() : o.history_db,
                                     /*create=*/true));
   }
+  // So does a model file that cannot be loaded, before the frames are extracted.
+  const fs::path model = o.model.empty() ? segment::DefaultModelPath() : o.model;
+  (void)segment::LoadModel(model);
   std::error_code dir_ec;
   const bool new_dir = !fs::exists(dir, dir_ec);
   PrepareReportDir(dir, o.input);
@@ -291,7 +294,6 @@ InspectResult RunInspection(const InspectOptions& o) {
   // 2. Segment.
   display.Begin("segment");
   t0 = std::chrono::steady_clock::now();
-  const fs::path model = o.model.empty() ? segment::DefaultModelPath() : o.model;
   key["model"] = FileStamp(model);
   key["predict"] = {{"working_size", o.predict.working_size},
                     {"flip_average", o.predict.flip_average}};
