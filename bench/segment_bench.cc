@@ -1,12 +1,16 @@
 // Segmentation speed on 1920x1080 frames with 2 threads (target: <= 0.5 s per frame on 2 cores).
 // Uses the shipped model when present (else the default architecture with random weights; the
 // speed is the same). Run: build/bench/segment_bench
+// It keeps freed memory for reuse as `jointdq` does (core/allocator.h); `--default-allocator`
+// measures with the C library's defaults instead, for comparison.
 #include <benchmark/benchmark.h>
 
+#include <cstring>
 #include <filesystem>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "core/allocator.h"
 #include "segment/model_file.h"
 #include "segment/predictor.h"
 #include "segment/segment_images.h"
@@ -70,4 +74,23 @@ void BM_SegmentCommandPerFrame(benchmark::State& state) {
 
 BENCHMARK(BM_PredictFrame1920x1080)->Unit(benchmark::kMillisecond)->MinTime(3.0);
 BENCHMARK(BM_SegmentCommandPerFrame)->Unit(benchmark::kMillisecond)->Iterations(2);
-BENCHMARK_MAIN();
+
+int main(int argc, char** argv) {
+  bool default_allocator = false;
+  int kept = 1;
+  for (int i = 1; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--default-allocator")) {
+      default_allocator = true;
+    } else {
+      argv[kept++] = argv[i];
+    }
+  }
+  argc = kept;
+  if (!default_allocator) jointdq::KeepFreedMemoryForReuse();
+  benchmark::AddCustomContext("allocator", default_allocator ? "default" : "reuse freed memory");
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

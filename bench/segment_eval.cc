@@ -19,6 +19,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <string>
 
+#include "core/allocator.h"
 #include "core/atomic_file.h"
 #include "metrics/mask_metrics.h"
 #include "segment/model_file.h"
@@ -151,6 +152,7 @@ fs::path Calibrate(const fs::path& model, const fs::path& out_model, int frames,
 }  // namespace
 
 int main(int argc, char** argv) {
+  KeepFreedMemoryForReuse();  // as `jointdq segment` does, so the inference time is the same
   fs::path model = segment::DefaultModelPath();
   int frames = 8;
   std::uint64_t seed = 900000;

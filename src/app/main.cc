@@ -6,9 +6,11 @@
 #include <exception>
 
 #include "app/commands.h"
+#include "core/allocator.h"
 #include "core/error.h"
 
 int main(int argc, char** argv) {
+  jointdq::KeepFreedMemoryForReuse();
   CLI::App app{
       "jointdq measures raveling and spalling damage at sawcut joints of concrete pavements and\n"
       "reports the Joint Damage Index JDI(%) = damaged area / (3 x L x Dmax).\n"

@@ -1,4 +1,5 @@
 add_library(jointdq_core
+  allocator.cc
   atomic_file.cc
   error.cc
   progress.cc
@@ -6,4 +7,4 @@ add_library(jointdq_core
 target_include_directories(jointdq_core PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(jointdq_core PUBLIC Eigen3::Eigen)
 
-jointdq_add_test(core_test SOURCES atomic_file_test.cc error_test.cc LIBS jointdq_core)
+jointdq_add_test(core_test SOURCES allocator_test.cc atomic_file_test.cc error_test.cc LIBS jointdq_core)

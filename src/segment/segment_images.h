@@ -14,7 +14,7 @@ struct SegmentOptions {
   std::filesystem::path out_dir;
   std::string device = "auto";
   int threads = 0;         // 0: every core
-  int batch_size = 4;      // images of one size are batched
+  int batch_size = 1;      // images of one size are batched (1 is fastest on a CPU)
   double threshold = -1;   // probability threshold; < 0: the model's own (0.5)
   PredictOptions predict;  // working size and mirrored averaging
   bool probability_16bit = false;
