@@ -55,7 +55,10 @@ void AddTrainCommand(CLI::App& app) {
   cmd->add_option("--threads", o->threads, "CPU threads (0: all cores)")->capture_default_str();
   cmd->add_option("--device", o->device, "auto | cpu | cuda")->capture_default_str();
   cmd->add_flag("--resume", o->resume, "Continue from DIR/checkpoint");
-  cmd->add_option("--init-from", o->init_from, "Start from an earlier jointdq model (fine-tuning)");
+  cmd->add_option("--init-from", o->init_from,
+                  "Start from an earlier jointdq model of the same architecture (fine-tuning), or "
+                  "a resnet18 model for a resnet34 network of the same widths (its extra blocks "
+                  "start as identities)");
   cmd->add_option("--max-hours", o->max_hours, "Stop after this much wall time (0: no limit)")
       ->capture_default_str();
   cmd->callback([o] {

@@ -12,14 +12,15 @@ namespace jointdq {
 
 bool KeepFreedMemoryForReuse() {
 #if defined(JOINTDQ_TUNE_GLIBC_MALLOC)
-  // Blocks up to 32 MB (glibc's largest mmap threshold on 64-bit) come from the heap, so one
-  // frame's activations (1024x576 at batch 1) are reused rather than mapped and unmapped.
-  constexpr int kMmapThresholdBytes = 32 << 20;
+  // Every block comes from the heap, however large (by default blocks over 128 kB to 32 MB are
+  // mapped on their own and unmapped when freed), so a frame's or a training step's buffers are
+  // reused rather than mapped, zeroed by the kernel and unmapped again each time.
+  constexpr int kMmapMax = 0;
   // Free memory at the top of the heap is returned to the kernel only beyond 1 GiB, and each
   // growth of the heap asks for 64 MiB more than needed, so that the next frame needs no call.
   constexpr int kTrimThresholdBytes = 1 << 30;
   constexpr int kTopPadBytes = 64 << 20;
-  return mallopt(M_MMAP_THRESHOLD, kMmapThresholdBytes) == 1 &&
+  return mallopt(M_MMAP_MAX, kMmapMax) == 1 &&
          mallopt(M_TRIM_THRESHOLD, kTrimThresholdBytes) == 1 &&
          mallopt(M_TOP_PAD, kTopPadBytes) == 1;
 #else

@@ -5,6 +5,7 @@
 
 #include <cstdlib>
 #include <map>
+#include <set>
 #include <sstream>
 
 #include "core/atomic_file.h"
@@ -133,6 +134,45 @@ LoadedModel LoadModel(const std::filesystem::path& path) {
   return model;
 }
 
+namespace {
+
+// A resnet18 model starts a resnet34 one (the same stage widths, basic blocks): every weight of the
+// smaller model is copied under its own name, and the blocks that only the deeper encoder has
+// (layer1.2, layer2.2-3, layer3.2-5, layer4.2) start as identities: the batch norm that ends each
+// one's residual branch has weight and bias 0, so the branch adds nothing and the block passes its
+// (non-negative, post-ReLU) input through. The deeper network then computes exactly what the
+// smaller one did, and training adds depth where it helps.
+void DeepenInto(torch::serialize::InputArchive& archive, const std::filesystem::path& path,
+                const NetworkConfig& source_config, DamageSegmenter& net) {
+  DamageSegmenter source(source_config);
+  LoadChecked(archive, source, path);
+  torch::NoGradGuard no_grad;
+  std::map<std::string, torch::Tensor> target;
+  for (const auto& item : net->named_parameters()) target[item.key()] = item.value();
+  for (const auto& item : net->named_buffers()) target[item.key()] = item.value();
+  std::set<std::string> copied;
+  auto copy = [&](const std::string& name, const torch::Tensor& value) {
+    auto it = target.find(name);
+    if (it == target.end() || it->second.sizes() != value.sizes()) {
+      throw FileError(path, "cannot start a resnet34 network from it: parameter '" + name +
+                                "' has no counterpart of shape " + ShapeString(value));
+    }
+    it->second.copy_(value);
+    copied.insert(name);
+  };
+  for (const auto& item : source->named_parameters()) copy(item.key(), item.value());
+  for (const auto& item : source->named_buffers()) copy(item.key(), item.value());
+  // The new blocks: zero the last batch norm of each residual branch.
+  for (auto& [name, tensor] : target) {
+    if (copied.count(name)) continue;
+    const bool last_bn = name.find(".body.1.bn.weight") != std::string::npos ||
+                         name.find(".body.1.bn.bias") != std::string::npos;
+    if (last_bn) tensor.zero_();
+  }
+}
+
+}  // namespace
+
 void LoadWeightsInto(const std::filesystem::path& path, DamageSegmenter& net) {
   torch::serialize::InputArchive archive = OpenArchive(path);
   const ModelInfo info = ReadInfo(archive, path);
@@ -142,10 +182,17 @@ void LoadWeightsInto(const std::filesystem::path& path, DamageSegmenter& net) {
     return c.encoder + ", width " + std::to_string(c.base_width) + ", FPN " +
            std::to_string(c.fpn_channels) + ", head stride " + std::to_string(c.head_stride);
   };
-  if (a.encoder != b.encoder || a.base_width != b.base_width || a.fpn_channels != b.fpn_channels ||
-      a.head_stride != b.head_stride) {
+  const bool same_rest = a.base_width == b.base_width && a.fpn_channels == b.fpn_channels &&
+                         a.head_stride == b.head_stride;
+  if (same_rest && a.encoder == "resnet18" && b.encoder == "resnet34") {
+    DeepenInto(archive, path, a, net);
+    return;
+  }
+  if (a.encoder != b.encoder || !same_rest) {
     throw FileError(path, "its architecture (" + describe(a) +
-                              ") differs from the one being trained (" + describe(b) + ")");
+                              ") differs from the one being trained (" + describe(b) +
+                              "); only a resnet18 model can start a resnet34 one of the same "
+                              "widths");
   }
   LoadChecked(archive, net, path);
 }

@@ -35,7 +35,9 @@ struct LoadedModel {
 [[nodiscard]] LoadedModel LoadModel(const std::filesystem::path& path);
 
 // Copies weights from `path` into `net` (transfer learning, --init-from). The architecture must
-// match; throws InputError naming the file and the first mismatching parameter otherwise.
+// match, or `path` is a resnet18 model and `net` a resnet34 one of the same widths (its extra
+// blocks then start as identities, so `net` computes what the resnet18 model did); throws
+// InputError naming the file and the first mismatching parameter otherwise.
 void LoadWeightsInto(const std::filesystem::path& path, DamageSegmenter& net);
 
 // The model used when none is given: $JOINTDQ_MODEL, else the shipped model next to the

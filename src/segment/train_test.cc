@@ -81,17 +81,42 @@ TEST(Train, LearnsCheckpointsAndResumes) {
   EXPECT_EQ(p.type(), CV_32F);
 
   // Weights of another architecture are refused, naming the file.
-  NetworkConfig other;
-  other.encoder = "resnet34";
-  other.base_width = 8;
-  other.fpn_channels = 16;
-  DamageSegmenter wrong(other);
-  try {
-    LoadWeightsInto(out / "model.pt", wrong);
-    FAIL();
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("model.pt"), std::string::npos);
+  for (const char* encoder : {"resnet50", "resnet18"}) {
+    NetworkConfig other;
+    other.encoder = encoder;
+    other.base_width = encoder == std::string("resnet18") ? 16 : 8;
+    other.fpn_channels = 16;
+    DamageSegmenter wrong(other);
+    try {
+      LoadWeightsInto(out / "model.pt", wrong);
+      FAIL() << encoder;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("model.pt"), std::string::npos);
+      EXPECT_NE(std::string(e.what()).find("differs from the one being trained"),
+                std::string::npos);
+    }
   }
+
+  // A resnet34 network of the same widths starts from it and computes the same probabilities:
+  // the blocks resnet18 lacks start as identities.
+  const LoadedModel small = LoadModel(out / "model.pt");
+  NetworkConfig deeper_config = small.info.network;
+  deeper_config.encoder = "resnet34";
+  DamageSegmenter deeper(deeper_config);
+  LoadWeightsInto(out / "model.pt", deeper);
+  DamageSegmenter reference = small.net;
+  reference->eval();
+  deeper->eval();
+  torch::NoGradGuard no_grad;
+  const torch::Tensor x = torch::rand({1, 3, 64, 96});
+  const torch::Tensor a = reference->forward(x), b = deeper->forward(x);
+  ASSERT_EQ(a.sizes(), b.sizes());
+  EXPECT_LT((a - b).abs().max().item<float>(), 1e-4f);
+  EXPECT_GT(a.abs().max().item<float>(), 1e-3f);  // not a trivially zero output
+  size_t small_params = 0, deeper_params = 0;
+  for (const auto& p : reference->parameters()) small_params += p.numel();
+  for (const auto& p : deeper->parameters()) deeper_params += p.numel();
+  EXPECT_GT(deeper_params, small_params);
 }
 
 TEST(Train, DivergingLossStopsWithAClearMessage) {
