@@ -301,10 +301,6 @@ TrainResult Train(const TrainOptions& o) {
   SetThreads(o.threads);
   const torch::Device device = ResolveDevice(o.device);
   torch::manual_seed(o.seed);
-  std::error_code ec;
-  fs::create_directories(o.out_dir, ec);
-  if (ec) throw FileError(o.out_dir, "cannot create the output folder: " + ec.message());
-
   ModelInfo info;
   info.network = o.network;
   info.working_size = o.working_size;
@@ -329,6 +325,10 @@ TrainResult Train(const TrainOptions& o) {
   } else if (!o.init_from.empty()) {
     LoadWeightsInto(o.init_from, net);
   }
+  // The folder once the weights are in: a model file that does not fit leaves nothing behind.
+  std::error_code ec;
+  fs::create_directories(o.out_dir, ec);
+  if (ec) throw FileError(o.out_dir, "cannot create the output folder: " + ec.message());
   // The data after the weights: a wrong model file is refused before minutes of image loading.
   const SegmentationDataset data =
       LoadSegmentationDataset(o.data, o.working_size, o.val_fraction, o.seed);

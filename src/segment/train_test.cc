@@ -155,6 +155,14 @@ TEST(Train, BadInputs) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("jointdq_no_such_model.pt"), std::string::npos);
   }
+  // A model file that is not one is refused before the output folder is made.
+  const fs::path not_model = fs::temp_directory_path() / "jointdq_train_test_not_a_model.pt";
+  std::ofstream(not_model) << "not a model";
+  o.init_from = not_model;
+  o.out_dir = fs::temp_directory_path() / "jointdq_train_test_bad_init";
+  fs::remove_all(o.out_dir);
+  EXPECT_THROW((void)Train(o), InputError);
+  EXPECT_FALSE(fs::exists(o.out_dir));
 }
 
 TEST(ModelFile, NotAModel) {
