@@ -21,6 +21,10 @@ if(JOINTDQ_SEGMENT)
   # Held-out 2D evaluation of a model on new synthetic joints (the README's segmentation table).
   add_executable(segment_eval segment_eval.cc)
   target_link_libraries(segment_eval PRIVATE jointdq_segment jointdq_synth opencv_imgcodecs)
+
+  # How much of the true damage the camera can see, and the model's recall on each kind.
+  add_executable(visibility_eval visibility_eval.cc)
+  target_link_libraries(visibility_eval PRIVATE jointdq_segment jointdq_synth opencv_imgproc opencv_imgcodecs)
 endif()
 
 # jointdq reconstruct against synth ground truth and on real photographs (docs/reconstruct.md).

@@ -4,7 +4,9 @@
 // recall and error per image) with IoU and F1, per surface and overall, plus inference time.
 //
 // Usage: segment_eval [--model PATH] [--frames N] [--seed S] [--threads T] [--out DIR]
-//                     [--calibrate OUT_MODEL]
+//                     [--calibrate OUT_MODEL] [--working-size PX]
+//
+// --working-size runs the model at another inference size than its own (the longer side, px).
 //
 // --calibrate first renders a calibration set (seeds from 800000, distinct from the held-out
 // seeds, `--frames` per surface), picks the probability threshold with the best pooled F1
@@ -102,10 +104,11 @@ std::vector<fs::path> RenderSet(const fs::path& dir, std::uint64_t seed, int fra
 
 // The threshold with the best pooled F1 on a calibration set; writes the model with it.
 fs::path Calibrate(const fs::path& model, const fs::path& out_model, int frames, int threads,
-                   const fs::path& dir) {
+                   const segment::PredictOptions& predict, const fs::path& dir) {
   fs::create_directories(dir);
   const std::vector<fs::path> sets = RenderSet(dir, 800000, frames, threads);
   segment::DamagePredictor predictor = segment::DamagePredictor::FromFile(model, "cpu");
+  predictor.set_options(predict);
   std::vector<double> thresholds;
   for (int t = 20; t <= 80; t += 5) thresholds.push_back(t / 100.0);
   std::vector<ConfusionArea> sums(thresholds.size());
@@ -140,6 +143,8 @@ fs::path Calibrate(const fs::path& model, const fs::path& out_model, int frames,
   }
   segment::LoadedModel loaded = segment::LoadModel(model);
   loaded.info.probability_threshold = thresholds[best];
+  // Calibrated at another inference size: the written model runs at that size.
+  if (predict.working_size > 0) loaded.info.working_size = predict.working_size;
   loaded.info.training["calibrated_threshold"] = {{"threshold", thresholds[best]},
                                                   {"criterion", "best pooled F1"},
                                                   {"frames_per_surface", frames},
@@ -159,11 +164,12 @@ int main(int argc, char** argv) {
   int threads = 2;
   fs::path out = fs::temp_directory_path() / "jointdq_segment_eval";
   fs::path calibrated;
+  segment::PredictOptions predict;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--help") || !std::strcmp(argv[i], "-h")) {
       std::printf(
           "usage: segment_eval [--model PATH] [--frames N] [--seed S] [--threads T] [--out DIR] "
-          "[--calibrate OUT_MODEL]\n");
+          "[--calibrate OUT_MODEL] [--working-size PX]\n");
       return 0;
     }
   }
@@ -178,16 +184,22 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[i], "--seed")) seed = std::strtoull(argv[i + 1], nullptr, 10);
     if (!std::strcmp(argv[i], "--threads")) threads = std::atoi(argv[i + 1]);
     if (!std::strcmp(argv[i], "--out")) out = argv[i + 1];
+    if (!std::strcmp(argv[i], "--working-size")) predict.working_size = std::atoi(argv[i + 1]);
   }
   try {
     fs::create_directories(out);
     segment::SetThreads(threads);
     if (!calibrated.empty()) {
-      model = Calibrate(model, calibrated, frames, threads, out / "calibration");
+      model = Calibrate(model, calibrated, frames, threads, predict, out / "calibration");
     }
     segment::DamagePredictor predictor = segment::DamagePredictor::FromFile(model, "cpu");
-    std::printf("model %s, %d held-out frames per surface at 1920x1080, seeds from %llu\n\n",
-                model.string().c_str(), frames, static_cast<unsigned long long>(seed));
+    predictor.set_options(predict);
+    std::printf(
+        "model %s (working size %d px), %d held-out frames per surface at 1920x1080, seeds from "
+        "%llu\n\n",
+        model.string().c_str(),
+        predict.working_size > 0 ? predict.working_size : predictor.info().working_size, frames,
+        static_cast<unsigned long long>(seed));
     std::printf("%-10s %6s %6s %9s %9s %7s %7s %9s %9s %5s %9s\n", "surface", "images", "scored",
                 "recall", "error", "IoU", "F1", "pooled R", "pooled E", "other", "other FP");
     Tally all;

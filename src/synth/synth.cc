@@ -252,16 +252,16 @@ SynthSummary RunSweep(const SynthOptions& o, const fs::path& dir) {
   return summary;
 }
 
-SynthSummary RunDataset(const SynthOptions& o, const fs::path& dir) {
-  SynthSummary summary;
+}  // namespace
+
+std::vector<DatasetSample> DrawDataset(const SynthOptions& o) {
+  std::vector<DatasetSample> samples;
   Rng master(o.seed);
   const std::optional<Surface> fixed = ParseSurface(o.surface);
-  std::vector<FrameFiles> frames;
-  json jframes = json::array();
   for (int n = 0; n < o.dataset; ++n) {
-    const std::uint64_t sample_seed = master.Seed64();
-    Rng rng(sample_seed);
-    auto start = std::chrono::steady_clock::now();
+    DatasetSample sample;
+    sample.sample_seed = master.Seed64();
+    Rng rng(sample.sample_seed);
     // Camera: any height, tilt and joint orientation, looking somewhere along the joint.
     Intrinsics k = PhoneIntrinsics(o.width, o.height);
     k.fx = k.fy = k.fx * rng.Uniform(0.85, 1.2);
@@ -283,18 +283,41 @@ SynthSummary RunDataset(const SynthOptions& o, const fs::path& dir) {
     so.allow_no_damage = true;
     so.damage_bias = 0.5;  // training frames need damage to learn from
     so.extra_stains = o.extra_stains;
-    const Scene scene = BuildScene(RandomSceneSpec(rng.Seed64(), so));
-    const GroundTruthMesh gt = BuildGroundTruthMesh(scene);
-    summary.build_seconds += Seconds(start);
-    start = std::chrono::steady_clock::now();
-    const RenderedFrame frame = Render(scene, k, pose);
-    summary.render_seconds += Seconds(start);
+    sample.scene = RandomSceneSpec(rng.Seed64(), so);
     CameraEffects e = RandomEffects(rng, o);
     e.exposure_bias = std::exp(rng.Normal(0, 0.25));
     if (o.motion_blur && rng.Chance(0.5)) {
       e.motion_blur_px = rng.Uniform(1, 8);
       e.motion_angle_rad = rng.Uniform(0, std::numbers::pi);
     }
+    sample.intrinsics = k;
+    sample.cam_from_world = pose;
+    sample.effects = e;
+    samples.push_back(std::move(sample));
+  }
+  return samples;
+}
+
+namespace {
+
+SynthSummary RunDataset(const SynthOptions& o, const fs::path& dir) {
+  SynthSummary summary;
+  std::vector<FrameFiles> frames;
+  json jframes = json::array();
+  const std::vector<DatasetSample> samples = DrawDataset(o);
+  for (int n = 0; n < o.dataset; ++n) {
+    const DatasetSample& sample = samples[static_cast<size_t>(n)];
+    const std::uint64_t sample_seed = sample.sample_seed;
+    const Intrinsics& k = sample.intrinsics;
+    const Pose& pose = sample.cam_from_world;
+    const CameraEffects& e = sample.effects;
+    auto start = std::chrono::steady_clock::now();
+    const Scene scene = BuildScene(sample.scene);
+    const GroundTruthMesh gt = BuildGroundTruthMesh(scene);
+    summary.build_seconds += Seconds(start);
+    start = std::chrono::steady_clock::now();
+    const RenderedFrame frame = Render(scene, k, pose);
+    summary.render_seconds += Seconds(start);
     frames.push_back(WriteFrame(dir, n, frame, e));
     jframes.push_back({{"image", frames.back().image},
                        {"mask", frames.back().mask},

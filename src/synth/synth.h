@@ -48,6 +48,21 @@ struct SweepSetup {
 // Draws and builds the handheld sweep of `options` (no files written).
 [[nodiscard]] SweepSetup MakeSweep(const SynthOptions& options);
 
+// One frame of `jointdq synth --dataset`: its camera, scene and camera effects, before any
+// geometry is built or pixel rendered.
+struct DatasetSample {
+  std::uint64_t sample_seed = 0;
+  Intrinsics intrinsics;
+  Pose cam_from_world;
+  SceneSpec scene;
+  CameraEffects effects;
+};
+
+// The options.dataset frames that RunSynth renders for these options, in order (no files
+// written): the same seed gives the same frames, so a benchmark can re-render a dataset's scenes
+// with parts of them changed.
+[[nodiscard]] std::vector<DatasetSample> DrawDataset(const SynthOptions& options);
+
 struct SynthSummary {
   int frames_written = 0;
   double damage_area_mm2 = 0;  // sweep mode

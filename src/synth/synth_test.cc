@@ -15,6 +15,7 @@
 #include "core/error.h"
 #include "io/mesh_io.h"
 #include "quantify/quantify.h"
+#include "synth/camera_effects.h"
 #include "synth/ground_truth.h"
 #include "synth/mask_eval.h"
 #include "synth/renderer.h"
@@ -281,6 +282,34 @@ TEST(SynthOutput, DatasetWritesIndependentFrames) {
   }
   const nlohmann::json coco = ReadJson(out / "annotations.coco.json");
   EXPECT_EQ(coco["images"].size(), 3u);
+}
+
+// DrawDataset replays a dataset run: rendering its samples gives the files RunSynth wrote.
+TEST(SynthOutput, DrawDatasetReplaysTheWrittenFrames) {
+  const fs::path out = TempDir("dataset_replay");
+  SynthOptions o = SmallOptions(out);
+  o.surface = "random";
+  o.dataset = 2;
+  o.jpeg_quality = 0;  // PNG only, so the bytes compare exactly
+  RunSynth(o);
+  const nlohmann::json scene = ReadJson(out / "scene.json");
+  const std::vector<DatasetSample> samples = DrawDataset(o);
+  ASSERT_EQ(samples.size(), 2u);
+  for (size_t n = 0; n < samples.size(); ++n) {
+    const nlohmann::json& f = scene["frames"][n];
+    EXPECT_EQ(f["sample_seed"].get<std::uint64_t>(), samples[n].sample_seed);
+    const Scene built = BuildScene(samples[n].scene);
+    const RenderedFrame frame = Render(built, samples[n].intrinsics, samples[n].cam_from_world);
+    const std::vector<std::uint8_t> rgb = ApplyCameraEffects(frame, samples[n].effects);
+    cv::Mat written = cv::imread((out / f["image"].get<std::string>()).string(), cv::IMREAD_COLOR);
+    cv::cvtColor(written, written, cv::COLOR_BGR2RGB);
+    ASSERT_EQ(written.total() * 3, rgb.size());
+    EXPECT_TRUE(std::equal(rgb.begin(), rgb.end(), written.data)) << "frame " << n;
+    const cv::Mat mask =
+        cv::imread((out / f["mask"].get<std::string>()).string(), cv::IMREAD_GRAYSCALE);
+    ASSERT_EQ(mask.total(), frame.mask.size());
+    EXPECT_TRUE(std::equal(frame.mask.begin(), frame.mask.end(), mask.data)) << "frame " << n;
+  }
 }
 
 }  // namespace
