@@ -9,6 +9,8 @@
 #                                          to separate the 3D stage's losses from segmentation's
 #   JOINTDQ_MODEL=PATH bench/validate.sh ...  inspects with this segmentation model instead of the
 #                                          default (a candidate model, end to end)
+#   JOINTDQ_RUN_ARGS="--working-size 1280" bench/validate.sh ...  passes these options on to
+#                                          every `jointdq run`
 # Needs a Release build in build/ (scripts/setup.sh or scripts/test.sh) or JOINTDQ_BUILD=dir.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -33,11 +35,11 @@ for ((i = 0; i < k; i++)); do
     paste - - | sed -E 's/"id": *([0-9]+)\s+"size_mm": *([0-9.e+-]+)/--marker-size \1:\2/' |
     tr '\n' ' ')
   # shellcheck disable=SC2086
-  "$jointdq" run "$synth/video.mp4" --out "$report" $sizes ${JOINTDQ_MODEL:+--model "$JOINTDQ_MODEL"} -q
+  "$jointdq" run "$synth/video.mp4" --out "$report" $sizes ${JOINTDQ_MODEL:+--model "$JOINTDQ_MODEL"} ${JOINTDQ_RUN_ARGS:-} -q
   if [ -n "${TRUTH_MASKS:-}" ]; then
     "$eval_bin" paint-truth "$synth" "$report"
     # shellcheck disable=SC2086
-    "$jointdq" run "$synth/video.mp4" --out "$report" $sizes ${JOINTDQ_MODEL:+--model "$JOINTDQ_MODEL"} -q
+    "$jointdq" run "$synth/video.mp4" --out "$report" $sizes ${JOINTDQ_MODEL:+--model "$JOINTDQ_MODEL"} ${JOINTDQ_RUN_ARGS:-} -q
   fi
   pairs+=("$synth" "$report")
 done
