@@ -5,7 +5,8 @@
 // some channel. The sensor noise is about 2.5 levels at mid grey. Prints, per surface and
 // overall, the share of the true damage that is visible at several tau, and scores a model on
 // the visible and the invisible damage apart: its recall on each, and the paper's mean recall
-// and error per image when the invisible damage is left out of the truth.
+// and error per image when the invisible damage is left out of the truth. Last, the model's mean
+// recall per scored frame by the size of the ground pixel at the picture's centre.
 //
 // A pixel whose own picture does not change can still be inferred from its neighbours (the floor
 // of a spall inside a visible rim), so the visible share is not a strict bound on recall; the
@@ -23,6 +24,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "core/allocator.h"
@@ -143,6 +145,7 @@ int main(int argc, char** argv) {
     std::printf(" %8s %8s %8s %8s %8s %8s %8s\n", "mean vis", "R vis", "R invis", "FN invis",
                 "mean R", "mean Rv", "mean Ev");
     Tally all;
+    std::vector<std::tuple<double, double, double>> by_ground_px;  // mm, recall, visible share
     int k = 0;
     for (const char* surface : {"sidewalk", "parking", "jpcp", "random"}) {
       synth::SynthOptions o;
@@ -223,10 +226,18 @@ int main(int argc, char** argv) {
           f.error_vis = vis > 0 ? (fp + f.tp_invis) / vis : 0;
         }
         tally.Add(f);
+        // The ground pixel at the picture's centre: distance along the optical axis to the slab
+        // over the focal length.
+        const synth::Pose world_from_cam = s.cam_from_world.inverse();
+        const Eigen::Vector3d axis = world_from_cam.linear().col(2);
+        const double ground_px_mm = -world_from_cam.translation().z() / axis.z() / s.intrinsics.fx;
+        if (f.scored) by_ground_px.push_back({ground_px_mm, f.recall, f.visible_share});
         if (!picture.empty()) {
-          std::printf("  %s %zu: %.0f true px, visible %.1f %%, recall %.1f %%, error %.1f %%\n",
-                      surface, n, f.truth, 100 * share, f.truth > 0 ? 100 * tp / f.truth : NAN,
-                      f.truth > 0 ? 100 * fp / f.truth : NAN);
+          std::printf(
+              "  %s %zu: ground pixel %.2f mm, %.0f true px, visible %.1f %%, recall %.1f %%, "
+              "error %.1f %%\n",
+              surface, n, ground_px_mm, f.truth, 100 * share,
+              f.truth > 0 ? 100 * tp / f.truth : NAN, f.truth > 0 ? 100 * fp / f.truth : NAN);
           char name[64];
           std::snprintf(name, sizeof(name), "%s_%04zu.png", surface, n);
           cv::imwrite((out / name).string(), picture);
@@ -236,6 +247,25 @@ int main(int argc, char** argv) {
       all.Add(tally);
     }
     all.Print("all");
+    // Mean recall per scored image by the size of the ground pixel at the picture's centre.
+    std::printf("\nground pixel (mm)  scored  mean recall  mean visible\n");
+    const double edges[] = {0, 0.25, 0.35, 0.5, 1e9};
+    for (size_t b = 0; b + 1 < std::size(edges); ++b) {
+      double r = 0, v = 0;
+      int count = 0;
+      for (const auto& [g, recall, visible] : by_ground_px) {
+        if (g < edges[b] || g >= edges[b + 1]) continue;
+        r += recall, v += visible, ++count;
+      }
+      char label[32];
+      if (b + 2 == std::size(edges)) {
+        std::snprintf(label, sizeof(label), ">= %.2f", edges[b]);
+      } else {
+        std::snprintf(label, sizeof(label), "%.2f-%.2f", edges[b], edges[b + 1]);
+      }
+      std::printf("%-17s %7d %11.1f%% %12.1f%%\n", label, count, count ? 100 * r / count : NAN,
+                  count ? 100 * v / count : NAN);
+    }
     std::printf(
         "\nvis>=L: share of the true damage pixels whose clean picture the spalls change by at "
         "least L grey levels; mean vis: its mean per scored image at tau; R vis / R invis: the "
