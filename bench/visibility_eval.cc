@@ -42,21 +42,6 @@ namespace {
 constexpr double kMinDamageFraction = 0.0005;  // segment_eval's "scored" frames
 constexpr int kTaus[] = {1, 2, 4, 8, 16};
 
-// log-average luminance, as the camera's auto exposure measures it
-double ExposureKey(const synth::RenderedFrame& f) {
-  double log_sum = 0;
-  size_t count = 0;
-  for (int y = 0; y < f.height; y += 4) {
-    const float* row = f.rgb.data() + static_cast<size_t>(y) * f.width * 3;
-    for (int x = 0; x < f.width; x += 4) {
-      const float lum = 0.2126f * row[3 * x] + 0.7152f * row[3 * x + 1] + 0.0722f * row[3 * x + 2];
-      log_sum += std::log(1e-4 + lum);
-      ++count;
-    }
-  }
-  return std::exp(log_sum / std::max<size_t>(1, count));
-}
-
 struct Tally {
   double truth = 0, visible[std::size(kTaus)] = {};
   double tp_vis = 0, fn_vis = 0, tp_invis = 0, fn_invis = 0, fp = 0;
@@ -172,7 +157,7 @@ int main(int argc, char** argv) {
         clean.noise = 0;
         clean.jpeg_quality = 0;
         const std::vector<std::uint8_t> a = synth::ApplyCameraEffects(damaged, clean);
-        clean.exposure_bias *= ExposureKey(sound) / ExposureKey(damaged);
+        clean.exposure_bias *= synth::AutoExposureKey(sound) / synth::AutoExposureKey(damaged);
         const std::vector<std::uint8_t> b = synth::ApplyCameraEffects(sound, clean);
 
         const int w = damaged.width, h = damaged.height;

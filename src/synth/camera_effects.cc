@@ -27,9 +27,8 @@ inline float HashNormal(std::uint64_t seed, std::int64_t a, std::int64_t b) {
 
 }  // namespace
 
-std::vector<std::uint8_t> ApplyCameraEffects(const RenderedFrame& frame, const CameraEffects& e) {
+double AutoExposureKey(const RenderedFrame& frame) {
   const int w = frame.width, h = frame.height;
-  // Auto exposure: the log-average luminance maps to mid grey.
   double log_sum = 0;
   size_t count = 0;
   for (int y = 0; y < h; y += 4) {
@@ -40,8 +39,13 @@ std::vector<std::uint8_t> ApplyCameraEffects(const RenderedFrame& frame, const C
       ++count;
     }
   }
-  const double key = std::exp(log_sum / std::max<size_t>(1, count));
-  const float gain = static_cast<float>(0.2 / key * e.exposure_bias);
+  return std::exp(log_sum / std::max<size_t>(1, count));
+}
+
+std::vector<std::uint8_t> ApplyCameraEffects(const RenderedFrame& frame, const CameraEffects& e) {
+  const int w = frame.width, h = frame.height;
+  // Auto exposure: the log-average luminance maps to mid grey.
+  const float gain = static_cast<float>(0.2 / AutoExposureKey(frame) * e.exposure_bias);
   const float wb[3] = {static_cast<float>(e.white_balance_r), 1.0f,
                        static_cast<float>(e.white_balance_b)};
   // Tone curve (highlight roll-off, then sRGB encoding) as a table over the exposed signal.

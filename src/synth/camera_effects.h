@@ -22,6 +22,10 @@ struct CameraEffects {
   std::uint64_t noise_seed = 0;
 };
 
+// What the auto exposure meters: the log-average luminance of `frame` (every 4th pixel of every
+// 4th row); the exposure maps it to mid grey, times CameraEffects::exposure_bias.
+[[nodiscard]] double AutoExposureKey(const RenderedFrame& frame);
+
 // The 8-bit RGB picture (3 bytes per pixel, row-major) a phone makes of `frame`.
 [[nodiscard]] std::vector<std::uint8_t> ApplyCameraEffects(const RenderedFrame& frame,
                                                            const CameraEffects& effects);
