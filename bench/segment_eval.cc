@@ -187,6 +187,7 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[i], "--working-size")) predict.working_size = std::atoi(argv[i + 1]);
   }
   try {
+    predict.Check();  // before any frame is rendered
     fs::create_directories(out);
     segment::SetThreads(threads);
     if (!calibrated.empty()) {
