@@ -50,6 +50,16 @@ void AddTrainCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--positive-weight", o->positive_weight, "Loss weight of damage pixels")
       ->capture_default_str();
+  cmd->add_option("--dice", o->dice_over,
+                  "batch: one soft Dice over each step's crops; crop: the mean Dice of the "
+                  "damaged crops, so small spalls weigh as much as large ones")
+      ->check(CLI::IsMember({"batch", "crop"}))
+      ->capture_default_str();
+  cmd->add_option("--damage-crops", o->augment.damage_centre,
+                  "pixel: centre damage crops on a damage pixel drawn uniformly; region: on a "
+                  "connected damage region drawn uniformly (small spalls as often as large)")
+      ->check(CLI::IsMember({"pixel", "region"}))
+      ->capture_default_str();
   cmd->add_option("--seed", o->seed, "Seed for the split, the augmentation and the weights")
       ->capture_default_str();
   cmd->add_option("--threads", o->threads, "CPU threads (0: all cores)")->capture_default_str();

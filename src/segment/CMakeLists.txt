@@ -4,6 +4,7 @@ add_library(jointdq_segment
   dataset.cc
   evaluate.cc
   images.cc
+  loss.cc
   model_file.cc
   network.cc
   predictor.cc
@@ -17,6 +18,6 @@ target_compile_definitions(jointdq_segment PRIVATE
   JOINTDQ_SOURCE_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
 
 jointdq_add_test(segment_test
-  SOURCES network_test.cc images_test.cc augment_test.cc train_test.cc evaluate_test.cc
+  SOURCES network_test.cc images_test.cc augment_test.cc loss_test.cc train_test.cc evaluate_test.cc
     predictor_test.cc
   LIBS jointdq_segment opencv_imgproc opencv_imgcodecs)

@@ -32,6 +32,8 @@ void AugmentOptions::Check() const {
     throw InputError("--crop must be a multiple of 32, at least 32");
   if (!(min_scale > 0) || max_scale < min_scale)
     throw InputError("invalid augmentation scale range");
+  if (damage_centre != "pixel" && damage_centre != "region")
+    throw InputError("--damage-crops must be pixel or region");
 }
 
 AugmentedSample Augment(const cv::Mat& bgr, const cv::Mat& mask, const AugmentOptions& o,
@@ -42,7 +44,15 @@ AugmentedSample Augment(const cv::Mat& bgr, const cv::Mat& mask, const AugmentOp
   const int window = std::max(8, static_cast<int>(std::lround(o.crop_size / scale)));
   int x0, y0;
   std::vector<cv::Point> damage;
-  if (rng.Chance(o.damage_crop_probability)) cv::findNonZero(mask, damage);
+  if (rng.Chance(o.damage_crop_probability)) {
+    if (o.damage_centre == "region") {
+      cv::Mat labels;
+      const int n = cv::connectedComponents(mask, labels, 8, CV_32S);
+      if (n > 1) cv::findNonZero(labels == 1 + rng.Index(n - 1), damage);
+    } else {
+      cv::findNonZero(mask, damage);
+    }
+  }
   if (!damage.empty()) {
     const cv::Point c = damage[rng.Index(static_cast<int>(damage.size()))];
     x0 = c.x - window / 2 + static_cast<int>(rng.Uniform(-0.3, 0.3) * window);

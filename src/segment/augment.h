@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <opencv2/core.hpp>
+#include <string>
 
 namespace jointdq::segment {
 
@@ -12,12 +13,16 @@ struct AugmentOptions {
   int crop_size = 384;                      // square training crops (px, at working resolution)
   double min_scale = 0.7, max_scale = 1.4;  // random rescale before cropping
   double damage_crop_probability = 0.6;     // centre crops on damage this often (imbalance)
-  double blur_probability = 0.3;            // Gaussian blur, sigma in [0.25, 1.5]
-  double brightness = 0.35;                 // gain in [1 - b, 1 + b] (brighten / darken)
-  double color_jitter = 0.08;               // per-channel gain in [1 - c, 1 + c]
-  double noise_probability = 0.3;           // Gaussian noise, sigma up to 8 grey levels
-  double jpeg_probability = 0.3;            // JPEG re-encoding at quality 30-90
-  bool flips = true;                        // horizontal and vertical
+  // Where a damage crop is centred: "pixel", a damage pixel drawn uniformly (large spalls are
+  // drawn most often), or "region", a connected damage region drawn uniformly, then a pixel in
+  // it (small spalls are seen as often as large ones).
+  std::string damage_centre = "pixel";
+  double blur_probability = 0.3;   // Gaussian blur, sigma in [0.25, 1.5]
+  double brightness = 0.35;        // gain in [1 - b, 1 + b] (brighten / darken)
+  double color_jitter = 0.08;      // per-channel gain in [1 - c, 1 + c]
+  double noise_probability = 0.3;  // Gaussian noise, sigma up to 8 grey levels
+  double jpeg_probability = 0.3;   // JPEG re-encoding at quality 30-90
+  bool flips = true;               // horizontal and vertical
   void Check() const;
 };
 

@@ -38,5 +38,33 @@ TEST(Augment, DamageCropsFindTheDamage) {
   EXPECT_GE(with_damage, 18);
 }
 
+TEST(Augment, RegionCentredCropsSeeSmallSpallsAsOftenAsLargeOnes) {
+  // A 200x200 spall and a 4x4 one far from it.
+  cv::Mat img(600, 900, CV_8UC3, cv::Scalar(120, 120, 120));
+  cv::Mat mask = cv::Mat::zeros(600, 900, CV_8U);
+  cv::rectangle(mask, {50, 50, 200, 200}, 255, cv::FILLED);
+  cv::rectangle(mask, {800, 500, 4, 4}, 255, cv::FILLED);
+  AugmentOptions o;
+  o.crop_size = 128;
+  o.min_scale = o.max_scale = 1.0;
+  o.flips = false;
+  o.damage_crop_probability = 1.0;
+  auto small_seen = [&](const std::string& centre) {
+    o.damage_centre = centre;
+    int seen = 0;
+    for (int s = 0; s < 60; ++s) {
+      const AugmentedSample a = Augment(img, mask, o, s);
+      // Only the small spall can give a crop with a little damage in it.
+      const int n = cv::countNonZero(a.mask);
+      seen += n > 0 && n <= 16;
+    }
+    return seen;
+  };
+  EXPECT_LE(small_seen("pixel"), 2);    // 16 of 40016 damage pixels
+  EXPECT_GE(small_seen("region"), 18);  // half of 60 expected
+  o.damage_centre = "spall";
+  EXPECT_THROW(o.Check(), std::exception);
+}
+
 }  // namespace
 }  // namespace jointdq::segment

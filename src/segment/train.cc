@@ -20,6 +20,7 @@
 #include "metrics/mask_metrics.h"
 #include "segment/dataset.h"
 #include "segment/images.h"
+#include "segment/loss.h"
 #include "segment/model_file.h"
 #include "segment/predictor.h"
 
@@ -77,22 +78,6 @@ void SetLearningRate(torch::optim::Optimizer& opt, double lr) {
   for (auto& group : opt.param_groups()) group.options().set_lr(lr);
 }
 
-// BCE with extra weight on damage pixels, plus soft Dice over the batch; `valid` masks padding.
-torch::Tensor Loss(const torch::Tensor& logits, const torch::Tensor& target,
-                   const torch::Tensor& valid, const TrainOptions& o) {
-  const torch::Tensor weight = valid * (1.0 + (o.positive_weight - 1.0) * target);
-  const torch::Tensor bce =
-      torch::nn::functional::binary_cross_entropy_with_logits(
-          logits, target,
-          torch::nn::functional::BinaryCrossEntropyWithLogitsFuncOptions().weight(weight).reduction(
-              torch::kSum)) /
-      valid.sum().clamp_min(1.0);
-  const torch::Tensor p = torch::sigmoid(logits) * valid;
-  const torch::Tensor inter = (p * target).sum();
-  const torch::Tensor dice = 1.0 - (2.0 * inter + 1.0) / (p.sum() + target.sum() + 1.0);
-  return bce + o.dice_weight * dice;
-}
-
 struct Validation {
   double loss = 0, recall = 0, error = 0, iou = 0, f1 = 0;
 };
@@ -110,7 +95,7 @@ Validation Validate(DamageSegmenter& net, const std::vector<SegmentationSample>&
     torch::Tensor valid = torch::zeros_like(y);
     valid.narrow(2, 0, s.bgr.rows).narrow(3, 0, s.bgr.cols).fill_(1.0);
     torch::Tensor logits = net->forward(x);
-    v.loss += Loss(logits, y, valid, o).item<double>();
+    v.loss += DamageLoss(logits, y, valid, o).item<double>();
     torch::Tensor pred = (logits > 0)
                              .to(torch::kU8)
                              .to(torch::kCPU)[0][0]
@@ -291,6 +276,7 @@ void TrainOptions::Check() const {
   if (val_fraction < 0 || val_fraction >= 1) throw InputError("--val-fraction must be in [0, 1)");
   if (threads < 0) throw InputError("--threads must be 0 (all cores) or more");
   if (positive_weight <= 0) throw InputError("--positive-weight must be positive");
+  if (dice_over != "batch" && dice_over != "crop") throw InputError("--dice must be batch or crop");
   if (max_hours < 0) throw InputError("--max-hours must be 0 or more");
   if (!init_from.empty() && !resume && !fs::is_regular_file(init_from))
     throw FileError(init_from, "--init-from: no such model file");
@@ -378,7 +364,7 @@ TrainResult Train(const TrainOptions& o) {
       torch::Tensor y = ToTargetTensor(masks).to(device);
       torch::Tensor valid = torch::ones_like(y);
       opt->zero_grad();
-      torch::Tensor loss = Loss(net->forward(x), y, valid, o);
+      torch::Tensor loss = DamageLoss(net->forward(x), y, valid, o);
       const double value = loss.item<double>();
       if (!std::isfinite(value) || (first_epoch_loss > 0 && value > 50 * first_epoch_loss + 10)) {
         throw TrainingDiverged("training diverged at epoch " + std::to_string(epoch + 1) +

@@ -37,7 +37,10 @@ struct TrainOptions {
   std::filesystem::path init_from;  // start from an earlier jointdq model (fine-tuning)
   double positive_weight = 3.0;     // BCE weight of damage pixels (damage is a few % of pixels)
   double dice_weight = 1.0;         // weight of the soft Dice term
-  double max_hours = 0.0;           // stop after this much wall time (after a checkpoint); 0: none
+  // "batch": one soft Dice over all the crops of a step (large spalls dominate); "crop": the
+  // mean of each damaged crop's own Dice, so a small spall counts as much as a large one.
+  std::string dice_over = "batch";
+  double max_hours = 0.0;  // stop after this much wall time (after a checkpoint); 0: none
 
   void Check() const;
 };

@@ -148,6 +148,9 @@ TEST(Train, BadInputs) {
   o.epochs = 0;
   EXPECT_THROW(o.Check(), InputError);
   o.epochs = 1;
+  o.dice_over = "pixel";
+  EXPECT_THROW(o.Check(), InputError);
+  o.dice_over = "crop";
   o.init_from = fs::temp_directory_path() / "jointdq_no_such_model.pt";
   try {
     o.Check();
