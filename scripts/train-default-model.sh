@@ -14,13 +14,18 @@
 #      are a few pixels wide at 768 px,
 #   5. fine-tunes that once more with hard negatives added: 320 frames with extra stains (oil, rust,
 #      water, mud), which the finer model took for damage, into out/train-default-stains,
-#   6. calibrates the fine-tuned model's probability threshold (best pooled F1 on synthetic frames of
+#   6. fine-tunes that once more on 768 fresh frames (new seeds: dataset frames, frames with markers,
+#      frames with extra stains, 24 sweeps with markers) with the Dice loss taken per damaged crop
+#      and the damage crops centred on a region drawn uniformly (`--dice crop --damage-crops
+#      region`), so small spalls weigh as much as large ones, into out/train-default-fresh; its
+#      last epoch is kept (the small validation split's best F1 is noise-level),
+#   7. calibrates the fine-tuned model's probability threshold (best pooled F1 on synthetic frames of
 #      all surfaces, seeds from 800000) into models/jointdq-damage.pt, and evaluates that on the
 #      held-out frames of the model card (seeds from 900000, 1920x1080), with bench/segment_eval.
 # Needs a built tree (scripts/setup.sh). Environment: EPOCHS (default 40), MAX_HOURS (default
 # 0: no limit), FT_EPOCHS (default 30), FT_MAX_HOURS (default 0), HR_EPOCHS (default 20),
-# HR_MAX_HOURS (default 0), ST_EPOCHS (default 12), ST_MAX_HOURS (default 0), THREADS (default
-# 0: all cores), JOINTDQ (the binary, default build/src/app/jointdq).
+# HR_MAX_HOURS (default 0), ST_EPOCHS (default 12), ST_MAX_HOURS (default 0), FR_EPOCHS (default
+# 30), THREADS (default 0: all cores), JOINTDQ (the binary, default build/src/app/jointdq).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 jointdq=${JOINTDQ:-build/src/app/jointdq}
@@ -84,7 +89,36 @@ fi
 st=out/train-default-stains
 train "$st" 1024 "${ST_EPOCHS:-12}" 3e-4 3 "${ST_MAX_HOURS:-0}" --init-from "$hr/model.pt" \
   "${all_sets[@]}" out/train-data-stains
+# Fresh frames, none seen before, with a loss and crops that weigh small spalls like large ones:
+# the mean recall per image counts a frame with one 15 mm spall as much as one with a 150 mm spall.
+fresh=out/train-data-fresh
+mkdir -p "$fresh"
+if [ ! -f "$fresh/dataset/scene.json" ]; then
+  "$jointdq" synth --dataset 240 --seed 70000 --width 1920 --height 1080 --out "$fresh/dataset" -q
+fi
+if [ ! -f "$fresh/markers/scene.json" ]; then
+  "$jointdq" synth --dataset 120 --markers --seed 71000 --width 1920 --height 1080 \
+    --out "$fresh/markers" -q
+fi
+if [ ! -f "$fresh/stains/scene.json" ]; then
+  "$jointdq" synth --dataset 120 --extra-stains 4 --seed 72000 --width 1920 --height 1080 \
+    --out "$fresh/stains" -q
+fi
+fresh_sets=("$fresh/dataset" "$fresh/markers" "$fresh/stains")
+for seed in $(seq 32001 32024); do
+  d=$fresh/s$seed
+  if [ ! -f "$d/scene.json" ]; then
+    "$jointdq" synth --seed "$seed" --surface "${surfaces[$((seed % 4))]}" --frames 12 --markers \
+      --out "$d" -q
+    rm -f "$d/gt_mesh.ply"
+  fi
+  fresh_sets+=("$d")
+done
+fr=out/train-default-fresh
+fr_epochs=${FR_EPOCHS:-30}
+train "$fr" 1024 "$fr_epochs" 3e-4 6 0 --init-from "$st/model.pt" --dice crop \
+  --damage-crops region "${fresh_sets[@]}"
 mkdir -p models
-"${SEGMENT_EVAL:-$(dirname "$jointdq")/../../bench/segment_eval}" --model "$st/model.pt" \
+"${SEGMENT_EVAL:-$(dirname "$jointdq")/../../bench/segment_eval}" --model "$fr/checkpoint/model.pt" \
   --calibrate models/jointdq-damage.pt --frames 6 --out out/segment-eval | tee out/segment-eval.txt
 echo "models/jointdq-damage.pt updated"
