@@ -56,18 +56,24 @@ train "$run" 768 "$epochs" 2e-3 1 "${MAX_HOURS:-0}" out/train-data out/train-dat
 
 # Fine-tuning on sweep frames with markers in view: the markers' black-and-white squares and the
 # sweep's camera heights and motion blur are what the first sets lack.
-surfaces=(sidewalk parking jpcp random)
+# render_sweeps ARRAY DIR FIRST LAST: handheld sweeps of 12 frames with markers, seeds FIRST..LAST,
+# the four surfaces in turn, into DIR/sSEED (kept when already there); appends them to ARRAY.
+render_sweeps() {
+  local -n into=$1
+  local surfaces=(sidewalk parking jpcp random) seed d
+  mkdir -p "$2"
+  for seed in $(seq "$3" "$4"); do
+    d=$2/s$seed
+    if [ ! -f "$d/scene.json" ]; then
+      "$jointdq" synth --seed "$seed" --surface "${surfaces[$((seed % 4))]}" --frames 12 \
+        --markers --out "$d" -q
+      rm -f "$d/gt_mesh.ply"
+    fi
+    into+=("$d")
+  done
+}
 sweeps=()
-mkdir -p out/train-sweeps
-for seed in $(seq 30001 30032); do
-  d=out/train-sweeps/s$seed
-  if [ ! -f "$d/scene.json" ]; then
-    "$jointdq" synth --seed "$seed" --surface "${surfaces[$((seed % 4))]}" --frames 12 --markers \
-      --out "$d" -q
-    rm -f "$d/gt_mesh.ply"
-  fi
-  sweeps+=("$d")
-done
+render_sweeps sweeps out/train-sweeps 30001 30032
 if [ ! -f out/train-data-markers/scene.json ]; then
   "$jointdq" synth --dataset 300 --markers --seed 40000 --width 1920 --height 1080 \
     --out out/train-data-markers -q
@@ -105,15 +111,7 @@ if [ ! -f "$fresh/stains/scene.json" ]; then
     --out "$fresh/stains" -q
 fi
 fresh_sets=("$fresh/dataset" "$fresh/markers" "$fresh/stains")
-for seed in $(seq 32001 32024); do
-  d=$fresh/s$seed
-  if [ ! -f "$d/scene.json" ]; then
-    "$jointdq" synth --seed "$seed" --surface "${surfaces[$((seed % 4))]}" --frames 12 --markers \
-      --out "$d" -q
-    rm -f "$d/gt_mesh.ply"
-  fi
-  fresh_sets+=("$d")
-done
+render_sweeps fresh_sets "$fresh" 32001 32024
 fr=out/train-default-fresh
 fr_epochs=${FR_EPOCHS:-30}
 train "$fr" 1024 "$fr_epochs" 3e-4 6 0 --init-from "$st/model.pt" --dice crop \
