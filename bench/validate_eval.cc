@@ -26,9 +26,11 @@
 // the true damage by scale (area factor over 0.8 to 8 mm baselines) with the height error there,
 // and the label IoU and relief |dz| for shifts along the joint, the measured damage outside the
 // truth's extent (the synthetic joints have damage only inside it).
-// VALIDATE_GROW_DEPTH_MM, VALIDATE_GROW_MARGIN_MM and VALIDATE_GROOVE_RIM_MM override the
-// report's depression growth and groove rim; VALIDATE_WINDOW=markers gives reports from before
-// the window along the joint the default one (500 mm centred on the markers).
+// VALIDATE_GROW_DEPTH_MM, VALIDATE_GROW_MARGIN_MM, VALIDATE_GROOVE_RIM_MM and
+// VALIDATE_GROOVE_MAX_HEIGHT_MM (with a 1 mm margin) override the report's depression growth,
+// groove rim and the height above the slab over which a surface at the groove is groove;
+// VALIDATE_WINDOW=markers gives reports from before the window along the joint the default one (500
+// mm centred on the markers).
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -352,6 +354,13 @@ JointResult Evaluate(const fs::path& synth, const fs::path& report_dir) {
     // half width reproduces them.
     o.groove_rim_mm = groove.value("rim_mm", 0.5 * groove_width);
     if (const char* env = std::getenv("VALIDATE_GROOVE_RIM_MM")) o.groove_rim_mm = std::atof(env);
+    // Reports from before the rule for surfaces above the slab at the groove: none.
+    o.groove_max_height_mm = groove.value("max_height_mm", 0.0);
+    o.groove_height_margin_mm = groove.value("height_margin_mm", 0.0);
+    if (const char* env = std::getenv("VALIDATE_GROOVE_MAX_HEIGHT_MM")) {
+      o.groove_max_height_mm = std::atof(env);
+      o.groove_height_margin_mm = 1.0;
+    }
     o.window_x_from = window_from;
     o.window_x_to = window_to;
     o.grow_depth_mm = groove_width > 0 ? grow_depth : 0.0;

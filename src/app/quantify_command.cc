@@ -162,6 +162,14 @@ void AddQuantifyCommand(CLI::App& app) {
                   "Nearer the joint line than this inside the groove's edge, a face is groove "
                   "at any height (the reconstruction bridges a groove it did not see into)")
       ->capture_default_str();
+  cmd->add_option("--groove-max-height-mm", args->options.groove_max_height_mm,
+                  "Within --groove-height-margin-mm beyond the groove's half width, a face more "
+                  "than this above the slab is groove too: nothing at a sawcut stands above the "
+                  "slab, such a ridge is the reconstruction bridging the cut (0: off)")
+      ->capture_default_str();
+  cmd->add_option("--groove-height-margin-mm", args->options.groove_height_margin_mm,
+                  "How far beyond the groove's half width --groove-max-height-mm applies")
+      ->capture_default_str();
   cmd->add_option("--window-x-mm", args->window_x_mm,
                   "Measure only the faces between these two x positions, FROM,TO in mm (mesh "
                   "aligned with x along the joint; default: the whole mesh)")

@@ -114,6 +114,8 @@ nlohmann::json BuildReportJson(const ReportInputs& in) {
                           {"width_mm", in.quantify->groove_width_mm},
                           {"min_depth_mm", in.quantify->groove_min_depth_mm},
                           {"rim_mm", in.quantify->groove_rim_mm},
+                          {"max_height_mm", in.quantify->groove_max_height_mm},
+                          {"height_margin_mm", in.quantify->groove_height_margin_mm},
                           {"area_mm2", in.red->groove_area_mm2},
                           {"red_area_mm2", in.red->groove_damage_area_mm2}};
   // The stretch of joint measured (QuantifyOptions::window_x_from / window_x_to).

@@ -60,6 +60,12 @@ void QuantifyOptions::Check() const {
   if (!std::isfinite(groove_rim_mm) || groove_rim_mm < 0) {
     throw InputError("--groove-rim-mm must be 0 or more");
   }
+  if (!std::isfinite(groove_max_height_mm) || groove_max_height_mm < 0) {
+    throw InputError("--groove-max-height-mm must be 0 (no such exclusion) or more");
+  }
+  if (!std::isfinite(groove_height_margin_mm) || groove_height_margin_mm < 0) {
+    throw InputError("--groove-height-margin-mm must be 0 or more");
+  }
   if (!std::isfinite(grow_depth_mm) || grow_depth_mm < 0 || grow_depth_mm > 100) {
     throw InputError("--grow-depth-mm must be 0 (no growth) to 100 mm");
   }
@@ -135,10 +141,12 @@ QuantifyResult Quantify(const ColoredMesh& mesh, const QuantifyOptions& options)
           break;
         }
       }
+      const double y_mm = c.y() * options.scale_to_mm, z_mm = c.z() * options.scale_to_mm;
       if (groove && !in_marker &&
-          InSawcutGroove(c.y() * options.scale_to_mm, c.z() * options.scale_to_mm,
-                         options.groove_width_mm, options.groove_min_depth_mm,
-                         options.groove_rim_mm)) {
+          (InSawcutGroove(y_mm, z_mm, options.groove_width_mm, options.groove_min_depth_mm,
+                          options.groove_rim_mm) ||
+           AboveSlabAtGroove(y_mm, z_mm, options.groove_width_mm, options.groove_max_height_mm,
+                             options.groove_height_margin_mm))) {
         ++result.faces_in_groove;
         result.groove_area_mm2 += area;
         if (threshold < score) result.groove_damage_area_mm2 += area;

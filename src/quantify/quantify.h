@@ -38,6 +38,13 @@ struct QuantifyOptions {
   double groove_width_mm = 0;
   double groove_min_depth_mm = 2.0;
   double groove_rim_mm = 1.0;
+  // Nothing at a sawcut stands above the slab: a face whose centroid lies less than
+  // groove_width_mm / 2 + groove_height_margin_mm from y = 0 and more than groove_max_height_mm
+  // above the slab is the reconstruction bridging the cut at a false height (a ridge along the
+  // groove's edge, which the colour masks paint red beside a spall), and is groove too.
+  // 0: no such exclusion.
+  double groove_max_height_mm = 1.0;
+  double groove_height_margin_mm = 1.0;
   // Depression growth (not in the paper): the colour-masked frames often cover a spall only in
   // part, its floor being the same colour as sound concrete. With grow_depth_mm > 0, the damage
   // the rule finds grows over the faces connected to it (sharing a vertex) whose three vertices
@@ -66,6 +73,14 @@ struct QuantifyOptions {
                                          double min_depth_mm, double rim_mm) {
   const double half = 0.5 * groove_width_mm;
   return std::abs(y_mm) < half && (-z_mm > min_depth_mm || std::abs(y_mm) < half - rim_mm);
+}
+
+// Whether a point (mm, in the aligned mesh) stands higher than `max_height_mm` above the slab
+// within `margin_mm` beyond the groove's half width (QuantifyOptions::groove_max_height_mm).
+[[nodiscard]] inline bool AboveSlabAtGroove(double y_mm, double z_mm, double groove_width_mm,
+                                            double max_height_mm, double margin_mm) {
+  return max_height_mm > 0 && groove_width_mm > 0 &&
+         std::abs(y_mm) < 0.5 * groove_width_mm + margin_mm && z_mm > max_height_mm;
 }
 
 struct SweepPoint {

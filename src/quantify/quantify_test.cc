@@ -83,6 +83,42 @@ TEST(Quantify, SawcutGrooveIsExcludedBelowTheSlabAndInsideItsRim) {
   EXPECT_THROW(o.Check(), InputError);
 }
 
+TEST(Quantify, SurfaceAboveTheSlabAtTheGrooveIsGroove) {
+  // Red strips along a 6 mm groove, 4 mm above the slab: one over its 0.5 mm rim (y 2.5..3, a
+  // false ridge where the reconstruction bridged the cut), one within the 1 mm margin beyond
+  // its half width (y 3.2..3.7) and one well beyond it (y 6..7: not at the groove); and a red
+  // strip in the rim at slab level (y 2.5..3, z = 0.5: under the 1 mm limit).
+  ColoredMesh mesh = MakeGrid(50, 20, 1.0, {0.0, -10.0}, Rectangle(-1, -1, -1, -1, kDamageRed));
+  auto strip = [&](double y0, double dy, double z) {
+    ColoredMesh s = MakeGrid(50, 1, 1.0, {0.0, 0.0}, Rectangle(0, 50, 0, 1, kDamageRed));
+    for (Eigen::Vector3d& p : s.positions) p = {p.x(), y0 + dy * p.y(), z};
+    testing::Append(mesh, s);
+  };
+  strip(2.5, 0.5, 4.0);
+  strip(3.2, 0.5, 4.0);
+  strip(6.0, 1.0, 4.0);
+  strip(2.5, 0.5, 0.5);
+  QuantifyOptions o;
+  o.groove_width_mm = 6;
+  o.groove_rim_mm = 0.5;  // the rim rule alone keeps all four strips
+  o.groove_max_height_mm = 0;
+  QuantifyResult r = Quantify(mesh, o);
+  EXPECT_NEAR(r.damage_area_mm2, 25 + 25 + 50 + 25, 1e-9);
+  EXPECT_NEAR(r.groove_damage_area_mm2, 0, 1e-9);
+  o.groove_max_height_mm = 1;  // the default, with a 1 mm margin
+  r = Quantify(mesh, o);
+  EXPECT_NEAR(r.damage_area_mm2, 50 + 25, 1e-9);
+  EXPECT_NEAR(r.groove_damage_area_mm2, 25 + 25, 1e-9);
+  // Without a groove (width 0, as with --count-groove) the rule is off as well.
+  o.groove_width_mm = 0;
+  EXPECT_NEAR(Quantify(mesh, o).damage_area_mm2, 25 + 25 + 50 + 25, 1e-9);
+  o.groove_max_height_mm = -1;
+  EXPECT_THROW(o.Check(), InputError);
+  o.groove_max_height_mm = 1;
+  o.groove_height_margin_mm = std::nan("");
+  EXPECT_THROW(o.Check(), InputError);
+}
+
 TEST(Quantify, OnlyTheWindowAlongTheJointIsMeasured) {
   // A 100 x 20 mm slab, red over x 10..30 and 70..90.
   ColoredMesh mesh = MakeGrid(100, 20, 1.0, {0.0, 0.0}, Rectangle(10, 30, 0, 20, kDamageRed));
