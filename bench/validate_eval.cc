@@ -29,8 +29,8 @@
 // VALIDATE_GROW_DEPTH_MM, VALIDATE_GROW_MARGIN_MM, VALIDATE_GROOVE_RIM_MM and
 // VALIDATE_GROOVE_MAX_HEIGHT_MM (with a 1 mm margin) override the report's depression growth,
 // groove rim and the height above the slab over which a surface at the groove is groove;
-// VALIDATE_WINDOW=markers gives reports from before the window along the joint the default one (500
-// mm centred on the markers).
+// VALIDATE_WINDOW=markers gives reports from before the window along the joint the default
+// one (500 mm centred on the markers).
 #include <algorithm>
 #include <array>
 #include <cmath>
