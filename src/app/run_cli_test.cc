@@ -127,6 +127,19 @@ TEST_F(RunCliTest, ReportReuseHistoryAndManifest) {
     EXPECT_DOUBLE_EQ(again["timings_s"]["segment"].get<double>(), t["segment"].get<double>());
     EXPECT_GT(again["timings_s"]["total"].get<double>(), again["run_wall_s"].get<double>());
   }
+  // The same video and report folder at other paths (moved, or copied with new times): what the
+  // stages depend on is the files' contents, so nothing re-runs.
+  fs::create_directories(dir_ / "moved");
+  fs::copy_file(video, dir_ / "moved" / "joint.mp4");
+  fs::copy(dir_ / "report", dir_ / "moved" / "report", fs::copy_options::recursive);
+  r = Jointdq("run " + P("moved/joint.mp4") + " --out " + P("moved/report") + sizes);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("reused       frames, segment, reconstruct"), std::string::npos)
+      << r.output;
+  EXPECT_DOUBLE_EQ(ReadJson(dir_ / "moved" / "report" / "report.json")["jdi_percent"].get<double>(),
+                   jdi);
+  fs::remove_all(dir_ / "moved");
+
   // The probability mode decides with the fused JDI.
   r = Jointdq("run " + video + " --out " + P("report") + sizes +
               " --mode probability --joint-id J-1 --date 2026-06-01 --db " + db + " -q");

@@ -2,9 +2,10 @@ add_library(jointdq_core
   allocator.cc
   atomic_file.cc
   error.cc
+  file_digest.cc
   progress.cc
 )
 target_include_directories(jointdq_core PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(jointdq_core PUBLIC Eigen3::Eigen)
 
-jointdq_add_test(core_test SOURCES allocator_test.cc atomic_file_test.cc error_test.cc LIBS jointdq_core)
+jointdq_add_test(core_test SOURCES allocator_test.cc atomic_file_test.cc error_test.cc file_digest_test.cc LIBS jointdq_core)

@@ -9,11 +9,13 @@
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 #include <sstream>
 #include <system_error>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/file_digest.h"
 #include "history/history.h"
 #include "io/mesh_io.h"
 #include "pipeline/joint_window.h"
@@ -40,20 +42,25 @@ double Since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-// What a finished stage depended on: a file's size and modification time, so an edited or
-// replaced input re-runs the stages after it.
+// What a finished stage depended on: a file's size and the digest of its contents, or for a
+// folder of frames each image's name, size and digest. An edited or replaced input re-runs the
+// stages after it; the same files moved, copied or touched do not (nor does a report folder
+// moved with its frames).
 nlohmann::json FileStamp(const fs::path& p) {
   std::error_code ec;
-  nlohmann::json j = {{"path", fs::absolute(p, ec).lexically_normal().string()}};
-  if (fs::is_regular_file(p, ec)) {
-    j["bytes"] = fs::file_size(p, ec);
-    j["mtime"] = fs::last_write_time(p, ec).time_since_epoch().count();
-  } else if (fs::is_directory(p, ec)) {
-    // A frame folder: its image names, sizes and times.
+  auto file = [&](const fs::path& f) {
+    const std::optional<std::string> digest = FileDigest(f);
+    return nlohmann::json{{"bytes", fs::file_size(f, ec)},
+                          {"digest", digest ? nlohmann::json(*digest) : nlohmann::json()}};
+  };
+  if (fs::is_regular_file(p, ec)) return file(p);
+  nlohmann::json j = nlohmann::json::object();
+  if (fs::is_directory(p, ec)) {
     nlohmann::json files = nlohmann::json::array();
     for (const fs::path& f : reconstruct::ListImages(p)) {
-      files.push_back({f.filename().string(), fs::file_size(f, ec),
-                       fs::last_write_time(f, ec).time_since_epoch().count()});
+      nlohmann::json one = file(f);
+      one["name"] = f.filename().string();
+      files.push_back(std::move(one));
     }
     j["files"] = std::move(files);
   }
