@@ -55,6 +55,10 @@ void AddTrainCommand(CLI::App& app) {
                   "damaged crops, so small spalls weigh as much as large ones")
       ->check(CLI::IsMember({"batch", "crop"}))
       ->capture_default_str();
+  cmd->add_option("--focal-gamma", o->focal_gamma,
+                  "Focal BCE: each pixel's term times (1 - p_true)^gamma, so hard pixels (spall "
+                  "rims, faint spalls, stains) weigh more than easy ones; 0: plain BCE")
+      ->capture_default_str();
   cmd->add_option("--damage-crops", o->augment.damage_centre,
                   "pixel: centre damage crops on a damage pixel drawn uniformly; region: on a "
                   "connected damage region drawn uniformly (small spalls as often as large)")

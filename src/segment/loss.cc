@@ -6,7 +6,12 @@ namespace jointdq::segment {
 
 torch::Tensor DamageLoss(const torch::Tensor& logits, const torch::Tensor& target,
                          const torch::Tensor& valid, const TrainOptions& o) {
-  const torch::Tensor weight = valid * (1.0 + (o.positive_weight - 1.0) * target);
+  torch::Tensor weight = valid * (1.0 + (o.positive_weight - 1.0) * target);
+  if (o.focal_gamma > 0) {
+    // (1 - p_t)^gamma, not differentiated: it sets how much each pixel's BCE counts.
+    const torch::Tensor p_true = torch::sigmoid(logits.detach()) * (2 * target - 1) + (1 - target);
+    weight = weight * (1.0 - p_true).clamp_min(0.0).pow(o.focal_gamma);
+  }
   const torch::Tensor bce =
       torch::nn::functional::binary_cross_entropy_with_logits(
           logits, target,

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 namespace jointdq::segment {
 namespace {
 
@@ -46,6 +48,36 @@ TEST(DamageLoss, PerCropDiceLeavesCropsWithoutDamageToTheBce) {
   // A batch without any damage has no Dice term at all.
   const torch::Tensor none = torch::zeros({1, 1, 32, 32});
   EXPECT_LT(DamageLoss(LogitsOf(none), none, torch::ones_like(none), crop).item<double>(), 1e-6);
+}
+
+TEST(DamageLoss, FocalBceWeighsHardPixelsOverEasyOnes) {
+  torch::Tensor target = torch::zeros({1, 1, 16, 16});
+  target.index_put_({0, 0, torch::indexing::Slice(4, 8), torch::indexing::Slice(4, 8)}, 1.0);
+  const torch::Tensor valid = torch::ones_like(target);
+  // Every pixel right at p_true = 0.95 (easy); then one damage pixel at p_true = 0.1 (hard).
+  const torch::Tensor easy = (target * 2 - 1) * std::log(0.95 / 0.05);
+  torch::Tensor hard = easy.clone();
+  hard.index_put_({0, 0, 5, 5}, std::log(0.1 / 0.9));
+  TrainOptions plain, focal;
+  plain.dice_weight = focal.dice_weight = 0.0;
+  plain.positive_weight = focal.positive_weight = 1.0;
+  focal.focal_gamma = 2.0;
+  auto loss = [&](const torch::Tensor& logits, const TrainOptions& o) {
+    return DamageLoss(logits, target, valid, o).item<double>();
+  };
+  // Easy pixels: (1 - 0.95)^2 = 0.0025 of their plain BCE.
+  EXPECT_NEAR(loss(easy, focal) / loss(easy, plain), 0.0025, 1e-4);
+  // The one hard pixel's share: 0.81 of its plain BCE (log 10 / 256 per pixel), so it makes up
+  // most of the focal loss but a small part of the plain one.
+  const double hard_plain = loss(hard, plain) - loss(easy, plain) * 255.0 / 256.0;
+  const double hard_focal = loss(hard, focal) - loss(easy, focal) * 255.0 / 256.0;
+  EXPECT_NEAR(hard_focal / hard_plain, 0.81, 0.01);
+  EXPECT_GT(hard_focal / loss(hard, focal), 0.5);
+  EXPECT_LT(hard_plain / loss(hard, plain), 0.2);
+  // The gradient still flows through the BCE (the modulation itself is held fixed).
+  torch::Tensor logits = hard.clone().requires_grad_(true);
+  DamageLoss(logits, target, valid, focal).backward();
+  EXPECT_LT(logits.grad()[0][0][5][5].item<double>(), 0.0);  // raise the missed pixel
 }
 
 TEST(DamageLoss, PaddingDoesNotCount) {

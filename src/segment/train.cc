@@ -277,6 +277,9 @@ void TrainOptions::Check() const {
   if (threads < 0) throw InputError("--threads must be 0 (all cores) or more");
   if (positive_weight <= 0) throw InputError("--positive-weight must be positive");
   if (dice_over != "batch" && dice_over != "crop") throw InputError("--dice must be batch or crop");
+  if (!(focal_gamma >= 0 && focal_gamma <= 5)) {
+    throw InputError("--focal-gamma must be between 0 (plain BCE) and 5");
+  }
   if (max_hours < 0) throw InputError("--max-hours must be 0 or more");
   if (!init_from.empty() && !resume && !fs::is_regular_file(init_from))
     throw FileError(init_from, "--init-from: no such model file");

@@ -40,6 +40,11 @@ struct TrainOptions {
   // "batch": one soft Dice over all the crops of a step (large spalls dominate); "crop": the
   // mean of each damaged crop's own Dice, so a small spall counts as much as a large one.
   std::string dice_over = "batch";
+  // Focal modulation of the BCE: each pixel's term times (1 - p_t)^gamma, where p_t is the
+  // probability given to its true class, so the pixels the model already gets right (most of
+  // the sound surface, the spalls' cores) weigh little and the hard ones (rims, faint spalls,
+  // stains) much. 0: plain weighted BCE.
+  double focal_gamma = 0.0;
   double max_hours = 0.0;  // stop after this much wall time (after a checkpoint); 0: none
 
   void Check() const;
