@@ -238,7 +238,7 @@ InspectResult RunInspection(const InspectOptions& o) {
   }
   // So does a model file that cannot be loaded, before the frames are extracted.
   const fs::path model = o.model.empty() ? segment::DefaultModelPath() : o.model;
-  (void)segment::LoadModel(model);
+  segment::LoadedModel loaded_model = segment::LoadModel(model);
   std::error_code dir_ec;
   const bool new_dir = !fs::exists(dir, dir_ec);
   PrepareReportDir(dir, o.input);
@@ -317,7 +317,7 @@ InspectResult RunInspection(const InspectOptions& o) {
     so.threads = o.threads;
     so.quiet = o.quiet;
     so.predict = o.predict;
-    const segment::SegmentSummary s = segment::SegmentImages(frames, so);
+    const segment::SegmentSummary s = segment::SegmentImages(frames, so, std::move(loaded_model));
     state.Finish("segment", key, Since(t0),
                  {{"seconds_per_image", s.seconds_per_image},
                   {"mean_damage_fraction", s.mean_damage_fraction}});

@@ -69,6 +69,11 @@ std::vector<fs::path> ExpandImageArguments(const std::vector<fs::path>& args) {
 }
 
 SegmentSummary SegmentImages(const std::vector<fs::path>& images, const SegmentOptions& o) {
+  return SegmentImages(images, o, {});
+}
+
+SegmentSummary SegmentImages(const std::vector<fs::path>& images, const SegmentOptions& o,
+                             LoadedModel model) {
   o.Check();
   std::map<std::string, fs::path> by_stem;
   for (const fs::path& p : images) {
@@ -88,8 +93,8 @@ SegmentSummary SegmentImages(const std::vector<fs::path>& images, const SegmentO
     }
   }
   SetThreads(o.threads);
-  const fs::path model_path = o.model.empty() ? DefaultModelPath() : o.model;
-  DamagePredictor predictor = DamagePredictor::FromFile(model_path, o.device);
+  if (!model.net) model = LoadModel(o.model.empty() ? DefaultModelPath() : o.model);
+  DamagePredictor predictor(model.net, model.info, ResolveDevice(o.device));
   predictor.set_options(o.predict);
   const double threshold = o.threshold >= 0 ? o.threshold : predictor.info().probability_threshold;
   for (const char* sub : {"masks", "colored", "probability"}) {

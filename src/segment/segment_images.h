@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "segment/model_file.h"
 #include "segment/predict_options.h"
 
 namespace jointdq::segment {
@@ -33,6 +34,9 @@ struct SegmentSummary {
 // Inputs are checked first; every file is written atomically.
 SegmentSummary SegmentImages(const std::vector<std::filesystem::path>& images,
                              const SegmentOptions& options);
+// The same with a model already loaded (options.model is then not read).
+SegmentSummary SegmentImages(const std::vector<std::filesystem::path>& images,
+                             const SegmentOptions& options, LoadedModel model);
 
 // Expands folders into their image files (sorted); files are kept as given.
 [[nodiscard]] std::vector<std::filesystem::path> ExpandImageArguments(
