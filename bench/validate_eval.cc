@@ -26,6 +26,9 @@
 // the true damage by scale (area factor over 0.8 to 8 mm baselines) with the height error there,
 // and the label IoU and relief |dz| for shifts along the joint, the measured damage outside the
 // truth's extent (the synthetic joints have damage only inside it).
+// VALIDATE_PROB_SWEEP=1 scores the fused probability at minimum probabilities 0.2-0.8, and
+// VALIDATE_HYSTERESIS=1 the red faces at t = 230 grown over the connected faces that the fused
+// probability marks at 0.2-0.5.
 // VALIDATE_GROW_DEPTH_MM, VALIDATE_GROW_MARGIN_MM, VALIDATE_GROOVE_RIM_MM and
 // VALIDATE_GROOVE_MAX_HEIGHT_MM (with a 1 mm margin) override the report's depression growth,
 // groove rim and the height above the slab over which a surface at the groove is groove;
@@ -394,6 +397,48 @@ JointResult Evaluate(const fs::path& synth, const fs::path& report_dir) {
       prob_sweep.emplace_back(p, damaged_at(o));
     }
   }
+  // Hysteresis in 3D: the red faces at t = 230, grown over the edge-connected faces that the
+  // fused probability marks at a lower minimum (exclusions kept).
+  if (std::getenv("VALIDATE_HYSTERESIS") && !mesh.damage.empty()) {
+    std::map<std::pair<int, int>, std::vector<int>> by_edge;
+    for (size_t f = 0; f < mesh.triangles.size(); ++f) {
+      const auto& t = mesh.triangles[f];
+      for (int e = 0; e < 3; ++e) {
+        const int a = static_cast<int>(t[e]), b = static_cast<int>(t[(e + 1) % 3]);
+        by_edge[{std::min(a, b), std::max(a, b)}].push_back(static_cast<int>(f));
+      }
+    }
+    std::vector<std::vector<int>> neighbours(mesh.triangles.size());
+    for (const auto& [edge, faces] : by_edge) {
+      for (int f : faces) {
+        for (int g : faces) {
+          if (f != g) neighbours[f].push_back(g);
+        }
+      }
+    }
+    for (double p : {0.2, 0.3, 0.4, 0.5}) {
+      jointdq::QuantifyOptions o = options();
+      o.rule = jointdq::DamageRule::kProbability;
+      o.min_probability = p;
+      const std::vector<std::uint8_t> low = damaged_at(o);
+      std::vector<std::uint8_t> grown = damage.at("230");
+      std::vector<int> stack;
+      for (size_t f = 0; f < grown.size(); ++f) {
+        if (grown[f]) stack.push_back(static_cast<int>(f));
+      }
+      while (!stack.empty()) {
+        const int f = stack.back();
+        stack.pop_back();
+        for (int g : neighbours[f]) {
+          if (!grown[g] && low[g]) {
+            grown[g] = 1;
+            stack.push_back(g);
+          }
+        }
+      }
+      prob_sweep.emplace_back(-p, std::move(grown));  // printed as hysteresis below
+    }
+  }
   const Similarity3 s_cams = AlignReportToTruth(cams, scene);
   const std::optional<Similarity3> s_markers = AlignMarkersToTruth(recon, scene);
   const Similarity3 s = s_markers ? *s_markers : s_cams;
@@ -459,8 +504,9 @@ JointResult Evaluate(const fs::path& synth, const fs::path& report_dir) {
   for (const auto& [p, d] : prob_sweep) {
     {
       const Score sc = score(d);
-      std::fprintf(stderr, "%s p>=%.1f: recall %.1f %% error %.1f %% JDI %.2f (true %.2f)\n",
-                   r.name.c_str(), p, 100 * sc.recall, 100 * sc.error, sc.jdi, r.truth_jdi);
+      std::fprintf(stderr, "%s %s%.1f: recall %.1f %% error %.1f %% JDI %.2f (true %.2f)\n",
+                   r.name.c_str(), p < 0 ? "red 230 grown over p>=" : "p>=", std::abs(p),
+                   100 * sc.recall, 100 * sc.error, sc.jdi, r.truth_jdi);
     }
   }
   // Surface heights of both meshes on the truth's grid, for the diagnostics below.
