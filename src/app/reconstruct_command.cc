@@ -127,9 +127,12 @@ void AddReconstructCommand(CLI::App& app) {
   cmd->add_option("--sweep-views", o.dense_options.sweep_views,
                   "Frames used by the dense plane sweep, spread over the registered ones")
       ->capture_default_str();
+  cmd->add_option("--sweep-image-size", o.dense_options.sweep_image_size,
+                  "Longer side of the frames during the dense sweep, px (never enlarged)")
+      ->capture_default_str();
   cmd->add_option("--ncc-window", o.dense_options.window,
-                  "Dense matching window, mesh cells (odd, >= 3): larger is smoother on flat "
-                  "concrete and rounder at spall walls")
+                  "Dense matching window, mesh cells (odd, >= 3; 0: the odd count nearest 3 mm, "
+                  "from 5 to 7): larger is smoother on flat concrete and rounder at spall walls")
       ->capture_default_str();
   cmd->add_option("--smooth-cells", o.dense_options.smooth_cells,
                   "Edge-preserving smoothing of the mesh heights, spatial sigma in cells (0: off)")

@@ -29,8 +29,11 @@ void DenseOptions::Check() const {
   if (!(smooth_range_cells > 0)) throw InputError("dense smoothing height sigma must be > 0");
   if (sweep_views < 2) throw InputError("--sweep-views must be at least 2");
   if (sweep_image_size < 64) throw InputError("the dense sweep image size must be >= 64 px");
-  if (window < 3 || window % 2 == 0)
-    throw InputError("--ncc-window: the NCC window must be odd and >= 3");
+  if (window != 0 && (window < 3 || window % 2 == 0))
+    throw InputError("--ncc-window: the NCC window must be 0 (automatic) or odd and >= 3");
+  if (!(window_mm > 0) || !std::isfinite(window_mm)) {
+    throw InputError("the dense window's width in mm must be > 0");
+  }
   if (min_views < 2) throw InputError("dense min views must be at least 2");
   if (!(min_ncc > -1 && min_ncc < 1)) throw InputError("dense min NCC must be in (-1, 1)");
   if (fill_passes < 0 || color_views < 0 || max_hole_cells < 0) {
@@ -316,6 +319,12 @@ int FillEnclosedHoles(cv::Mat& height, int max_cells) {
   return filled;
 }
 
+int AutoWindowCells(double cell, double window_mm) {
+  const double n = window_mm / cell;
+  const int odd = 2 * static_cast<int>(std::lround((n - 1) / 2)) + 1;
+  return std::clamp(odd, 5, 7);
+}
+
 DenseResult BuildDenseSurface(const DenseInput& in, const DenseOptions& o) {
   o.Check();
   DenseResult r;
@@ -399,6 +408,9 @@ DenseResult BuildDenseSurface(const DenseInput& in, const DenseOptions& o) {
   const double area_cells = (x_hi - x_lo) * (y_hi - y_lo) / (cell * cell);
   if (area_cells > kMaxCells) cell *= std::sqrt(area_cells / kMaxCells);
   r.cell = cell;
+  r.window = o.window > 0 ? o.window : AutoWindowCells(cell, o.window_mm);
+  DenseOptions sweep_options = o;
+  sweep_options.window = r.window;
   r.x0 = x_lo;
   r.y0 = y_lo;
   r.grid_width = std::max(2, static_cast<int>(std::ceil((x_hi - x_lo) / cell)) + 1);
@@ -426,7 +438,7 @@ DenseResult BuildDenseSurface(const DenseInput& in, const DenseOptions& o) {
   std::vector<cv::Mat> cost(static_cast<size_t>(planes));
   ParallelFor(planes, o.threads, [&](int z) {
     cost[static_cast<size_t>(z)] =
-        PlaneCost(views, grid, r.x0, r.y0, cell, r.z_min + z * r.z_step, o);
+        PlaneCost(views, grid, r.x0, r.y0, cell, r.z_min + z * r.z_step, sweep_options);
   });
   views.clear();
   r.seconds["sweep"] = Since(t0);

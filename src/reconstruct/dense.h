@@ -48,12 +48,17 @@ struct DenseOptions {
   double max_depth = 0;         // > 0: the sweep goes no deeper than -max_depth
   int sweep_views = 12;         // frames used by the sweep, spread evenly over the registered ones
   int sweep_image_size = 1440;  // longer side of the frames during the sweep, px (never enlarged)
-  int window = 7;               // NCC window, cells (odd)
-  int min_views = 3;            // a cell needs this many views inside their pictures
-  double min_ncc = 0.1;         // weaker best correlations are dropped
-  int fill_passes = 4;          // hole filling: cells with >= 5 valid neighbours, this many passes
-  int max_hole_cells = 600;     // then enclosed holes up to this many cells are filled (0: none)
-  double smooth_cells = 0.75;   // > 0: edge-preserving smoothing of the heights: spatial sigma
+  // NCC window, cells (odd, >= 3); 0: the odd count nearest window_mm / cell, from 5 to 7.
+  int window = 0;
+  // The automatic window's target width in mm. A window of a fixed number of cells grows with
+  // the cell, which follows the camera's height: from 0.6-0.8 m a 7-cell window spans 4-5.5 mm
+  // and rounds off the spalls' relief (their 3D area came out 20 % short).
+  double window_mm = 3.0;
+  int min_views = 3;           // a cell needs this many views inside their pictures
+  double min_ncc = 0.1;        // weaker best correlations are dropped
+  int fill_passes = 4;         // hole filling: cells with >= 5 valid neighbours, this many passes
+  int max_hole_cells = 600;    // then enclosed holes up to this many cells are filled (0: none)
+  double smooth_cells = 0.75;  // > 0: edge-preserving smoothing of the heights: spatial sigma
   double smooth_range_cells = 4;  // and height sigma, both in cells (0.36 mm cells: 0.27, 1.5 mm)
   int color_views = 0;            // frames sampled for colours and damage; 0: all registered
   bool color_weight_by_resolution = true;  // views vote by pixels per mm^2 (else equally)
@@ -80,11 +85,16 @@ struct DenseResult {
   double x0 = 0, y0 = 0;                // world position of cell (0, 0)
   int valid_cells = 0, filled_cells = 0;
   int sweep_views = 0, color_views = 0;
+  int window = 0;                         // the NCC window used, cells
   std::map<std::string, double> seconds;  // "sweep", "surface", "colors"
   std::string warning;                    // set, with an empty mesh, when nothing matched
   cv::Mat height;  // CV_32F per cell, row = y, column = x; NaN where there is no surface
   cv::Mat score;   // CV_32F best photo-consistency per cell (-2: too few views)
 };
+
+// The automatic NCC window (DenseOptions::window = 0): the odd number of cells nearest
+// window_mm / cell, from 5 to 7 (7 below 0.5 mm cells at 3 mm; fewer than 5 is too noisy).
+[[nodiscard]] int AutoWindowCells(double cell, double window_mm);
 
 // Throws InputError when fewer than 2 registered frames or 10 sparse points are given, or a
 // colour or probability picture is unreadable or has the wrong size (naming it). When no cell

@@ -506,6 +506,7 @@ ReconstructResult RunReconstruct(const ReconstructOptions& options) {
                   {"origin_xy", {dense->x0, dense->y0}},
                   {"z_range", {dense->z_min, dense->z_max}},
                   {"z_step", dense->z_step},
+                  {"ncc_window", dense->window},
                   {"valid_cells", dense->valid_cells},
                   {"filled_cells", dense->filled_cells},
                   {"sweep_views", dense->sweep_views},

@@ -69,6 +69,29 @@ const fs::path& SynthDir() {
   return dir;
 }
 
+// The automatic matching window keeps about 3 mm of slab: 7 cells of the 0.33-0.46 mm cells of
+// a sweep from 0.3-0.5 m, 5 cells of the 0.6-0.8 mm cells of one from 0.6-0.8 m; never 3 (too
+// noisy) nor more than 7. An explicit window is used as given, and bad ones are refused.
+TEST(DenseOptions, AutomaticWindowFollowsTheCellInMm) {
+  for (double cell : {0.2, 0.334, 0.405, 0.462, 0.5})
+    EXPECT_EQ(AutoWindowCells(cell, 3.0), 7) << cell;
+  for (double cell : {0.52, 0.592, 0.667, 0.789, 1.5})
+    EXPECT_EQ(AutoWindowCells(cell, 3.0), 5) << cell;
+  EXPECT_EQ(AutoWindowCells(0.3, 1.0), 5);
+  DenseOptions o;
+  EXPECT_EQ(o.window, 0);
+  EXPECT_NO_THROW(o.Check());
+  o.window = 9;
+  EXPECT_NO_THROW(o.Check());
+  for (int bad : {1, 4, -3}) {
+    o.window = bad;
+    EXPECT_THROW(o.Check(), InputError) << bad;
+  }
+  o.window = 0;
+  o.window_mm = 0;
+  EXPECT_THROW(o.Check(), InputError);
+}
+
 TEST(Reconstruct, SyntheticJointIsMetricAndAligned) {
   const nlohmann::json scene = nlohmann::json::parse(std::ifstream(SynthDir() / "scene.json"));
   ReconstructOptions o;
@@ -124,6 +147,9 @@ TEST(Reconstruct, SyntheticJointIsMetricAndAligned) {
   // obliquely by these few frames).
   const nlohmann::json recon = nlohmann::json::parse(std::ifstream(o.out_dir / "recon.json"));
   EXPECT_GE(recon["bundle_adjustments"].get<int>(), 3);  // at least the three final rounds
+  // The matching window the cell called for is recorded.
+  EXPECT_EQ(recon["dense"]["ncc_window"].get<int>(),
+            AutoWindowCells(recon["dense"]["cell"].get<double>(), 3.0));
   EXPECT_NE(recon["alignment"]["joint_direction"].get<std::string>().find("sawcut groove"),
             std::string::npos);
   EXPECT_LT(std::abs(s.rotation(1, 0)), std::sin(0.5 * M_PI / 180));
@@ -151,7 +177,9 @@ TEST(Reconstruct, SyntheticJointIsMetricAndAligned) {
   const DistanceSummary ds = Summarize(d);
   EXPECT_GT(ds.count, 10000);
   EXPECT_LT(ds.median, 0.6);
-  EXPECT_LT(ds.p90, 2.0);
+  // 960x540 frames give cells over 0.5 mm and so the 5-cell matching window, a little noisier
+  // (p90 2.06 mm) than 7 cells, which round off the relief at that cell size.
+  EXPECT_LT(ds.p90, 2.3);
 
   // Damage carried into 3D: the red rule on the colours, and the fused probability > 0.5, both
   // find the true damaged area within 30% (10 frames of 960x540; the 1080p benchmark is the
