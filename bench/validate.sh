@@ -4,7 +4,7 @@
 # seeds 7201..), inspects each video with `jointdq run` exactly as a user would (the markers'
 # printed sizes given, no intrinsics), and compares the result with the exact ground truth.
 #
-#   bench/validate.sh [K] [OUT_DIR]        (defaults: 4 joints, out/validate)
+#   bench/validate.sh [K] [OUT_DIR]        (defaults: 8 joints, out/validate)
 #   TRUTH_MASKS=1 bench/validate.sh ...    the same with the true 2D masks in place of the model's,
 #                                          to separate the 3D stage's losses from segmentation's
 #   JOINTDQ_MODEL=PATH bench/validate.sh ...  inspects with this segmentation model instead of the
@@ -14,7 +14,7 @@
 # Needs a Release build in build/ (scripts/setup.sh or scripts/test.sh) or JOINTDQ_BUILD=dir.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-k=${1:-4}
+k=${1:-8}
 out=${2:-out/validate}
 build=${JOINTDQ_BUILD:-build}
 jointdq=$build/src/app/jointdq

@@ -30,7 +30,7 @@ void DenseOptions::Check() const {
   if (sweep_views < 2) throw InputError("--sweep-views must be at least 2");
   if (sweep_image_size < 64) throw InputError("the dense sweep image size must be >= 64 px");
   if (window != 0 && (window < 3 || window % 2 == 0))
-    throw InputError("--ncc-window: the NCC window must be 0 (automatic) or odd and >= 3");
+    throw InputError("--ncc-window: the NCC window must be odd and >= 3, or 0 (automatic)");
   if (!(window_mm > 0) || !std::isfinite(window_mm)) {
     throw InputError("the dense window's width in mm must be > 0");
   }
