@@ -296,7 +296,8 @@ InspectResult RunInspection(const InspectOptions& o) {
     throw InputError(
         fmt::format("{}: {} frames; at least 3 are needed", o.input.string(), frames.size()));
   }
-  key["frames"] = FileStamp(frames_dir);
+  // A folder given as input is the frame folder: its stamp is already in the key.
+  key["frames"] = from_video ? FileStamp(frames_dir) : key["input"];
 
   // 2. Segment.
   display.Begin("segment");

@@ -28,7 +28,8 @@ void DenseOptions::Check() const {
   non_negative(smooth_cells, "--smooth-cells");
   if (!(smooth_range_cells > 0)) throw InputError("dense smoothing height sigma must be > 0");
   if (sweep_views < 2) throw InputError("--sweep-views must be at least 2");
-  if (sweep_image_size < 64) throw InputError("the dense sweep image size must be >= 64 px");
+  if (sweep_image_size < 64)
+    throw InputError("--sweep-image-size: the dense sweep image size must be >= 64 px");
   if (window != 0 && (window < 3 || window % 2 == 0))
     throw InputError("--ncc-window: the NCC window must be odd and >= 3, or 0 (automatic)");
   if (!(window_mm > 0) || !std::isfinite(window_mm)) {
