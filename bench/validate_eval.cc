@@ -447,6 +447,10 @@ JointResult Evaluate(const fs::path& synth, const fs::path& report_dir) {
     lo = lo.cwiseMin(p.head<2>());
     hi = hi.cwiseMax(p.head<2>());
   }
+  std::vector<double> report_y;  // each vertex's y in the report's frame (groove profile below)
+  if (std::getenv("VALIDATE_GROOVE_PROFILE")) {
+    for (const auto& p : mesh.positions) report_y.push_back(p.y());
+  }
   for (auto& p : mesh.positions) p = s.Apply(p);
   {
     // Geometric refinement (ICP, rigid, on the surfaces only): a 0.05 deg error of the camera
@@ -507,6 +511,52 @@ JointResult Evaluate(const fs::path& synth, const fs::path& report_dir) {
       std::fprintf(stderr, "%s %s%.1f: recall %.1f %% error %.1f %% JDI %.2f (true %.2f)\n",
                    r.name.c_str(), p < 0 ? "red 230 grown over p>=" : "p>=", std::abs(p),
                    100 * sc.recall, 100 * sc.error, sc.jdi, r.truth_jdi);
+    }
+  }
+  if (!report_y.empty()) {
+    // The sawcut groove's cross-section in the truth's frame: per 0.25 mm across the joint, the
+    // share of each mesh's vertices more than 1.5 mm below the slab (DetectJointLine's rim at
+    // depth 3 mm) and their median height, and where the report put y = 0.
+    constexpr double kBin = 0.25, kReach = 10;
+    const int bins = static_cast<int>(2 * kReach / kBin);
+    std::vector<double> median_gt, median_mesh;
+    auto profile = [&](const jointdq::ColoredMesh& m, std::vector<double>& median) {
+      std::vector<double> in(static_cast<size_t>(bins), 0), all(in.size(), 0);
+      std::vector<std::vector<double>> z(in.size());
+      for (const auto& p : m.positions) {
+        if (p.x() < lo.x() + 5 || p.x() > hi.x() - 5) continue;
+        const int b = static_cast<int>(std::floor((p.y() + kReach) / kBin));
+        if (b < 0 || b >= bins) continue;
+        all[static_cast<size_t>(b)] += 1;
+        in[static_cast<size_t>(b)] += p.z() < -1.5;
+        z[static_cast<size_t>(b)].push_back(p.z());
+      }
+      median.assign(in.size(), std::nan(""));
+      for (size_t b = 0; b < in.size(); ++b) {
+        in[b] /= std::max(1.0, all[b]);
+        if (z[b].empty()) continue;
+        std::nth_element(z[b].begin(), z[b].begin() + z[b].size() / 2, z[b].end());
+        median[b] = z[b][z[b].size() / 2];
+      }
+      return in;
+    };
+    const std::vector<double> p_gt = profile(gt, median_gt), p_mesh = profile(mesh, median_mesh);
+    double y0 = 0;
+    int n0 = 0;
+    for (size_t v = 0; v < mesh.positions.size(); ++v) {
+      if (std::abs(report_y[v]) < 0.05) {
+        y0 += mesh.positions[v].y();
+        ++n0;
+      }
+    }
+    std::fprintf(stderr, "groove profile: the report's y = 0 lies at y = %.2f mm (truth frame)\n",
+                 n0 > 0 ? y0 / n0 : 0.0);
+    for (int b = 0; b < bins; ++b) {
+      const size_t k = static_cast<size_t>(b);
+      std::fprintf(stderr,
+                   "groove profile y %6.2f truth %.2f report %.2f  median z truth %6.2f report "
+                   "%6.2f\n",
+                   -kReach + (b + 0.5) * kBin, p_gt[k], p_mesh[k], median_gt[k], median_mesh[k]);
     }
   }
   // Surface heights of both meshes on the truth's grid, for the diagnostics below.

@@ -134,6 +134,10 @@ void AddReconstructCommand(CLI::App& app) {
                   "Dense matching window, mesh cells (odd, >= 3; 0: the odd count nearest 3 mm, "
                   "from 5 to 7): larger is smoother on flat concrete and rounder at spall walls")
       ->capture_default_str();
+  cmd->add_option("--groove-ncc-window", o.dense_options.groove_window,
+                  "Matching window, cells, of the height map the sawcut groove is found and "
+                  "measured in (odd, >= 3; 0: the --ncc-window): 5 cells measure it wider")
+      ->capture_default_str();
   cmd->add_option("--smooth-cells", o.dense_options.smooth_cells,
                   "Edge-preserving smoothing of the mesh heights, spatial sigma in cells (0: off)")
       ->capture_default_str();

@@ -32,6 +32,11 @@ void DenseOptions::Check() const {
     throw InputError("--sweep-image-size: the dense sweep image size must be >= 64 px");
   if (window != 0 && (window < 3 || window % 2 == 0))
     throw InputError("--ncc-window: the NCC window must be odd and >= 3, or 0 (automatic)");
+  if (groove_window != 0 && (groove_window < 3 || groove_window % 2 == 0)) {
+    throw InputError(
+        "--groove-ncc-window: the groove's NCC window must be odd and >= 3, or 0 (the matching "
+        "window)");
+  }
   if (!(window_mm > 0) || !std::isfinite(window_mm)) {
     throw InputError("the dense window's width in mm must be > 0");
   }
@@ -83,6 +88,9 @@ double Since(Clock::time_point t0) {
 }
 
 constexpr float kOutside = -1000.f;  // warp border value: any blend with it is below -10
+// Costs of the groove's cost volume are stored as 16-bit integers: NCC in [-1, 1] and the
+// too-few-views -2, times this (a 10^-4 step, far below the sweep's noise).
+constexpr double kCost16 = 10000;
 
 cv::Mat Box(const cv::Mat& m, int window);
 
@@ -172,8 +180,10 @@ cv::Mat Box(const cv::Mat& m, int window) {
 // Photo-consistency of the views on the plane z = h: the views' locally normalised pictures are
 // warped onto the plane and their mean pairwise product, averaged over the window, approximates
 // their mean pairwise NCC. -2 where fewer than min_views see the cell.
-cv::Mat PlaneCost(const std::vector<SweepView>& views, const cv::Size& grid, double x0, double y0,
-                  double cell, double h, const DenseOptions& o) {
+// One cost map per window in `windows`: CV_32F for the first, CV_16S (x kCost16) for the rest.
+std::vector<cv::Mat> PlaneCost(const std::vector<SweepView>& views, const cv::Size& grid, double x0,
+                               double y0, double cell, double h, const std::vector<int>& windows,
+                               const DenseOptions& o) {
   cv::Mat sum = cv::Mat::zeros(grid, CV_32F), sum2 = cv::Mat::zeros(grid, CV_32F);
   cv::Mat count = cv::Mat::zeros(grid, CV_32F);
   cv::Mat w;
@@ -205,9 +215,110 @@ cv::Mat PlaneCost(const std::vector<SweepView>& views, const cv::Size& grid, dou
       pp[i] = c >= 2 ? (ps[i] * ps[i] - pq[i]) / (c * (c - 1)) : 0.f;
     }
   }
-  cv::Mat cost = Box(pair, o.window);
-  cost.setTo(-2.0, count < o.min_views);
-  return cost;
+  const cv::Mat too_few = count < o.min_views;
+  std::vector<cv::Mat> costs;
+  for (size_t k = 0; k < windows.size(); ++k) {
+    cv::Mat cost = Box(pair, windows[k]);
+    cost.setTo(-2.0, too_few);
+    if (k > 0) cost.convertTo(cost, CV_16S, kCost16);
+    costs.push_back(std::move(cost));
+  }
+  return costs;
+}
+
+// The best height per cell of a cost volume (planes z_min + i z_step; cell type T, costs x
+// `scale`), refined by a parabola; cells whose best cost is below min_ncc are NaN. Then a 3x3
+// median of the valid neighbours (isolated cells are dropped), hole filling, enclosed holes
+// and the edge-preserving smoothing. `best_score` (CV_32F) and `filled` are optional.
+template <typename T>
+cv::Mat SurfaceHeights(const std::vector<cv::Mat>& cost, double scale, const DenseResult& r,
+                       const DenseOptions& o, cv::Mat* best_score, int* filled_cells) {
+  const cv::Size grid(r.grid_width, r.grid_height);
+  const int planes = static_cast<int>(cost.size());
+  const float inv = static_cast<float>(1 / scale);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  cv::Mat height(grid, CV_32F, cv::Scalar(nan));
+  if (best_score) best_score->create(grid, CV_32F);
+  for (int y = 0; y < grid.height; ++y) {
+    for (int x = 0; x < grid.width; ++x) {
+      auto at = [&](int z) {
+        return inv * static_cast<float>(cost[static_cast<size_t>(z)].at<T>(y, x));
+      };
+      float best = -3;
+      int b = -1;
+      for (int z = 0; z < planes; ++z) {
+        const float c = at(z);
+        if (c > best) {
+          best = c;
+          b = z;
+        }
+      }
+      if (best_score) best_score->at<float>(y, x) = best;
+      if (b < 0 || best < o.min_ncc) continue;
+      double offset = 0;
+      if (b > 0 && b + 1 < planes) {
+        const double cm = at(b - 1);
+        const double cp = at(b + 1);
+        const double denom = cm - 2.0 * best + cp;
+        if (cm > -2 && cp > -2 && denom < 0)
+          offset = std::clamp(0.5 * (cm - cp) / denom, -0.5, 0.5);
+      }
+      height.at<float>(y, x) = static_cast<float>(r.z_min + (b + offset) * r.z_step);
+    }
+  }
+
+  cv::Mat filtered(grid, CV_32F, cv::Scalar(nan));
+  float window[9];
+  for (int y = 0; y < grid.height; ++y) {
+    for (int x = 0; x < grid.width; ++x) {
+      if (std::isnan(height.at<float>(y, x))) continue;
+      int m = 0;
+      for (int dy = -1; dy <= 1; ++dy) {
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int yy = y + dy, xx = x + dx;
+          if (yy < 0 || xx < 0 || yy >= grid.height || xx >= grid.width) continue;
+          const float v = height.at<float>(yy, xx);
+          if (!std::isnan(v)) window[m++] = v;
+        }
+      }
+      if (m < 4) continue;
+      std::nth_element(window, window + m / 2, window + m);
+      filtered.at<float>(y, x) = window[m / 2];
+    }
+  }
+  height = filtered;
+  int total_filled = 0;
+  for (int pass = 0; pass < o.fill_passes; ++pass) {
+    cv::Mat next = height.clone();
+    int filled = 0;
+    for (int y = 1; y + 1 < grid.height; ++y) {
+      for (int x = 1; x + 1 < grid.width; ++x) {
+        if (!std::isnan(height.at<float>(y, x))) continue;
+        double sum = 0;
+        int m = 0;
+        for (int dy = -1; dy <= 1; ++dy) {
+          for (int dx = -1; dx <= 1; ++dx) {
+            const float v = height.at<float>(y + dy, x + dx);
+            if (!std::isnan(v)) {
+              sum += v;
+              ++m;
+            }
+          }
+        }
+        if (m >= 5) {
+          next.at<float>(y, x) = static_cast<float>(sum / m);
+          ++filled;
+        }
+      }
+    }
+    height = next;
+    total_filled += filled;
+    if (filled == 0) break;
+  }
+  total_filled += FillEnclosedHoles(height, o.max_hole_cells);
+  SmoothHeights(height, o.smooth_cells, o.smooth_range_cells * r.cell, o.threads);
+  if (filled_cells) *filled_cells = total_filled;
+  return height;
 }
 
 float SampleGrey(const cv::Mat& m, double x, double y) {
@@ -436,98 +547,35 @@ DenseResult BuildDenseSurface(const DenseInput& in, const DenseOptions& o) {
   const int planes =
       std::min(2000, static_cast<int>(std::ceil((r.z_max - r.z_min) / r.z_step)) + 1);
 
-  std::vector<cv::Mat> cost(static_cast<size_t>(planes));
+  // The sawcut groove is found in a height map of its own window when that differs: a 5-cell
+  // window measures the groove up to 2 mm wider than it is (joint 7206: 7.99 mm against a true
+  // 6.19, 5.99 at 7 cells) and the wider groove takes the damage beside it out of the JDI.
+  r.groove_window = o.groove_window > 0 ? o.groove_window : r.window;
+  std::vector<int> windows{r.window};
+  if (r.groove_window != r.window) windows.push_back(r.groove_window);
+  std::vector<cv::Mat> cost(static_cast<size_t>(planes)), groove_cost;
+  if (windows.size() > 1) groove_cost.resize(static_cast<size_t>(planes));
   ParallelFor(planes, o.threads, [&](int z) {
-    cost[static_cast<size_t>(z)] =
-        PlaneCost(views, grid, r.x0, r.y0, cell, r.z_min + z * r.z_step, sweep_options);
+    std::vector<cv::Mat> c =
+        PlaneCost(views, grid, r.x0, r.y0, cell, r.z_min + z * r.z_step, windows, sweep_options);
+    cost[static_cast<size_t>(z)] = std::move(c[0]);
+    if (c.size() > 1) groove_cost[static_cast<size_t>(z)] = std::move(c[1]);
   });
   views.clear();
   r.seconds["sweep"] = Since(t0);
 
-  // Best height per cell, parabola refinement, validity.
+  // Best height per cell, parabola refinement, validity, median, hole filling, smoothing.
   t0 = Clock::now();
-  const float nan = std::numeric_limits<float>::quiet_NaN();
-  cv::Mat height(grid, CV_32F, cv::Scalar(nan));
-  cv::Mat best_score(grid, CV_32F, cv::Scalar(-2));
-  for (int y = 0; y < grid.height; ++y) {
-    for (int x = 0; x < grid.width; ++x) {
-      float best = -3;
-      int b = -1;
-      for (int z = 0; z < planes; ++z) {
-        const float c = cost[static_cast<size_t>(z)].at<float>(y, x);
-        if (c > best) {
-          best = c;
-          b = z;
-        }
-      }
-      best_score.at<float>(y, x) = best;
-      if (b < 0 || best < o.min_ncc) continue;
-      double offset = 0;
-      if (b > 0 && b + 1 < planes) {
-        const double cm = cost[static_cast<size_t>(b - 1)].at<float>(y, x);
-        const double cp = cost[static_cast<size_t>(b + 1)].at<float>(y, x);
-        const double denom = cm - 2.0 * best + cp;
-        if (cm > -2 && cp > -2 && denom < 0)
-          offset = std::clamp(0.5 * (cm - cp) / denom, -0.5, 0.5);
-      }
-      height.at<float>(y, x) = static_cast<float>(r.z_min + (b + offset) * r.z_step);
-    }
-  }
+  cv::Mat best_score;
+  int filled = 0;
+  cv::Mat height = SurfaceHeights<float>(cost, 1.0, r, o, &best_score, &filled);
   cost.clear();
-
-  // 3x3 median of the valid neighbours (isolated cells are dropped), then hole filling.
-  cv::Mat filtered(grid, CV_32F, cv::Scalar(nan));
-  float window[9];
-  for (int y = 0; y < grid.height; ++y) {
-    for (int x = 0; x < grid.width; ++x) {
-      if (std::isnan(height.at<float>(y, x))) continue;
-      int m = 0;
-      for (int dy = -1; dy <= 1; ++dy) {
-        for (int dx = -1; dx <= 1; ++dx) {
-          const int yy = y + dy, xx = x + dx;
-          if (yy < 0 || xx < 0 || yy >= grid.height || xx >= grid.width) continue;
-          const float v = height.at<float>(yy, xx);
-          if (!std::isnan(v)) window[m++] = v;
-        }
-      }
-      if (m < 4) continue;
-      std::nth_element(window, window + m / 2, window + m);
-      filtered.at<float>(y, x) = window[m / 2];
-    }
-  }
-  height = filtered;
   r.score = best_score;
-  for (int pass = 0; pass < o.fill_passes; ++pass) {
-    cv::Mat next = height.clone();
-    int filled = 0;
-    for (int y = 1; y + 1 < grid.height; ++y) {
-      for (int x = 1; x + 1 < grid.width; ++x) {
-        if (!std::isnan(height.at<float>(y, x))) continue;
-        double sum = 0;
-        int m = 0;
-        for (int dy = -1; dy <= 1; ++dy) {
-          for (int dx = -1; dx <= 1; ++dx) {
-            const float v = height.at<float>(y + dy, x + dx);
-            if (!std::isnan(v)) {
-              sum += v;
-              ++m;
-            }
-          }
-        }
-        if (m >= 5) {
-          next.at<float>(y, x) = static_cast<float>(sum / m);
-          ++filled;
-        }
-      }
-    }
-    height = next;
-    r.filled_cells += filled;
-    if (filled == 0) break;
+  r.filled_cells += filled;
+  if (!groove_cost.empty()) {
+    r.groove_height = SurfaceHeights<std::int16_t>(groove_cost, kCost16, r, o, nullptr, nullptr);
+    groove_cost.clear();
   }
-
-  r.filled_cells += FillEnclosedHoles(height, o.max_hole_cells);
-  SmoothHeights(height, o.smooth_cells, o.smooth_range_cells * cell, o.threads);
-
   r.height = height;
 
   // Mesh.
@@ -751,7 +799,7 @@ JointLine DetectJointLine(const DenseResult& dense, double depth, double max_wid
     int column;
   };
   std::vector<Candidate> points;
-  const cv::Mat& h = dense.height;
+  const cv::Mat& h = dense.groove_height.empty() ? dense.height : dense.groove_height;
   const float rim = static_cast<float>(-depth / 2);
   const int min_hole_cells = std::max(2, static_cast<int>(std::ceil(0.5 * depth / dense.cell)));
   int columns = 0;

@@ -54,6 +54,11 @@ struct DenseOptions {
   // the cell, which follows the camera's height: from 0.6-0.8 m a 7-cell window spans 4-5.5 mm
   // and rounds off the spalls' relief (their 3D area came out 20 % short).
   double window_mm = 3.0;
+  // NCC window, cells (odd, >= 3), of the height map that DetectJointLine finds the sawcut
+  // groove in; 0: the matching window. Only when it differs from the matching window is a
+  // second height map made (from the same sweep). 5 cells measure the groove 0.6-1.8 mm wider
+  // than it is from 0.6-0.8 m; 7 cells within 0.2 mm.
+  int groove_window = 7;
   int min_views = 3;           // a cell needs this many views inside their pictures
   double min_ncc = 0.1;        // weaker best correlations are dropped
   int fill_passes = 4;         // hole filling: cells with >= 5 valid neighbours, this many passes
@@ -86,10 +91,14 @@ struct DenseResult {
   int valid_cells = 0, filled_cells = 0;
   int sweep_views = 0, color_views = 0;
   int window = 0;                         // the NCC window used, cells
+  int groove_window = 0;                  // the window of the groove's height map, cells
   std::map<std::string, double> seconds;  // "sweep", "surface", "colors"
   std::string warning;                    // set, with an empty mesh, when nothing matched
   cv::Mat height;  // CV_32F per cell, row = y, column = x; NaN where there is no surface
   cv::Mat score;   // CV_32F best photo-consistency per cell (-2: too few views)
+  // CV_32F, like `height`, at `groove_window` cells when that differs from `window`; else empty.
+  // DetectJointLine finds the sawcut groove in it.
+  cv::Mat groove_height;
 };
 
 // The automatic NCC window (DenseOptions::window = 0): the odd number of cells nearest
@@ -101,12 +110,12 @@ struct DenseResult {
 // is matched well enough the mesh is empty and `warning` says so.
 [[nodiscard]] DenseResult BuildDenseSurface(const DenseInput& input, const DenseOptions& options);
 
-// The sawcut groove in the height map. In every grid column each run of cells lower than
-// depth / 2 below the slab (or missing) between two cells back at slab level is a candidate when
-// it is at most `max_width` wide (wider: a spall joins the groove there) and either reaches
-// `depth` below the slab or is mostly missing cells, at least depth / 2 wide (a deep, narrow
-// groove hides its floor and a wall from most views, often all of it); its point is half-way
-// between the rims. A RANSAC line (tolerance 4 cells, one vote per column) through those
+// The sawcut groove in the height map (`groove_height` when there is one). In every grid column
+// each run of cells lower than depth / 2 below the slab (or missing) between two cells back at slab
+// level is a candidate when it is at most `max_width` wide (wider: a spall joins the groove there)
+// and either reaches `depth` below the slab or is mostly missing cells, at least depth / 2 wide (a
+// deep, narrow groove hides its floor and a wall from most views, often all of it); its point is
+// half-way between the rims. A RANSAC line (tolerance 4 cells, one vote per column) through those
 // points, refitted by least squares; found when at least 30% of the columns with a candidate
 // (and at least 20) agree.
 // The groove's cross-section over the agreeing columns then gives its width and centre: the

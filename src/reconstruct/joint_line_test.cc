@@ -57,6 +57,17 @@ TEST(JointLine, FindsAReconstructedGroove) {
   EXPECT_NEAR(line.width, 5.0, 2 * kCell);
 }
 
+TEST(JointLine, IsFoundInTheGrooveHeightMapWhenThereIsOne) {
+  // The matching window's map shows the groove 9 mm wide; the groove window's map 5 mm.
+  DenseResult d = Slab(0.0, 0.0, 9.0, -12.f);
+  d.groove_height = Slab(0.0, 0.0, 5.0, -12.f).height;
+  const JointLine line = DetectJointLine(d, 3.0, 12.0);
+  ASSERT_TRUE(line.found);
+  EXPECT_NEAR(line.width, 5.0, 2 * kCell);
+  d.groove_height.release();
+  EXPECT_NEAR(DetectJointLine(d, 3.0, 12.0).width, 9.0, 2 * kCell);
+}
+
 TEST(JointLine, FalseHeightsInsideTheGrooveDoNotNarrowIt) {
   // A deep groove whose inside the sweep got partly wrong, as on a 46 mm deep sawcut: in every
   // column one or two cells at a random place across it are at slab level or above it.

@@ -507,6 +507,7 @@ ReconstructResult RunReconstruct(const ReconstructOptions& options) {
                   {"z_range", {dense->z_min, dense->z_max}},
                   {"z_step", dense->z_step},
                   {"ncc_window", dense->window},
+                  {"groove_ncc_window", dense->groove_window},
                   {"valid_cells", dense->valid_cells},
                   {"filled_cells", dense->filled_cells},
                   {"sweep_views", dense->sweep_views},

@@ -90,6 +90,14 @@ TEST(DenseOptions, AutomaticWindowFollowsTheCellInMm) {
   o.window = 0;
   o.window_mm = 0;
   EXPECT_THROW(o.Check(), InputError);
+  o.window_mm = 3.0;
+  EXPECT_EQ(o.groove_window, 7);
+  o.groove_window = 0;  // the matching window
+  EXPECT_NO_THROW(o.Check());
+  for (int bad : {1, 6, -7}) {
+    o.groove_window = bad;
+    EXPECT_THROW(o.Check(), InputError) << bad;
+  }
 }
 
 TEST(Reconstruct, SyntheticJointIsMetricAndAligned) {
