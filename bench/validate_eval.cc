@@ -342,8 +342,9 @@ JointResult Evaluate(const fs::path& synth, const fs::path& report_dir) {
     window_to = sum_x / n + 250;
   }
   // The report's sawcut groove exclusion, when it made one.
-  const double groove_width =
+  double groove_width =
       report.value("groove_excluded", nlohmann::json::object()).value("width_mm", 0.0);
+  if (const char* env = std::getenv("VALIDATE_GROOVE_WIDTH_MM")) groove_width = std::atof(env);
   // The report's depression growth (VALIDATE_GROW_DEPTH_MM overrides its depth; 0: off).
   const nlohmann::json growth = report.value("depression_growth", nlohmann::json::object());
   double grow_depth = growth.value("depth_mm", 0.0);
@@ -363,6 +364,9 @@ JointResult Evaluate(const fs::path& synth, const fs::path& report_dir) {
     if (const char* env = std::getenv("VALIDATE_GROOVE_MAX_HEIGHT_MM")) {
       o.groove_max_height_mm = std::atof(env);
       o.groove_height_margin_mm = 1.0;
+    }
+    if (const char* env = std::getenv("VALIDATE_GROOVE_HEIGHT_MARGIN_MM")) {
+      o.groove_height_margin_mm = std::atof(env);
     }
     o.window_x_from = window_from;
     o.window_x_to = window_to;
@@ -771,6 +775,32 @@ JointResult Evaluate(const fs::path& synth, const fs::path& report_dir) {
       }
     }
     cv::imwrite((report_dir / "validate_diff.png").string(), img);
+    {
+      // True damage and the share of it missed, by distance from the groove's rim (top-down).
+      const double half =
+          0.5 * scene.value("scene", nlohmann::json::object()).value("groove_width_mm", 0.0);
+      const double edges[] = {0, 1, 2, 3, 5, 10, 20, 1e9};
+      double truth[7] = {0}, missed[7] = {0};
+      for (int j = 0; j < gt_grid.h; ++j) {
+        const double d = std::abs(gt_grid.y0 + (j + 0.5) * kCellMm) - half;
+        int b = 0;
+        while (b < 6 && d >= edges[b + 1]) ++b;
+        if (d < 0) continue;
+        for (int i = 0; i < gt_grid.w; ++i) {
+          const size_t k = static_cast<size_t>(j) * gt_grid.w + i;
+          if (gt_grid.label[k] != 1) continue;
+          truth[b] += kCellMm * kCellMm;
+          if (pred.label[k] != 1) missed[b] += kCellMm * kCellMm;
+        }
+      }
+      for (int b = 0; b < 7; ++b) {
+        std::fprintf(stderr,
+                     "true damage %4.0f-%4.0f mm beyond the groove's rim: %6.0f mm2, %5.1f %% "
+                     "missed\n",
+                     edges[b], std::min(edges[b + 1], 999.0), truth[b],
+                     truth[b] > 0 ? 100 * missed[b] / truth[b] : 0.0);
+      }
+    }
     {
       // Missed true damage (top-down, off the groove band) by the measured height there: what
       // the depression growth (QuantifyOptions::grow_depth_mm) can still reach.
