@@ -158,6 +158,8 @@ TEST(Reconstruct, SyntheticJointIsMetricAndAligned) {
   // The matching window the cell called for is recorded.
   EXPECT_EQ(recon["dense"]["ncc_window"].get<int>(),
             AutoWindowCells(recon["dense"]["cell"].get<double>(), 3.0));
+  // The groove is found in a height map of the default groove window, 7 cells.
+  EXPECT_EQ(recon["dense"]["groove_ncc_window"].get<int>(), 7);
   EXPECT_NE(recon["alignment"]["joint_direction"].get<std::string>().find("sawcut groove"),
             std::string::npos);
   EXPECT_LT(std::abs(s.rotation(1, 0)), std::sin(0.5 * M_PI / 180));
