@@ -74,6 +74,9 @@ void AddSynthCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--max-height-mm", o.max_height_mm, "Highest camera height above the slab")
       ->capture_default_str();
+  cmd->add_option("--weave-mm", o.weave_mm,
+                  "The sweep also weaves across the joint, +- this far, four times (0: along it)")
+      ->capture_default_str();
   cmd->add_option("--max-tilt-deg", o.max_tilt_deg, "Largest tilt of the camera from vertical")
       ->capture_default_str();
   cmd->add_option("--cell-mm", o.cell_mm,

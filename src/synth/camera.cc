@@ -91,7 +91,9 @@ std::vector<Pose> HandheldTrajectory(std::uint64_t seed, const TrajectoryOptions
                    o.min_height_mm, o.max_height_mm);
     const Eigen::Vector3d target(
         o.x_start_mm + t * (o.x_end_mm - o.x_start_mm) + rng.Normal(0, o.jitter_mm),
-        lateral + 0.05 * height * std::sin(w * 0.7 + ph[1]) + rng.Normal(0, o.jitter_mm), 0.0);
+        lateral + 0.05 * height * std::sin(w * 0.7 + ph[1]) +
+            o.weave_mm * std::sin(2 * std::numbers::pi * 4 * t) + rng.Normal(0, o.jitter_mm),
+        0.0);
     const double tk =
         std::clamp(tilt * (1 + 0.25 * std::sin(w + ph[2])), 0.0, o.max_tilt_deg * kDeg) +
         rng.Normal(0, o.jitter_deg * kDeg);

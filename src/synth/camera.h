@@ -38,7 +38,10 @@ struct TrajectoryOptions {
   double min_height_mm = 300;
   double max_height_mm = 800;
   double max_tilt_deg = 25;  // optical axis from the vertical
-  double jitter_mm = 2.0;    // hand shake, per frame
+  // > 0: the look-at point also weaves across the joint, +-weave_mm, four times over the sweep
+  // (a sweep that sees the groove's rims from either side, not only along them)
+  double weave_mm = 0;
+  double jitter_mm = 2.0;  // hand shake, per frame
   double jitter_deg = 0.4;
 };
 

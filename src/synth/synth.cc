@@ -371,6 +371,9 @@ void SynthOptions::Check() const {
   CheckPositive(max_height_mm, "--max-height-mm");
   if (min_height_mm > max_height_mm) throw InputError("--min-height-mm exceeds --max-height-mm");
   if (min_height_mm < 100) throw InputError("--min-height-mm: at least 100 mm");
+  if (!std::isfinite(weave_mm) || weave_mm < 0 || weave_mm > 300) {
+    throw InputError("--weave-mm must be between 0 and 300");
+  }
   if (!std::isfinite(max_tilt_deg) || max_tilt_deg < 0 || max_tilt_deg > 50) {
     throw InputError("--max-tilt-deg must be between 0 and 50");
   }
@@ -396,6 +399,7 @@ SweepSetup MakeSweep(const SynthOptions& o) {
   t.min_height_mm = o.min_height_mm;
   t.max_height_mm = o.max_height_mm;
   t.max_tilt_deg = o.max_tilt_deg;
+  t.weave_mm = o.weave_mm;
   setup.poses = HandheldTrajectory(rng.Seed64(), t);
   SceneRandomOptions so;
   so.surface = ParseSurface(o.surface);

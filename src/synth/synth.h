@@ -29,6 +29,7 @@ struct SynthOptions {
   double min_height_mm = 300;  // camera height range above the slab
   double max_height_mm = 800;
   double max_tilt_deg = 25;  // optical axis from the vertical
+  double weave_mm = 0;       // > 0: the sweep weaves across the joint, +-weave_mm (four times)
   double cell_mm = 0;        // heightfield spacing; 0 picks it from the pixel size
   int extra_stains = 0;      // more stains per scene, for training data with hard negatives
   int threads = 0;           // 0: all cores

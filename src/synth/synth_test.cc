@@ -76,6 +76,25 @@ TEST(SynthCamera, LookAtPoseSeesTargetAtPrincipalPoint) {
   EXPECT_NEAR(uv.y(), k.cy, 1e-6);
 }
 
+TEST(SynthCamera, AWeavingSweepCrossesTheJoint) {
+  TrajectoryOptions o;
+  const std::vector<Pose> along = HandheldTrajectory(7205, o);
+  o.weave_mm = 150;
+  const std::vector<Pose> weave = HandheldTrajectory(7205, o);
+  ASSERT_EQ(along.size(), weave.size());
+  double lo = 0, hi = 0;
+  for (size_t k = 0; k < along.size(); ++k) {
+    // The same sweep but for the weave across the joint: x and height unchanged.
+    EXPECT_NEAR(CameraCenter(along[k]).x(), CameraCenter(weave[k]).x(), 1e-9);
+    EXPECT_NEAR(CameraCenter(along[k]).z(), CameraCenter(weave[k]).z(), 1e-9);
+    const double dy = CameraCenter(weave[k]).y() - CameraCenter(along[k]).y();
+    lo = std::min(lo, dy);
+    hi = std::max(hi, dy);
+  }
+  EXPECT_NEAR(hi, 150, 5);  // to either side of the joint
+  EXPECT_NEAR(lo, -150, 5);
+}
+
 TEST(SynthRenderer, RayHitsFlatSlabWhereThePlaneIs) {
   SceneRandomOptions so;
   so.surface = Surface::kSidewalk;
@@ -140,6 +159,9 @@ TEST(SynthOptions, BadInputIsRejected) {
   EXPECT_THROW(o.Check(), InputError);
   o = SmallOptions(TempDir("bad"));
   o.extra_stains = -1;
+  EXPECT_THROW(o.Check(), InputError);
+  o = SmallOptions(TempDir("bad"));
+  o.weave_mm = -1;
   EXPECT_THROW(o.Check(), InputError);
   o = SmallOptions("/nonexistent_jointdq_folder/out");
   EXPECT_THROW(RunSynth(o), InputError);
