@@ -88,8 +88,9 @@ double Since(Clock::time_point t0) {
 }
 
 constexpr float kOutside = -1000.f;  // warp border value: any blend with it is below -10
-// Costs of the groove's cost volume are stored as 16-bit integers: NCC in [-1, 1] and the
-// too-few-views -2, times this (a 10^-4 step, far below the sweep's noise).
+// Costs of the groove's cost volume are stored as 16-bit integers: the mean pairwise products
+// (about NCC, in [-1, 1] but for a few cells) and the too-few-views -2, times this (a 10^-4
+// step, far below the sweep's noise; the conversion saturates beyond +-3.27).
 constexpr double kCost16 = 10000;
 
 cv::Mat Box(const cv::Mat& m, int window);
