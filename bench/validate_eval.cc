@@ -780,7 +780,19 @@ JointResult Evaluate(const fs::path& synth, const fs::path& report_dir) {
       const double half =
           0.5 * scene.value("scene", nlohmann::json::object()).value("groove_width_mm", 0.0);
       const double edges[] = {0, 1, 2, 3, 5, 10, 20, 1e9};
-      double truth[7] = {0}, missed[7] = {0};
+      double truth[7] = {0}, missed[7] = {0}, missed_red[7] = {0};
+      // Faces whose three vertices are red at t = 230, whatever the exclusions: a missed cell
+      // that is red there was taken out by an exclusion (the groove, the markers), one that is
+      // not was never painted red.
+      std::vector<std::uint8_t> all_red(mesh.triangles.size(), 0);
+      for (size_t f = 0; f < mesh.triangles.size(); ++f) {
+        bool red = true;
+        for (const std::uint32_t v : mesh.triangles[f]) {
+          red = red && jointdq::IsDamageColor(mesh.colors[v], 230, jointdq::DamageRule::kRed);
+        }
+        all_red[f] = red;
+      }
+      const LabelGrid red_anyway = Rasterize(mesh, all_red, lo, hi);
       for (int j = 0; j < gt_grid.h; ++j) {
         const double d = std::abs(gt_grid.y0 + (j + 0.5) * kCellMm) - half;
         int b = 0;
@@ -791,14 +803,16 @@ JointResult Evaluate(const fs::path& synth, const fs::path& report_dir) {
           if (gt_grid.label[k] != 1) continue;
           truth[b] += kCellMm * kCellMm;
           if (pred.label[k] != 1) missed[b] += kCellMm * kCellMm;
+          if (pred.label[k] != 1 && red_anyway.label[k] == 1) missed_red[b] += kCellMm * kCellMm;
         }
       }
       for (int b = 0; b < 7; ++b) {
         std::fprintf(stderr,
                      "true damage %4.0f-%4.0f mm beyond the groove's rim: %6.0f mm2, %5.1f %% "
-                     "missed\n",
+                     "missed (%5.1f %% red but not counted)\n",
                      edges[b], std::min(edges[b + 1], 999.0), truth[b],
-                     truth[b] > 0 ? 100 * missed[b] / truth[b] : 0.0);
+                     truth[b] > 0 ? 100 * missed[b] / truth[b] : 0.0,
+                     truth[b] > 0 ? 100 * missed_red[b] / truth[b] : 0.0);
       }
     }
     {
