@@ -793,6 +793,22 @@ JointResult Evaluate(const fs::path& synth, const fs::path& report_dir) {
         all_red[f] = red;
       }
       const LabelGrid red_anyway = Rasterize(mesh, all_red, lo, hi);
+      // The fused damage probability there (with the true masks painted in: the views' share
+      // of red votes), for the missed cells 0-3 mm beyond the rim.
+      std::vector<float> share;
+      if (!mesh.damage.empty()) {
+        share.assign(gt_grid.label.size(), std::numeric_limits<float>::quiet_NaN());
+        for (const auto& t : mesh.triangles) {
+          ForEachCellInTriangle(
+              gt_grid, mesh.positions[t[0]].head<2>(), mesh.positions[t[1]].head<2>(),
+              mesh.positions[t[2]].head<2>(), [&](size_t k, double w0, double w1, double w2) {
+                share[k] = static_cast<float>(w0 * mesh.damage[t[0]] + w1 * mesh.damage[t[1]] +
+                                              w2 * mesh.damage[t[2]]);
+              });
+        }
+      }
+      double share_bins[5] = {0, 0, 0, 0, 0};  // < 0.1, 0.1-0.3, 0.3-0.5, >= 0.5, no surface
+      std::vector<double> dz_minus, dz_plus;   // measured - true height there, each side
       for (int j = 0; j < gt_grid.h; ++j) {
         const double d = std::abs(gt_grid.y0 + (j + 0.5) * kCellMm) - half;
         int b = 0;
@@ -804,6 +820,18 @@ JointResult Evaluate(const fs::path& synth, const fs::path& report_dir) {
           truth[b] += kCellMm * kCellMm;
           if (pred.label[k] != 1) missed[b] += kCellMm * kCellMm;
           if (pred.label[k] != 1 && red_anyway.label[k] == 1) missed_red[b] += kCellMm * kCellMm;
+          if (pred.label[k] != 1 && red_anyway.label[k] != 1 && d < 3 && !share.empty()) {
+            const float p = share[k];
+            share_bins[std::isnan(p) ? 4
+                       : p < 0.1     ? 0
+                       : p < 0.3     ? 1
+                       : p < 0.5     ? 2
+                                     : 3] += kCellMm * kCellMm;
+            if (p < 0.1 && !std::isnan(mesh_z[k]) && !std::isnan(gt_z[k])) {
+              const double y = gt_grid.y0 + (j + 0.5) * kCellMm;
+              (y > 0 ? dz_plus : dz_minus).push_back(mesh_z[k] - gt_z[k]);
+            }
+          }
         }
       }
       for (int b = 0; b < 7; ++b) {
@@ -813,6 +841,22 @@ JointResult Evaluate(const fs::path& synth, const fs::path& report_dir) {
                      edges[b], std::min(edges[b + 1], 999.0), truth[b],
                      truth[b] > 0 ? 100 * missed[b] / truth[b] : 0.0,
                      truth[b] > 0 ? 100 * missed_red[b] / truth[b] : 0.0);
+      }
+      if (!share.empty()) {
+        std::fprintf(stderr,
+                     "missed and not red 0-3 mm beyond the rim, by fused damage probability: "
+                     "< 0.1 %.0f, 0.1-0.3 %.0f, 0.3-0.5 %.0f, >= 0.5 %.0f mm2, no surface %.0f "
+                     "mm2\n",
+                     share_bins[0], share_bins[1], share_bins[2], share_bins[3], share_bins[4]);
+        for (auto* dz : {&dz_minus, &dz_plus}) {
+          if (dz->empty()) continue;
+          std::sort(dz->begin(), dz->end());
+          std::fprintf(stderr,
+                       "  of those under 0.1 on the %s side: %zu cells, measured - true height "
+                       "p10 %.2f median %.2f p90 %.2f mm\n",
+                       dz == &dz_minus ? "-y" : "+y", dz->size(), (*dz)[dz->size() / 10],
+                       (*dz)[dz->size() / 2], (*dz)[dz->size() * 9 / 10]);
+        }
       }
     }
     {
