@@ -214,18 +214,25 @@ LabelGrid Rasterize(const ColoredMesh& mesh, const std::vector<std::uint8_t>& da
   return g;
 }
 
-// Surface height per 0.2 mm cell (NaN where the mesh has no face), barycentric in each face.
-std::vector<float> RasterizeHeight(const ColoredMesh& mesh, const LabelGrid& like) {
-  std::vector<float> z(like.label.size(), std::numeric_limits<float>::quiet_NaN());
+// A per-vertex value per 0.2 mm cell (NaN where the mesh has no face), barycentric in each face.
+template <typename ValueOf>
+std::vector<float> RasterizeVertexValue(const ColoredMesh& mesh, const LabelGrid& like,
+                                        ValueOf value_of) {
+  std::vector<float> out(like.label.size(), std::numeric_limits<float>::quiet_NaN());
   for (const auto& t : mesh.triangles) {
-    const Eigen::Vector3d &A = mesh.positions[t[0]], &B = mesh.positions[t[1]],
-                          &C = mesh.positions[t[2]];
-    ForEachCellInTriangle(like, A.head<2>(), B.head<2>(), C.head<2>(),
+    const double a = value_of(t[0]), b = value_of(t[1]), c = value_of(t[2]);
+    ForEachCellInTriangle(like, mesh.positions[t[0]].head<2>(), mesh.positions[t[1]].head<2>(),
+                          mesh.positions[t[2]].head<2>(),
                           [&](size_t k, double w0, double w1, double w2) {
-                            z[k] = static_cast<float>(w0 * A.z() + w1 * B.z() + w2 * C.z());
+                            out[k] = static_cast<float>(w0 * a + w1 * b + w2 * c);
                           });
   }
-  return z;
+  return out;
+}
+
+// Surface height per 0.2 mm cell (NaN where the mesh has no face), barycentric in each face.
+std::vector<float> RasterizeHeight(const ColoredMesh& mesh, const LabelGrid& like) {
+  return RasterizeVertexValue(mesh, like, [&](std::uint32_t v) { return mesh.positions[v].z(); });
 }
 
 // Diagnostic: how far along the joint (x) the measured labels and the measured relief sit from
@@ -795,18 +802,11 @@ JointResult Evaluate(const fs::path& synth, const fs::path& report_dir) {
       const LabelGrid red_anyway = Rasterize(mesh, all_red, lo, hi);
       // The fused damage probability there (with the true masks painted in: the views' share
       // of red votes), for the missed cells 0-3 mm beyond the rim.
-      std::vector<float> share;
-      if (!mesh.damage.empty()) {
-        share.assign(gt_grid.label.size(), std::numeric_limits<float>::quiet_NaN());
-        for (const auto& t : mesh.triangles) {
-          ForEachCellInTriangle(
-              gt_grid, mesh.positions[t[0]].head<2>(), mesh.positions[t[1]].head<2>(),
-              mesh.positions[t[2]].head<2>(), [&](size_t k, double w0, double w1, double w2) {
-                share[k] = static_cast<float>(w0 * mesh.damage[t[0]] + w1 * mesh.damage[t[1]] +
-                                              w2 * mesh.damage[t[2]]);
-              });
-        }
-      }
+      const std::vector<float> share =
+          mesh.damage.empty() ? std::vector<float>()
+                              : RasterizeVertexValue(mesh, gt_grid, [&](std::uint32_t v) {
+                                  return static_cast<double>(mesh.damage[v]);
+                                });
       double share_bins[5] = {0, 0, 0, 0, 0};  // < 0.1, 0.1-0.3, 0.3-0.5, >= 0.5, no surface
       std::vector<double> dz_minus, dz_plus;   // measured - true height there, each side
       for (int j = 0; j < gt_grid.h; ++j) {
