@@ -52,7 +52,10 @@ train() {
     --optimizer adamw --lr "$lr" --schedule cosine --positive-weight 2 --val-fraction 0.05 \
     --seed "$seed" --threads "${THREADS:-0}" --max-hours "$max_hours"
 }
-train "$run" 768 "$epochs" 2e-3 1 "${MAX_HOURS:-0}" out/train-data out/train-data-hd
+# The first four runs (models v2-v5) used one Dice over each step's crops and crops centred on a
+# damage pixel; the last one (v6) the per-crop Dice and region-centred crops, today's defaults.
+old_loss=(--dice batch --damage-crops pixel)
+train "$run" 768 "$epochs" 2e-3 1 "${MAX_HOURS:-0}" "${old_loss[@]}" out/train-data out/train-data-hd
 
 # Fine-tuning on sweep frames with markers in view: the markers' black-and-white squares and the
 # sweep's camera heights and motion blur are what the first sets lack.
@@ -81,11 +84,11 @@ fi
 ft=out/train-default-ft
 all_sets=(out/train-data out/train-data-hd out/train-data-markers "${sweeps[@]}")
 train "$ft" 768 "${FT_EPOCHS:-30}" 1e-3 2 "${FT_MAX_HOURS:-0}" --init-from "$run/model.pt" \
-  "${all_sets[@]}"
+  "${old_loss[@]}" "${all_sets[@]}"
 # The same data at a finer working size, starting from the fine-tuned model.
 hr=out/train-default-hr
 train "$hr" 1024 "${HR_EPOCHS:-20}" 5e-4 2 "${HR_MAX_HOURS:-0}" --init-from "$ft/model.pt" \
-  "${all_sets[@]}"
+  "${old_loss[@]}" "${all_sets[@]}"
 # Hard negatives: 320 more frames with 4 extra stains each (oil, rust, water, mud, half of them
 # across the joint), added to the same sets, starting from the finer model.
 if [ ! -f out/train-data-stains/scene.json ]; then
@@ -94,7 +97,7 @@ if [ ! -f out/train-data-stains/scene.json ]; then
 fi
 st=out/train-default-stains
 train "$st" 1024 "${ST_EPOCHS:-12}" 3e-4 3 "${ST_MAX_HOURS:-0}" --init-from "$hr/model.pt" \
-  "${all_sets[@]}" out/train-data-stains
+  "${old_loss[@]}" "${all_sets[@]}" out/train-data-stains
 # Fresh frames, none seen before, with a loss and crops that weigh small spalls like large ones:
 # the mean recall per image counts a frame with one 15 mm spall as much as one with a 150 mm spall.
 fresh=out/train-data-fresh

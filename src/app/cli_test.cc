@@ -239,6 +239,37 @@ TEST_F(CliTest, TrainSegmentEvaluate) {
   EXPECT_EQ(nlohmann::json::parse(in)["images_total"], 6);
 }
 
+// Fine-tuning with only --init-from keeps the model's architecture and working size (the
+// defaults, width 32 and 768 px, would not take these weights); an option that is given wins.
+TEST_F(CliTest, FineTuningKeepsTheModelsArchitecture) {
+  MakeTinyDataset(dir_ / "data", 6);
+  ASSERT_EQ(RunJointdq("train " + P("data") + " --out " + P("base") + kTinyTrain).exit_code, 0);
+  const std::string short_run = " --crop 64 --batch 2 --steps 2 --epochs 1 --threads 1";
+  const RunResult ft = RunJointdq("train " + P("data") + " --out " + P("ft") + " --init-from " +
+                                  P("base/model.pt") + short_run);
+  ASSERT_EQ(ft.exit_code, 0) << ft.output;
+  EXPECT_NE(ft.output.find("--width 8, --fpn-channels 16, --head-stride 2, --working-size 96"),
+            std::string::npos)
+      << ft.output;
+  EXPECT_TRUE(fs::exists(dir_ / "ft" / "model.pt"));
+  // Resuming takes them from the checkpoint.
+  const RunResult resumed = RunJointdq("train " + P("data") + " --out " + P("ft") +
+                                       " --resume --epochs 2 --crop 64 --batch 2 --steps 2");
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+  EXPECT_NE(resumed.output.find("--working-size 96"), std::string::npos) << resumed.output;
+  const RunResult finer = RunJointdq("train " + P("data") + " --out " + P("ft2") + " --init-from " +
+                                     P("base/model.pt") + " --working-size 128" + short_run);
+  ASSERT_EQ(finer.exit_code, 0) << finer.output;
+  EXPECT_EQ(finer.output.find("--working-size"), std::string::npos) << finer.output;
+  EXPECT_NE(finer.output.find("--width 8"), std::string::npos) << finer.output;
+  // An explicit width that does not fit the weights is still refused, naming the file.
+  const RunResult wrong = RunJointdq("train " + P("data") + " --out " + P("ft3") + " --init-from " +
+                                     P("base/model.pt") + " --width 16" + short_run);
+  EXPECT_EQ(wrong.exit_code, 1) << wrong.output;
+  EXPECT_NE(wrong.output.find("model.pt"), std::string::npos) << wrong.output;
+  EXPECT_FALSE(fs::exists(dir_ / "ft3"));
+}
+
 TEST_F(CliTest, SegmentationBadInputs) {
   // Corrupt image in a dataset.
   MakeTinyDataset(dir_ / "corrupt", 3);

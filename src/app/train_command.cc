@@ -1,10 +1,49 @@
 // jointdq train DATA... --out DIR: train the damage segmenter.
 #include <fmt/core.h>
 
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
 #include "app/commands.h"
+#include "segment/model_file.h"
 #include "segment/train.h"
 
 namespace jointdq::app {
+namespace {
+
+// Fine-tuning (--init-from) and resuming keep the architecture and working size of the model they
+// start from, for each of those options not given on the command line: a network of another
+// shape could not take the weights, and a smaller working size would lose the small spalls the
+// model learned to see (the shipped model works at 1024 px, the option's default is 768).
+void InheritArchitecture(const CLI::App& cmd, segment::TrainOptions& o) {
+  const std::filesystem::path source =
+      o.resume ? o.out_dir / "checkpoint" / "model.pt" : o.init_from;
+  std::error_code ec;
+  if (source.empty() || !std::filesystem::is_regular_file(source, ec)) return;
+  const segment::ModelInfo m = segment::ReadModelInfo(source);
+  std::vector<std::string> taken;
+  auto take = [&](const char* flag, auto& field, const auto& value, const std::string& shown) {
+    if (cmd.count(flag) > 0) return;
+    field = value;
+    taken.push_back(std::string(flag) + " " + shown);
+  };
+  take("--encoder", o.network.encoder, m.network.encoder, m.network.encoder);
+  take("--width", o.network.base_width, m.network.base_width, std::to_string(m.network.base_width));
+  take("--fpn-channels", o.network.fpn_channels, m.network.fpn_channels,
+       std::to_string(m.network.fpn_channels));
+  take("--head-stride", o.network.head_stride, m.network.head_stride,
+       std::to_string(m.network.head_stride));
+  take("--working-size", o.working_size, m.working_size, std::to_string(m.working_size));
+  if (taken.empty()) return;
+  std::string list;
+  for (const std::string& t : taken) list += (list.empty() ? "" : ", ") + t;
+  fmt::print("from {}: {}\n", source.string(), list);
+  std::fflush(stdout);  // before the progress display on stderr
+}
+
+}  // namespace
 
 void AddTrainCommand(CLI::App& app) {
   auto o = std::make_shared<segment::TrainOptions>();
@@ -68,14 +107,17 @@ void AddTrainCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--threads", o->threads, "CPU threads (0: all cores)")->capture_default_str();
   cmd->add_option("--device", o->device, "auto | cpu | cuda")->capture_default_str();
-  cmd->add_flag("--resume", o->resume, "Continue from DIR/checkpoint");
+  cmd->add_flag("--resume", o->resume,
+                "Continue from DIR/checkpoint (with its architecture and working size unless "
+                "given)");
   cmd->add_option("--init-from", o->init_from,
-                  "Start from an earlier jointdq model of the same architecture (fine-tuning), or "
-                  "a resnet18 model for a resnet34 network of the same widths (its extra blocks "
-                  "start as identities)");
+                  "Start from an earlier jointdq model (fine-tuning) with its architecture and "
+                  "working size unless given, or a resnet18 model for a resnet34 network of the "
+                  "same widths (--encoder resnet34; its extra blocks start as identities)");
   cmd->add_option("--max-hours", o->max_hours, "Stop after this much wall time (0: no limit)")
       ->capture_default_str();
-  cmd->callback([o] {
+  cmd->callback([o, cmd] {
+    InheritArchitecture(*cmd, *o);
     const segment::TrainResult r = segment::Train(*o);
     const segment::EpochRecord& last = r.history.back();
     fmt::print(

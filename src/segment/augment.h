@@ -16,7 +16,7 @@ struct AugmentOptions {
   // Where a damage crop is centred: "pixel", a damage pixel drawn uniformly (large spalls are
   // drawn most often), or "region", a connected damage region drawn uniformly, then a pixel in
   // it (small spalls are seen as often as large ones).
-  std::string damage_centre = "pixel";
+  std::string damage_centre = "region";
   double blur_probability = 0.3;   // Gaussian blur, sigma in [0.25, 1.5]
   double brightness = 0.35;        // gain in [1 - b, 1 + b] (brighten / darken)
   double color_jitter = 0.08;      // per-channel gain in [1 - c, 1 + c]

@@ -21,6 +21,7 @@ TEST(DamageLoss, PerCropDiceWeighsASmallMissedSpallLikeALargeOne) {
   TrainOptions batch, crop;
   batch.dice_weight = crop.dice_weight = 1.0;
   batch.positive_weight = crop.positive_weight = 1.0;
+  batch.dice_over = "batch";
   crop.dice_over = "crop";
   const double over_batch = DamageLoss(LogitsOf(predicted), target, valid, batch).item<double>();
   const double over_crops = DamageLoss(LogitsOf(predicted), target, valid, crop).item<double>();

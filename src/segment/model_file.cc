@@ -125,6 +125,11 @@ void SaveModel(const std::filesystem::path& path, DamageSegmenter& net, const Mo
   WriteFileAtomically(path, [&](std::ostream& out) { archive.save_to(out); });
 }
 
+ModelInfo ReadModelInfo(const std::filesystem::path& path) {
+  torch::serialize::InputArchive archive = OpenArchive(path);
+  return ReadInfo(archive, path);
+}
+
 LoadedModel LoadModel(const std::filesystem::path& path) {
   torch::serialize::InputArchive archive = OpenArchive(path);
   LoadedModel model;

@@ -34,6 +34,10 @@ struct LoadedModel {
 // if it is missing, not a jointdq model, or its weights do not fit its architecture.
 [[nodiscard]] LoadedModel LoadModel(const std::filesystem::path& path);
 
+// Reads only the description of the model file at `path` (no weights). Throws InputError naming
+// the file if it is missing or not a jointdq model.
+[[nodiscard]] ModelInfo ReadModelInfo(const std::filesystem::path& path);
+
 // Copies weights from `path` into `net` (transfer learning, --init-from). The architecture must
 // match, or `path` is a resnet18 model and `net` a resnet34 one of the same widths (its extra
 // blocks then start as identities, so `net` computes what the resnet18 model did); throws

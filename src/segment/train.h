@@ -37,9 +37,10 @@ struct TrainOptions {
   std::filesystem::path init_from;  // start from an earlier jointdq model (fine-tuning)
   double positive_weight = 3.0;     // BCE weight of damage pixels (damage is a few % of pixels)
   double dice_weight = 1.0;         // weight of the soft Dice term
-  // "batch": one soft Dice over all the crops of a step (large spalls dominate); "crop": the
-  // mean of each damaged crop's own Dice, so a small spall counts as much as a large one.
-  std::string dice_over = "batch";
+  // "crop": the mean of each damaged crop's own Dice, so a small spall counts as much as a large
+  // one (the default since model v6, whose recall it raised); "batch": one soft Dice over all
+  // the crops of a step, where large spalls dominate (models v2-v5).
+  std::string dice_over = "crop";
   // Focal modulation of the BCE: each pixel's term times (1 - p_t)^gamma, where p_t is the
   // probability given to its true class, so the pixels the model already gets right (most of
   // the sound surface, the spalls' cores) weigh little and the hard ones (rims, faint spalls,
