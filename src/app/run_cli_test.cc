@@ -2,11 +2,13 @@
 // joint video, the report folder, stage reuse, the history, batch manifests and bad input.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "testing/run_command.h"
 
@@ -217,6 +219,26 @@ TEST_F(RunCliTest, DemoRunsWithDefaults) {
   EXPECT_NE(r.output.find("report.html"), std::string::npos) << r.output;
   EXPECT_TRUE(fs::exists(dir_ / "demo" / "report" / "report.json"));
   EXPECT_TRUE(fs::exists(dir_ / "demo" / "history.sqlite"));
+  // The cameras' height above the slab is reported, against the rendered cameras' (camera
+  // centre z = -R^T t), and a warning comes exactly when its median is above 550 mm.
+  const nlohmann::json report = ReadJson(dir_ / "demo" / "report" / "report.json");
+  const nlohmann::json scene = ReadJson(dir_ / "demo" / "joint" / "scene.json");
+  std::vector<double> truth_z;
+  for (const auto& f : scene["frames"]) {
+    const auto& m = f["cam_from_world"];
+    double z = 0;
+    for (int i = 0; i < 3; ++i) z -= m[i][2].get<double>() * m[i][3].get<double>();
+    truth_z.push_back(z);
+  }
+  std::sort(truth_z.begin(), truth_z.end());
+  const double truth_median = truth_z[truth_z.size() / 2];
+  const double height = report["camera_height_mm"]["median"].get<double>();
+  EXPECT_NEAR(height, truth_median, 0.03 * truth_median);
+  bool warned = false;
+  for (const auto& w : report["warnings"]) {
+    warned = warned || w.get<std::string>().find("above the slab") != std::string::npos;
+  }
+  EXPECT_EQ(warned, height > 550) << height;
 }
 
 }  // namespace

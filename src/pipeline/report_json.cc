@@ -152,6 +152,10 @@ nlohmann::json BuildReportJson(const ReportInputs& in) {
   j["frames_registered"] = in.recon->value("frames_registered", 0);
   j["mean_reprojection_error_px"] = in.recon->value("mean_reprojection_error_px", 0.0);
   j["intrinsics_source"] = in.recon->value("intrinsics_source", "");
+  // How high the phone was: the report warns above ReconstructOptions::max_camera_height_mm.
+  if (in.recon->contains("camera_height")) {
+    j["camera_height_mm"] = (*in.recon)["camera_height"];
+  }
   nlohmann::json timings = nlohmann::json::object();
   for (const auto& [stage, s] : in.timings_s) timings[stage] = s;
   j["timings_s"] = std::move(timings);

@@ -3,6 +3,7 @@
 #include <fmt/core.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -48,6 +49,7 @@ void ReconstructOptions::Check() const {
   if (!(band_mm >= 0) || !(max_depth_mm >= 0)) {
     throw InputError("--band-mm and --max-depth-mm must be >= 0");
   }
+  if (!(max_camera_height_mm >= 0)) throw InputError("max_camera_height_mm must be >= 0");
   if (!dense && (!colors_dir.empty() || !probability_dir.empty())) {
     throw InputError("--colors and --probability need the dense surface (drop --no-dense)");
   }
@@ -365,6 +367,26 @@ ReconstructResult RunReconstruct(const ReconstructOptions& options) {
   }
   result.mm_per_unit = mm_per_unit;
   result.seconds["alignment"] = Since(t0);
+  {
+    std::vector<double> heights;
+    for (const auto& pose : rec.cam_from_world) {
+      if (pose) heights.push_back(CameraCenter(*pose).z());
+    }
+    if (!heights.empty()) {
+      std::sort(heights.begin(), heights.end());
+      result.camera_height_median = heights[heights.size() / 2];
+      result.camera_height_min = heights.front();
+      result.camera_height_max = heights.back();
+    }
+    if (mm_per_unit > 0 && options.max_camera_height_mm > 0 &&
+        result.camera_height_median > options.max_camera_height_mm) {
+      Warn(result,
+           fmt::format("the camera was a median {:.0f} mm above the slab: from above {:.0f} mm "
+                       "each spall is fewer pixels and the damage beside the sawcut groove is "
+                       "under-measured (README, \"The camera's height\"); film from 300-500 mm",
+                       result.camera_height_median, options.max_camera_height_mm));
+    }
+  }
 
   // Dense surface.
   t0 = Clock::now();
@@ -515,6 +537,9 @@ ReconstructResult RunReconstruct(const ReconstructOptions& options) {
                   {"colors", colors.empty() ? "frames" : "colour-masked frames"},
                   {"damage", probability.empty() ? "none" : "probability maps"}};
   }
+  r["camera_height"] = {{"median", result.camera_height_median},
+                        {"min", result.camera_height_min},
+                        {"max", result.camera_height_max}};
   r["starting_pair"] = {stats.init_i, stats.init_j};
   r["bundle_adjustments"] = stats.bundle_runs;
   r["seconds"] = result.seconds;

@@ -42,6 +42,10 @@ struct ReconstructOptions {
   std::filesystem::path colors_dir;       // colour-masked frames (<stem>.png), for vertex colours
   std::filesystem::path probability_dir;  // damage probability maps (<stem>.png), for `damage`
   std::string sfm_backend = "builtin";    // builtin, or colmap (Debian's colmap command line)
+  // Metric runs warn when the cameras' median height above the slab exceeds this (0: never).
+  // From higher up each spall is fewer pixels and the damage beside the sawcut groove is lost
+  // (README, "The camera's height": joints filmed from 330-470 mm against 0.6-0.8 m).
+  double max_camera_height_mm = 550;
   int threads = 2;
   bool quiet = false;  // no progress display
 
@@ -63,6 +67,8 @@ struct ReconstructResult {
   std::vector<std::filesystem::path> frames;
   std::vector<std::optional<Pose>> cam_from_world;  // aligned world (mm when metric)
   int mesh_vertices = 0, mesh_faces = 0;            // 0 when no mesh was written
+  // Registered cameras' heights above the slab plane (aligned z; mm when metric).
+  double camera_height_median = 0, camera_height_min = 0, camera_height_max = 0;
 };
 
 // Runs the whole stage and writes its files. Throws InputError on unusable input.

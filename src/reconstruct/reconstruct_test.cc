@@ -3,10 +3,12 @@
 #include "reconstruct/reconstruct.h"
 
 #include <fcntl.h>
+#include <fmt/core.h>
 #include <gtest/gtest.h>
 #include <sys/file.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
@@ -144,6 +146,14 @@ TEST(Reconstruct, SyntheticJointIsMetricAndAligned) {
   }
   const Similarity3 s = EstimateSimilarity(got, truth);
   EXPECT_NEAR(s.scale, 1.0, 0.015);
+  // The cameras' median height is recorded, and from 300-500 mm it gives no warning.
+  std::vector<double> truth_z;
+  for (const auto& c : truth) truth_z.push_back(c.z());
+  std::sort(truth_z.begin(), truth_z.end());
+  EXPECT_NEAR(r.camera_height_median, truth_z[truth_z.size() / 2], 0.03 * truth_z.back());
+  EXPECT_LE(r.camera_height_min, r.camera_height_median);
+  EXPECT_GE(r.camera_height_max, r.camera_height_median);
+  for (const std::string& w : r.warnings) EXPECT_EQ(w.find("above the slab"), std::string::npos);
   double ss = 0;
   for (size_t i = 0; i < got.size(); ++i) ss += (s.Apply(got[i]) - truth[i]).squaredNorm();
   EXPECT_LT(std::sqrt(ss / got.size()), 0.5);
@@ -155,6 +165,7 @@ TEST(Reconstruct, SyntheticJointIsMetricAndAligned) {
   // obliquely by these few frames).
   const nlohmann::json recon = nlohmann::json::parse(std::ifstream(o.out_dir / "recon.json"));
   EXPECT_GE(recon["bundle_adjustments"].get<int>(), 3);  // at least the three final rounds
+  EXPECT_DOUBLE_EQ(recon["camera_height"]["median"].get<double>(), r.camera_height_median);
   // The matching window the cell called for is recorded.
   EXPECT_EQ(recon["dense"]["ncc_window"].get<int>(),
             AutoWindowCells(recon["dense"]["cell"].get<double>(), 3.0));
@@ -251,12 +262,14 @@ TEST(Reconstruct, WithoutScaleSaysWhyAndIsNotMm) {
   o.exhaustive_up_to = 0;
   o.features.max_image_size = 640;
   o.features.max_features = 1500;
-  o.dense = false;  // the dense stage is covered above; this test is about units
+  o.dense = false;               // the dense stage is covered above; this test is about units
+  o.max_camera_height_mm = 100;  // below these cameras: only a metric run may warn of it
   const ReconstructResult r = RunReconstruct(o);
   EXPECT_EQ(r.scale_source, "none");
   EXPECT_FALSE(fs::exists(o.out_dir / "mesh.ply"));
   ASSERT_FALSE(r.warnings.empty());
   EXPECT_NE(r.warnings.back().find("not mm"), std::string::npos);
+  for (const std::string& w : r.warnings) EXPECT_EQ(w.find("above the slab"), std::string::npos);
   const nlohmann::json recon = nlohmann::json::parse(std::ifstream(o.out_dir / "recon.json"));
   EXPECT_EQ(recon["units"], "arbitrary");
 
@@ -266,6 +279,18 @@ TEST(Reconstruct, WithoutScaleSaysWhyAndIsNotMm) {
   const ReconstructResult a = RunReconstruct(o);
   EXPECT_EQ(a.scale_source, "assumed-length");
   EXPECT_GT(a.mm_per_unit, 0);
+  // Metric now, and the cameras (300-500 mm up) are above the 100 mm asked for: a warning that
+  // says how high they were and what height to film from.
+  bool warned = false;
+  for (const std::string& w : a.warnings) {
+    if (w.find("above the slab") == std::string::npos) continue;
+    warned = true;
+    EXPECT_NE(w.find(fmt::format("median {:.0f} mm", a.camera_height_median)), std::string::npos)
+        << w;
+    EXPECT_NE(w.find("film from 300-500 mm"), std::string::npos) << w;
+  }
+  EXPECT_TRUE(warned);
+  EXPECT_GT(a.camera_height_median, 100);
   const nlohmann::json cams = nlohmann::json::parse(std::ifstream(o.out_dir / "cameras.json"));
   EXPECT_EQ(cams["units"], "mm");
 }
