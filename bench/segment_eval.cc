@@ -185,6 +185,9 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[i], "--threads")) threads = std::atoi(argv[i + 1]);
     if (!std::strcmp(argv[i], "--out")) out = argv[i + 1];
     if (!std::strcmp(argv[i], "--working-size")) predict.working_size = std::atoi(argv[i + 1]);
+    if (!std::strcmp(argv[i], "--also-working-size")) {
+      predict.also_sizes.push_back(std::atoi(argv[i + 1]));
+    }
   }
   try {
     predict.Check();  // before any frame is rendered

@@ -244,6 +244,9 @@ void AddRunCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_flag("--flip-average", o.predict.flip_average,
                 "Also segment each frame mirrored and average the two (twice the time)");
+  cmd->add_option("--also-working-size", o.predict.also_sizes,
+                  "Also segment each frame at this working size, px, and average the "
+                  "probabilities (repeatable; each adds a pass)");
   cmd->add_option("--max-frames", o.max_frames, "Keyframes taken from a video")
       ->capture_default_str();
   cmd->add_option("--threads", o.threads, "CPU threads")->capture_default_str();

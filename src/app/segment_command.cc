@@ -28,6 +28,9 @@ void AddSegmentCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_flag("--flip-average", a->options.predict.flip_average,
                 "Also segment each image mirrored and average the two (twice the time)");
+  cmd->add_option("--also-working-size", a->options.predict.also_sizes,
+                  "Also segment each image at this working size, px, and average the "
+                  "probabilities (repeatable; each adds a pass)");
   cmd->add_option("--batch", a->options.batch_size, "Images per batch")->capture_default_str();
   cmd->add_option("--threads", a->options.threads, "CPU threads (0: all cores)")
       ->capture_default_str();

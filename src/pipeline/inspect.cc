@@ -305,6 +305,7 @@ InspectResult RunInspection(const InspectOptions& o) {
   key["model"] = FileStamp(model);
   key["predict"] = {{"working_size", o.predict.working_size},
                     {"flip_average", o.predict.flip_average}};
+  if (!o.predict.also_sizes.empty()) key["predict"]["also_sizes"] = o.predict.also_sizes;
   if (state.Done("segment", key)) {
     result.stages_reused.push_back("segment");
     display.End(0, "reused");

@@ -35,6 +35,12 @@ void PredictOptions::Check() const {
     throw InputError("--working-size must be 0 (the model's) or 64 to 8192 px (got " +
                      std::to_string(working_size) + ")");
   }
+  for (const int size : also_sizes) {
+    if (size < 64 || size > 8192) {
+      throw InputError("--also-working-size must be 64 to 8192 px (got " + std::to_string(size) +
+                       ")");
+    }
+  }
 }
 
 void DamagePredictor::set_options(const PredictOptions& options) {
@@ -57,11 +63,31 @@ DamagePredictor DamagePredictor::FromFile(const std::filesystem::path& model,
 std::vector<cv::Mat> DamagePredictor::Predict(const std::vector<cv::Mat>& images) {
   if (images.empty()) return {};
   const cv::Size full = images.front().size();
-  const cv::Size work =
-      WorkingSize(full, options_.working_size > 0 ? options_.working_size : info_.working_size);
+  for (const cv::Mat& image : images) {
+    if (image.size() != full) throw InputError("images in one batch must have one size");
+  }
+  std::vector<int> sizes = {options_.working_size > 0 ? options_.working_size : info_.working_size};
+  sizes.insert(sizes.end(), options_.also_sizes.begin(), options_.also_sizes.end());
+  std::vector<cv::Mat> out;
+  for (const int size : sizes) {
+    std::vector<cv::Mat> p = PredictAt(images, WorkingSize(full, size));
+    if (out.empty()) {
+      out = std::move(p);
+    } else {
+      for (size_t i = 0; i < out.size(); ++i) out[i] += p[i];
+    }
+  }
+  if (sizes.size() > 1) {
+    for (cv::Mat& m : out) m *= 1.0 / static_cast<double>(sizes.size());
+  }
+  return out;
+}
+
+std::vector<cv::Mat> DamagePredictor::PredictAt(const std::vector<cv::Mat>& images,
+                                                const cv::Size& work) {
+  const cv::Size full = images.front().size();
   std::vector<cv::Mat> resized(images.size());
   for (size_t i = 0; i < images.size(); ++i) {
-    if (images[i].size() != full) throw InputError("images in one batch must have one size");
     cv::resize(images[i], resized[i], work, 0, 0, cv::INTER_AREA);
   }
   torch::NoGradGuard no_grad;

@@ -38,6 +38,8 @@ class DamagePredictor {
   const PredictOptions& options() const { return options_; }
 
  private:
+  // One pass at one working size (px, WorkingSize's), probabilities at the images' size.
+  std::vector<cv::Mat> PredictAt(const std::vector<cv::Mat>& bgr_images, const cv::Size& work);
   DamageSegmenter net_;
   ModelInfo info_;
   torch::Device device_;

@@ -65,5 +65,37 @@ TEST(Predictor, WorkingSizeOverridesTheModels) {
   }
 }
 
+// --also-working-size: the probabilities at the model's size and at each extra size, averaged at
+// the picture's size; the model's own size comes first unless --working-size is given.
+TEST(Predictor, AlsoWorkingSizesAverageTheScales) {
+  DamagePredictor predictor = SmallPredictor(64);
+  const cv::Mat img = NoiseImage(256, 128);
+  const cv::Mat at64 = predictor.Predict(img);
+  PredictOptions o;
+  o.working_size = 128;
+  predictor.set_options(o);
+  const cv::Mat at128 = predictor.Predict(img);
+  o.working_size = 256;
+  predictor.set_options(o);
+  const cv::Mat at256 = predictor.Predict(img);
+  ASSERT_GT(cv::norm(at64, at256, cv::NORM_INF), 1e-4);
+
+  o.working_size = 0;
+  o.also_sizes = {256};
+  predictor.set_options(o);
+  EXPECT_LT(cv::norm(predictor.Predict(img), 0.5 * (at64 + at256), cv::NORM_INF), 1e-5);
+  o.working_size = 128;
+  o.also_sizes = {64, 256};
+  predictor.set_options(o);
+  const cv::Mat three = predictor.Predict(img);
+  EXPECT_EQ(three.size(), img.size());
+  EXPECT_LT(cv::norm(three, (at64 + at128 + at256) / 3.0, cv::NORM_INF), 1e-5);
+
+  for (int bad : {0, -5, 10, 100000}) {
+    o.also_sizes = {256, bad};
+    EXPECT_THROW(predictor.set_options(o), InputError) << bad;
+  }
+}
+
 }  // namespace
 }  // namespace jointdq::segment
