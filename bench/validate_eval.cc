@@ -272,6 +272,7 @@ void PrintShiftProfile(const LabelGrid& gt, const std::vector<float>& gt_z, cons
 
 struct Score {
   double recall = 0, error = 0, area = 0, jdi = 0;
+  double truth = 0;  // the true damaged area the recall and error are shares of, mm2
 };
 
 // Damaged faces of `a` (3D area) whose (x, y) is damaged in `other`.
@@ -510,6 +511,7 @@ JointResult Evaluate(const fs::path& synth, const fs::path& report_dir) {
     sc.recall = gt_total > 0 ? gt_matched / gt_total : 1;
     sc.error = gt_total > 0 ? (pred_total - pred_matched) / gt_total : 0;
     sc.area = pred_total;
+    sc.truth = gt_total;
     sc.jdi = jointdq::JdiPercent(pred_total, 500, 25);
     return sc;
   };
@@ -993,6 +995,24 @@ int main(int argc, char** argv) {
     }
   }
   std::printf(" (last column: mean |JDI - true JDI|)\n");
+  // Pooled: every joint's damage counts by its area (a 94 mm2 joint weighs what its area does).
+  std::printf("%-14s %-9s %9s |", "pooled", "", "");
+  for (const char* rule : rules) {
+    double matched = 0, false_area = 0, truth = 0;
+    for (const JointResult& r : results) {
+      auto it = r.by_rule.find(rule);
+      if (it == r.by_rule.end()) continue;
+      matched += it->second.recall * it->second.truth;
+      false_area += it->second.error * it->second.truth;
+      truth += it->second.truth;
+    }
+    if (truth > 0) {
+      std::printf(" %6.1f %6.1f %7s |", 100 * matched / truth, 100 * false_area / truth, "");
+    } else {
+      std::printf(" %6s %6s %7s |", "-", "-", "-");
+    }
+  }
+  std::printf(" (over all the joints' true damaged area)\n");
   std::printf("\nper surface at t=230 and fused (mean over joints)\n");
   std::printf("%-9s %3s | %7s %7s %9s | %7s %7s %9s\n", "surface", "n", "R230 %", "E230 %",
               "|dJDI|230", "Rfused", "Efused", "|dJDI|f");
