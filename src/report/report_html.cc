@@ -353,6 +353,14 @@ void AppendProcessing(std::string& h, const json& report) {
   h += "<section id=\"processing\">\n<h2>Processing</h2>\n<table class=\"facts\">\n";
   h += "<tr><th>Frames used</th><td>" + Field(report, "frames_used") + "</td></tr>\n";
   h += "<tr><th>Frames registered</th><td>" + Field(report, "frames_registered") + "</td></tr>\n";
+  if (const json* height = Get(report, "camera_height_mm")) {
+    const std::optional<double> median = Number(*height, "median");
+    const std::optional<double> low = Number(*height, "min"), high = Number(*height, "max");
+    if (median && low && high) {
+      h += "<tr><th>Camera height above the slab</th><td class=\"num\">" + Fixed(*median, 0) +
+           "&nbsp;mm (" + Fixed(*low, 0) + "&ndash;" + Fixed(*high, 0) + ")</td></tr>\n";
+    }
+  }
   const json* timings = Get(report, "timings_s");
   if (timings && timings->is_object()) {
     for (const std::string& stage : StagesInPipelineOrder(*timings)) {

@@ -28,6 +28,7 @@ json SampleReport() {
                "severity":"low"}],
     "severity_rule":{"low":"width < 25 mm","medium":"25-75 mm","high":"> 75 mm","source":"ASTM"},
     "frames_used":50,"frames_registered":48,
+    "camera_height_mm":{"median":412.4,"min":371.0,"max":455.6},
     "timings_s":{"segment":10.1,"reconstruct":55.0,"quantify":0.5,"report":2.0,"total":68.0},
     "mesh":{"vertices":300000,"faces":600000,"surface_area_mm2":100000.0},
     "files":{"mesh_glb":"mesh.glb","top_view":"top_view.png"},
@@ -69,6 +70,7 @@ TEST(ReportHtml, HasEverySection) {
                              "few markers",
                              "ASTM",
                              "Frames registered",
+                             "412&nbsp;mm (371&ndash;456)",
                              "data-viewer=\"pending\"",
                              "JointdqViewer",
                              "Chart.js"}) {
