@@ -226,6 +226,19 @@ TEST_F(CliTest, TrainSegmentEvaluate) {
   ASSERT_EQ(f.exit_code, 0) << f.output;
   EXPECT_EQ(cv::imread((dir_ / "seg2" / "probability" / "f3.png").string()).size(),
             cv::imread((dir_ / "data" / "images" / "f3.png").string()).size());
+  // Extra scales, one size per option, may come before the images.
+  const RunResult m =
+      RunJointdq("segment --also-working-size 128 --also-working-size 64 " + P("data/images") +
+                 " --out " + P("seg4") + " --model " + P("run/model.pt") + " --threads 1");
+  ASSERT_EQ(m.exit_code, 0) << m.output;
+  EXPECT_TRUE(fs::exists(dir_ / "seg4" / "masks" / "f3.png"));
+  const RunResult bad_scale =
+      RunJointdq("segment " + P("data/images") + " --out " + P("seg5") + " --model " +
+                 P("run/model.pt") + " --also-working-size 16");
+  EXPECT_EQ(bad_scale.exit_code, 1) << bad_scale.output;
+  EXPECT_NE(bad_scale.output.find("--also-working-size must be"), std::string::npos)
+      << bad_scale.output;
+  EXPECT_FALSE(fs::exists(dir_ / "seg5"));
   const RunResult bad = RunJointdq("segment " + P("data/images") + " --out " + P("seg3") +
                                    " --model " + P("run/model.pt") + " --working-size 16");
   EXPECT_EQ(bad.exit_code, 1) << bad.output;
