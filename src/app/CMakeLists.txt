@@ -8,7 +8,7 @@ add_executable(jointdq
 )
 target_compile_definitions(jointdq PRIVATE JOINTDQ_VERSION="${PROJECT_VERSION}")
 if(JOINTDQ_SEGMENT)
-  target_sources(jointdq PRIVATE train_command.cc segment_command.cc evaluate_command.cc
+  target_sources(jointdq PRIVATE train_command.cc import_weights_command.cc segment_command.cc evaluate_command.cc
                  run_command.cc demo_command.cc)
   target_link_libraries(jointdq PRIVATE jointdq_segment jointdq_pipeline)
   target_compile_definitions(jointdq PRIVATE JOINTDQ_HAVE_SEGMENT=1)
@@ -44,3 +44,5 @@ endif()
 
 install(TARGETS jointdq RUNTIME DESTINATION bin)
 install(FILES ${PROJECT_SOURCE_DIR}/models/jointdq-damage.pt DESTINATION share/jointdq/models OPTIONAL)
+install(FILES ${PROJECT_SOURCE_DIR}/models/pretrained/mobilenetv2-imagenet.pt
+        DESTINATION share/jointdq/models/pretrained OPTIONAL)

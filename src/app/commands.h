@@ -9,6 +9,7 @@ namespace jointdq::app {
 void AddQuantifyCommand(CLI::App& app);
 void AddSynthCommand(CLI::App& app);
 void AddTrainCommand(CLI::App& app);
+void AddImportWeightsCommand(CLI::App& app);
 void AddSegmentCommand(CLI::App& app);
 void AddEvaluate2dCommand(CLI::App& app);
 void AddReconstructCommand(CLI::App& app);

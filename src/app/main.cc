@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
   jointdq::app::AddSynthCommand(app);
 #ifdef JOINTDQ_HAVE_SEGMENT
   jointdq::app::AddTrainCommand(app);
+  jointdq::app::AddImportWeightsCommand(app);
   jointdq::app::AddSegmentCommand(app);
   jointdq::app::AddEvaluate2dCommand(app);
   jointdq::app::AddRunCommand(app);

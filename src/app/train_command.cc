@@ -8,6 +8,7 @@
 
 #include "app/commands.h"
 #include "segment/model_file.h"
+#include "segment/pretrained.h"
 #include "segment/train.h"
 
 namespace jointdq::app {
@@ -49,13 +50,37 @@ void AddTrainCommand(CLI::App& app) {
   auto o = std::make_shared<segment::TrainOptions>();
   CLI::App* cmd = app.add_subcommand(
       "train",
-      "Train the damage segmentation model (ResNet encoder + FPN decoder) on annotated images.\n"
+      "Train the damage segmentation model (ResNet or MobileNetV2 encoder + FPN decoder) on\n"
+      "annotated images.\n"
       "DATA: VIA 2 JSON, COCO JSON, a folder with images/ + masks/, or a `jointdq synth` output;\n"
       "several may be mixed. Writes DIR/model.pt (best validation F1), DIR/checkpoint/ (every\n"
       "epoch, for --resume), DIR/history.csv and DIR/curves.png.");
   cmd->add_option("DATA", o->data, "Annotated datasets")->required();
   cmd->add_option("-o,--out", o->out_dir, "Output folder")->required();
-  cmd->add_option("--encoder", o->network.encoder, "resnet18 | resnet34 | resnet50 | resnet101")
+  cmd->add_option("--encoder", o->network.encoder,
+                  "resnet18 | resnet34 | resnet50 | resnet101 | mobilenetv2 (with --pretrained: "
+                  "ImageNet weights from an npm package)")
+      ->capture_default_str();
+  auto pretrained = std::make_shared<std::string>();
+  cmd->add_option("--pretrained", *pretrained,
+                  "Start the encoder from pretrained weights: an encoder file from `jointdq "
+                  "import-weights`, or no value for the one setup imports "
+                  "(models/pretrained/ENCODER-imagenet.pt)")
+      ->expected(0, 1)
+      ->default_str("");
+  cmd->add_option("--source-weights", o->source_weights,
+                  "How often each DATA source is drawn, one weight per source in order, e.g. "
+                  "1,1,0.5 (default: every image equally often)")
+      ->delimiter(',');
+  auto scale = std::make_shared<std::vector<double>>();
+  cmd->add_option("--scale", *scale,
+                  "Random rescale range of the training crops MIN,MAX (default 0.7,1.4; a low "
+                  "MIN lets a crop hold a whole spall that fills much of a photo)")
+      ->delimiter(',')
+      ->expected(2);
+  cmd->add_option("--appearance", o->augment.appearance_probability,
+                  "Share of crops whose look is randomised: camera response, saturation, colour "
+                  "cast, uneven light (0: off)")
       ->capture_default_str();
   cmd->add_option("--width", o->network.base_width,
                   "Channels of the first ResNet stage (64: torchvision)")
@@ -116,7 +141,15 @@ void AddTrainCommand(CLI::App& app) {
                   "same widths (--encoder resnet34; its extra blocks start as identities)");
   cmd->add_option("--max-hours", o->max_hours, "Stop after this much wall time (0: no limit)")
       ->capture_default_str();
-  cmd->callback([o, cmd] {
+  cmd->callback([o, cmd, pretrained, scale] {
+    if (cmd->count("--pretrained") > 0) {
+      o->pretrained = pretrained->empty() ? segment::DefaultPretrainedPath(o->network.encoder)
+                                          : std::filesystem::path(*pretrained);
+    }
+    if (scale->size() == 2) {
+      o->augment.min_scale = (*scale)[0];
+      o->augment.max_scale = (*scale)[1];
+    }
     InheritArchitecture(*cmd, *o);
     const segment::TrainResult r = segment::Train(*o);
     const segment::EpochRecord& last = r.history.back();

@@ -5,11 +5,12 @@ add_library(jointdq_io
   obj_reader.cc
   ply_reader.cc
   ply_writer.cc
+  tfjs_model.cc
 )
 target_link_libraries(jointdq_io
-  PUBLIC jointdq_core
-  PRIVATE nlohmann_json::nlohmann_json tinyobjloader::tinyobjloader opencv_core opencv_imgcodecs spdlog::spdlog)
+  PUBLIC jointdq_core nlohmann_json::nlohmann_json
+  PRIVATE tinyobjloader::tinyobjloader opencv_core opencv_imgcodecs spdlog::spdlog)
 
 jointdq_add_test(io_test
-  SOURCES annotations_test.cc ply_reader_test.cc ply_writer_test.cc obj_reader_test.cc mesh_io_test.cc
+  SOURCES annotations_test.cc ply_reader_test.cc ply_writer_test.cc obj_reader_test.cc mesh_io_test.cc tfjs_model_test.cc
   LIBS jointdq_io opencv_core opencv_imgcodecs nlohmann_json::nlohmann_json)

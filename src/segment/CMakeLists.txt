@@ -6,8 +6,10 @@ add_library(jointdq_segment
   images.cc
   loss.cc
   model_file.cc
+  mobilenet.cc
   network.cc
   predictor.cc
+  pretrained.cc
   segment_images.cc
   train.cc
 )
@@ -19,5 +21,5 @@ target_compile_definitions(jointdq_segment PRIVATE
 
 jointdq_add_test(segment_test
   SOURCES network_test.cc images_test.cc augment_test.cc loss_test.cc train_test.cc evaluate_test.cc
-    predictor_test.cc
+    predictor_test.cc pretrained_test.cc
   LIBS jointdq_segment opencv_imgproc opencv_imgcodecs)

@@ -25,6 +25,43 @@ class Random {
   std::mt19937_64 engine_;
 };
 
+// See AugmentOptions::appearance_probability. `f` is CV_32FC3 in grey levels (0-255, may exceed).
+void RandomiseAppearance(cv::Mat& f, Random& rng) {
+  cv::Mat unit = cv::max(f, 0.0) / 255.0;
+  // Colour cast and saturation: each output channel a mix of the grey level and a slightly mixed
+  // colour, so hues move a little and saturation spans grey to vivid.
+  const double saturation = rng.Chance(0.15) ? 0.0 : rng.Uniform(0.3, 1.6);
+  cv::Matx33f mix;
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) {
+      const double colour = (r == c ? 1.0 : rng.Uniform(-0.08, 0.12)) * saturation;
+      mix(r, c) = static_cast<float>(colour + (1 - saturation) * 0.333);
+    }
+  }
+  cv::transform(unit, unit, mix);
+  // Illumination: a linear ramp across the crop times a broad Gaussian blob.
+  const int w = f.cols, h = f.rows;
+  cv::Mat field(h, w, CV_32F);
+  const double gx = rng.Uniform(-0.35, 0.35), gy = rng.Uniform(-0.35, 0.35);
+  const double bx = rng.Uniform(0, w), by = rng.Uniform(0, h);
+  const double bs = rng.Uniform(0.3, 1.0) * std::max(w, h), ba = rng.Uniform(-0.3, 0.3);
+  for (int y = 0; y < h; ++y) {
+    float* row = field.ptr<float>(y);
+    for (int x = 0; x < w; ++x) {
+      const double ramp = 1 + gx * (x / double(w) - 0.5) + gy * (y / double(h) - 0.5);
+      const double d2 = ((x - bx) * (x - bx) + (y - by) * (y - by)) / (bs * bs);
+      row[x] = static_cast<float>(std::max(0.2, ramp * (1 + ba * std::exp(-d2))));
+    }
+  }
+  cv::Mat field3;
+  cv::merge(std::vector<cv::Mat>{field, field, field}, field3);
+  unit = unit.mul(field3);
+  // Camera response.
+  unit = cv::max(unit, 0.0);
+  cv::pow(unit, rng.Uniform(0.55, 1.8), unit);
+  f = unit * 255.0;
+}
+
 }  // namespace
 
 void AugmentOptions::Check() const {
@@ -34,6 +71,8 @@ void AugmentOptions::Check() const {
     throw InputError("invalid augmentation scale range");
   if (damage_centre != "pixel" && damage_centre != "region")
     throw InputError("--damage-crops must be pixel or region");
+  if (!(appearance_probability >= 0 && appearance_probability <= 1))
+    throw InputError("--appearance must be between 0 and 1");
 }
 
 AugmentedSample Augment(const cv::Mat& bgr, const cv::Mat& mask, const AugmentOptions& o,
@@ -97,6 +136,7 @@ AugmentedSample Augment(const cv::Mat& bgr, const cv::Mat& mask, const AugmentOp
     channels[c] = ((channels[c] - mean[c]) * contrast + mean[c]) * g;
   }
   cv::merge(channels, f);
+  if (rng.Chance(o.appearance_probability)) RandomiseAppearance(f, rng);
   if (rng.Chance(o.noise_probability)) {
     cv::Mat noise(f.size(), CV_32FC3);
     cv::RNG cv_rng(static_cast<std::uint64_t>(rng.Uniform(0, 1e12)));

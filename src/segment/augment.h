@@ -23,6 +23,11 @@ struct AugmentOptions {
   double noise_probability = 0.3;  // Gaussian noise, sigma up to 8 grey levels
   double jpeg_probability = 0.3;   // JPEG re-encoding at quality 30-90
   bool flips = true;               // horizontal and vertical
+  // Appearance randomisation, this often per crop (0: never, the models up to v6): a camera
+  // response (gamma 0.55-1.8), saturation from grey to 1.6x, a colour cast by channel mixing, and
+  // a smooth illumination field (a ramp and a blob, +-35 %) - so a model cannot lean on the look
+  // of one renderer's concrete and light.
+  double appearance_probability = 0.0;
   void Check() const;
 };
 

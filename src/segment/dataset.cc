@@ -17,9 +17,11 @@ SegmentationDataset LoadSegmentationDataset(const std::vector<std::filesystem::p
   if (sources.empty()) throw InputError("no training data given");
   if (val_fraction < 0 || val_fraction >= 1) throw InputError("--val-fraction must be in [0, 1)");
   std::vector<AnnotatedImage> annotated;
-  for (const auto& source : sources) {
-    auto images = ReadAnnotatedImages(source);
+  std::vector<int> source_of;
+  for (size_t k = 0; k < sources.size(); ++k) {
+    auto images = ReadAnnotatedImages(sources[k]);
     annotated.insert(annotated.end(), images.begin(), images.end());
+    source_of.insert(source_of.end(), images.size(), static_cast<int>(k));
   }
   std::vector<SegmentationSample> samples;
   samples.reserve(annotated.size());
@@ -29,6 +31,7 @@ SegmentationDataset LoadSegmentationDataset(const std::vector<std::filesystem::p
     const cv::Mat full_mask = ReadDamageMask(annotated[i], full.size());
     SegmentationSample s;
     s.image = annotated[i].image;
+    s.source = source_of[i];
     const cv::Size size = WorkingSize(full.size(), working_size);
     cv::resize(full, s.bgr, size, 0, 0, cv::INTER_AREA);
     cv::Mat soft;

@@ -84,7 +84,8 @@ nlohmann::json ToJson(const ModelInfo& info) {
           {"head_stride", info.network.head_stride},
           {"working_size", info.working_size},
           {"probability_threshold", info.probability_threshold},
-          {"training", info.training}};
+          {"training", info.training},
+          {"pretrained", info.pretrained}};
 }
 
 ModelInfo ModelInfoFromJson(const nlohmann::json& j, const std::filesystem::path& source) {
@@ -100,6 +101,7 @@ ModelInfo ModelInfoFromJson(const nlohmann::json& j, const std::filesystem::path
     info.working_size = j.at("working_size").get<int>();
     info.probability_threshold = j.value("probability_threshold", 0.5);
     info.training = j.value("training", nlohmann::json::object());
+    info.pretrained = j.value("pretrained", nlohmann::json());
   } catch (const nlohmann::json::exception& e) {
     throw FileError(source, std::string("corrupt model description: ") + e.what());
   }

@@ -16,6 +16,9 @@ struct ModelInfo {
   int working_size = 768;              // input images are resized so their longer side is this (px)
   double probability_threshold = 0.5;  // damage when p >= this
   nlohmann::json training;             // provenance: data, epochs, metrics (free-form)
+  // Where the encoder's starting weights came from (package, version, licence; null when trained
+  // from scratch): the attribution the weights' licence asks for, kept through fine-tuning.
+  nlohmann::json pretrained;
 };
 
 [[nodiscard]] nlohmann::json ToJson(const ModelInfo& info);

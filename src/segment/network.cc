@@ -10,9 +10,9 @@ namespace F = torch::nn::functional;
 
 void NetworkConfig::Check() const {
   if (encoder != "resnet18" && encoder != "resnet34" && encoder != "resnet50" &&
-      encoder != "resnet101") {
+      encoder != "resnet101" && encoder != "mobilenetv2") {
     throw InputError("unknown encoder '" + encoder +
-                     "' (expected resnet18, resnet34, resnet50 or resnet101)");
+                     "' (expected resnet18, resnet34, resnet50, resnet101 or mobilenetv2)");
   }
   if (base_width < 8 || base_width > 256) throw InputError("base width must be 8 to 256");
   if (fpn_channels < 8 || fpn_channels > 512) throw InputError("FPN channels must be 8 to 512");
@@ -171,20 +171,25 @@ torch::Tensor RefineDecoderImpl::forward(const torch::Tensor& head_features,
 
 DamageSegmenterImpl::DamageSegmenterImpl(const NetworkConfig& config) : config_(config) {
   config_.Check();
-  encoder = register_module("encoder", ResNetEncoder(config_));
-  const std::vector<int> channels = encoder->out_channels();
+  std::vector<int> channels;
+  if (config_.IsResNet()) {
+    encoder = register_module("encoder", ResNetEncoder(config_));
+    channels = encoder->out_channels();
+  } else {
+    mobilenet = register_module("encoder", MobileNetV2Encoder());
+    channels = mobilenet->out_channels();
+  }
   fpn = register_module("fpn", FpnDecoder(std::vector<int>(channels.begin() + 1, channels.end()),
                                           config_.fpn_channels));
   const bool refined = config_.head_stride == 2;
   head = register_module("head", DamageHead(config_.fpn_channels, /*logits=*/!refined));
   if (refined) {
-    refine = register_module("refine",
-                             RefineDecoder(config_.fpn_channels / 2, encoder->out_channels()[0]));
+    refine = register_module("refine", RefineDecoder(config_.fpn_channels / 2, channels[0]));
   }
 }
 
 torch::Tensor DamageSegmenterImpl::forward(const torch::Tensor& x) {
-  std::vector<torch::Tensor> features = encoder(x);
+  std::vector<torch::Tensor> features = encoder.is_empty() ? mobilenet(x) : encoder(x);
   const torch::Tensor c1 = features.front();
   features.erase(features.begin());
   torch::Tensor logits = head(fpn(features));
@@ -193,6 +198,11 @@ torch::Tensor DamageSegmenterImpl::forward(const torch::Tensor& x) {
                                     .size(std::vector<int64_t>{x.size(2), x.size(3)})
                                     .mode(torch::kBilinear)
                                     .align_corners(false));
+}
+
+torch::nn::Module& DamageSegmenterImpl::Encoder() {
+  if (encoder.is_empty()) return *mobilenet;
+  return *encoder;
 }
 
 std::vector<torch::Tensor> DamageSegmenterImpl::HeadParameters() {
@@ -206,9 +216,14 @@ std::vector<torch::Tensor> DamageSegmenterImpl::HeadParameters() {
 
 std::vector<torch::Tensor> DamageSegmenterImpl::Stage4UpParameters() {
   std::vector<torch::Tensor> p = HeadParameters();
-  for (const auto& item : encoder->named_parameters()) {
+  for (const auto& item : Encoder().named_parameters()) {
     const std::string& name = item.key();
-    if (name.rfind("layer3.", 0) == 0 || name.rfind("layer4.", 0) == 0) p.push_back(item.value());
+    bool upper = name.rfind("layer3.", 0) == 0 || name.rfind("layer4.", 0) == 0 ||
+                 name.rfind("last.", 0) == 0;
+    if (name.rfind("blocks.", 0) == 0) {
+      upper = std::stoi(name.substr(7)) >= MobileNetV2EncoderImpl::kFirstStride16Block;
+    }
+    if (upper) p.push_back(item.value());
   }
   return p;
 }

@@ -1,4 +1,4 @@
-// The damage segmentation network: a ResNet encoder with a feature pyramid (FPN) decoder and a
+// The damage segmentation network: a ResNet or MobileNetV2 (segment/mobilenet.h) encoder with a feature pyramid (FPN) decoder and a
 // pixel-wise damage head (semantic segmentation, one logit per pixel).
 //
 // Parameter names are the checkpoint format: "encoder.stem.conv.weight",
@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "segment/mobilenet.h"
 #include "segment/network_config.h"
 
 namespace jointdq::segment {
@@ -108,13 +109,19 @@ class DamageSegmenterImpl : public torch::nn::Module {
   torch::Tensor forward(const torch::Tensor& x);
   const NetworkConfig& config() const { return config_; }
 
-  // Parameter groups for the paper's staged schedule (heads; ResNet stage 4 and up; all).
+  // The encoder module, registered as "encoder" (ResNet or MobileNetV2): pretrained weights
+  // load into it (segment/import_weights.h).
+  torch::nn::Module& Encoder();
+
+  // Parameter groups for the paper's staged schedule (heads; encoder stage 4 and up, i.e. the
+  // stride-16 and stride-32 stages; all).
   std::vector<torch::Tensor> HeadParameters();
   std::vector<torch::Tensor> Stage4UpParameters();
 
  private:
   NetworkConfig config_;
-  ResNetEncoder encoder{nullptr};
+  ResNetEncoder encoder{nullptr};         // a ResNet encoder, or
+  MobileNetV2Encoder mobilenet{nullptr};  // MobileNetV2, registered under the same name
   FpnDecoder fpn{nullptr};
   DamageHead head{nullptr};
   RefineDecoder refine{nullptr};  // when head_stride is 2

@@ -6,8 +6,10 @@
 namespace jointdq::segment {
 
 struct NetworkConfig {
-  std::string encoder = "resnet18";  // resnet18 | resnet34 | resnet50 | resnet101
-  int base_width = 32;               // channels of the first ResNet stage (64 = torchvision)
+  // resnet18 | resnet34 | resnet50 | resnet101 (widths set by base_width) | mobilenetv2 (width
+  // 1.0, the layout of the pretrained ImageNet weights jointdq imports; base_width unused)
+  std::string encoder = "resnet18";
+  int base_width = 32;  // channels of the first ResNet stage (64 = torchvision)
   int fpn_channels = 64;             // channels of every pyramid level
   // Resolution of the damage logits before the final resize: 4 = the Panoptic FPN head alone
   // (logits at 1/4 of the working size); 2 = plus a refinement decoder that brings the stem's
@@ -15,6 +17,7 @@ struct NetworkConfig {
   int head_stride = 2;
   // Throws InputError for an unknown encoder or widths out of range.
   void Check() const;
+  [[nodiscard]] bool IsResNet() const { return encoder.rfind("resnet", 0) == 0; }
 };
 
 }  // namespace jointdq::segment

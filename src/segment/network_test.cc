@@ -3,6 +3,9 @@
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
+#include <set>
+#include <string>
+
 #include "core/error.h"
 
 namespace jointdq::segment {
@@ -89,6 +92,29 @@ TEST(Network, StagedParameterGroupsNest) {
   EXPECT_GT(heads, 0u);
   EXPECT_GT(stage4, heads);
   EXPECT_GT(all, stage4);
+}
+
+TEST(Network, MobileNetV2EncoderFeedsTheSameDecoder) {
+  NetworkConfig config;
+  config.encoder = "mobilenetv2";
+  DamageSegmenter net(config);
+  EXPECT_EQ(net->forward(torch::zeros({2, 3, 96, 128})).sizes(),
+            (std::vector<int64_t>{2, 1, 96, 128}));
+  std::set<std::string> names;
+  for (const auto& item : net->named_parameters()) names.insert(item.key());
+  for (const char* name : {"encoder.stem.conv.weight", "encoder.blocks.0.depthwise.conv.weight",
+                           "encoder.blocks.1.expand.bn.weight", "encoder.blocks.16.project.bn.bias",
+                           "encoder.last.conv.weight", "fpn.lateral5.weight",
+                           "refine.out.bias"}) {
+    EXPECT_EQ(names.count(name), 1u) << name;
+  }
+  EXPECT_EQ(names.count("encoder.blocks.0.expand.conv.weight"), 0u);  // block 0 does not expand
+  // "Stage 4 and up": the stride-16 and stride-32 blocks (6-16) and the last 1x1 convolution.
+  const size_t heads = net->HeadParameters().size();
+  const size_t stage4 = net->Stage4UpParameters().size();
+  // Blocks 6-16 have 9 tensors each (3 convs, 3 batch norms of 2), the last layer 3.
+  EXPECT_EQ(stage4 - heads, 11u * 9u + 3u);
+  EXPECT_LT(stage4, net->parameters().size());
 }
 
 }  // namespace

@@ -23,6 +23,7 @@
 #include "segment/loss.h"
 #include "segment/model_file.h"
 #include "segment/predictor.h"
+#include "segment/pretrained.h"
 
 namespace jointdq::segment {
 namespace {
@@ -283,6 +284,26 @@ void TrainOptions::Check() const {
   if (max_hours < 0) throw InputError("--max-hours must be 0 or more");
   if (!init_from.empty() && !resume && !fs::is_regular_file(init_from))
     throw FileError(init_from, "--init-from: no such model file");
+  if (!pretrained.empty()) {
+    if (!init_from.empty()) {
+      throw InputError("--pretrained starts the encoder of a new model; --init-from starts a whole "
+                       "model: give one of them");
+    }
+    if (!resume && !fs::is_regular_file(pretrained))
+      throw FileError(pretrained, "--pretrained: no such encoder file (run jointdq import-weights)");
+  }
+  if (!source_weights.empty()) {
+    if (source_weights.size() != data.size()) {
+      throw InputError("--source-weights has " + std::to_string(source_weights.size()) +
+                       " weights for " + std::to_string(data.size()) + " data sources");
+    }
+    double sum = 0;
+    for (double w : source_weights) {
+      if (!(w >= 0) || !std::isfinite(w)) throw InputError("--source-weights must be 0 or more");
+      sum += w;
+    }
+    if (!(sum > 0)) throw InputError("--source-weights: at least one weight must be positive");
+  }
 }
 
 TrainResult Train(const TrainOptions& o) {
@@ -311,8 +332,12 @@ TrainResult Train(const TrainOptions& o) {
     start_epoch = state.at("epochs_done");
     best_f1 = state.value("best_f1", -1.0);
     history = HistoryFromJson(state.at("history"));
+    info.pretrained = ReadModelInfo(checkpoint / "model.pt").pretrained;
   } else if (!o.init_from.empty()) {
     LoadWeightsInto(o.init_from, net);
+    info.pretrained = ReadModelInfo(o.init_from).pretrained;
+  } else if (!o.pretrained.empty()) {
+    info.pretrained = LoadPretrainedEncoder(o.pretrained, net).value("origin", json::object());
   }
   // The folder once the weights are in: a model file that does not fit leaves nothing behind.
   std::error_code ec;
@@ -322,6 +347,29 @@ TrainResult Train(const TrainOptions& o) {
   const SegmentationDataset data =
       LoadSegmentationDataset(o.data, o.working_size, o.val_fraction, o.seed);
   if (data.train.empty()) throw InputError("the training split is empty: add images");
+  // Weighted sources: each step's crops draw a source by weight, then one of its images.
+  std::vector<std::vector<size_t>> by_source(o.data.size());
+  for (size_t i = 0; i < data.train.size(); ++i) by_source[data.train[i].source].push_back(i);
+  std::vector<double> source_cdf;
+  if (!o.source_weights.empty()) {
+    double sum = 0;
+    for (size_t k = 0; k < o.data.size(); ++k) {
+      if (o.source_weights[k] > 0 && by_source[k].empty()) {
+        throw FileError(o.data[k], "has no image in the training split but a weight in "
+                                   "--source-weights");
+      }
+      sum += o.source_weights[k];
+      source_cdf.push_back(sum);
+    }
+    for (double& c : source_cdf) c /= sum;
+  }
+  auto draw_image = [&](std::mt19937_64& rng) -> size_t {
+    if (source_cdf.empty()) return rng() % data.train.size();
+    const double u = static_cast<double>(rng() >> 11) / 9007199254740992.0;
+    size_t k = 0;
+    while (k + 1 < source_cdf.size() && (u >= source_cdf[k] || by_source[k].empty())) ++k;
+    return by_source[k][rng() % by_source[k].size()];
+  };
   net->to(device);
   net->train();
   stage = StageOf(o, start_epoch);
@@ -356,7 +404,7 @@ TrainResult Train(const TrainOptions& o) {
       SetLearningRate(*opt, lr);
       std::vector<cv::Mat> images, masks;
       for (int b = 0; b < o.batch_size; ++b) {
-        const size_t index = order_rng() % data.train.size();
+        const size_t index = draw_image(order_rng);
         const std::uint64_t seed =
             o.seed * 1000003ULL + (static_cast<std::uint64_t>(epoch) * steps + step) * 131ULL + b;
         AugmentedSample s = Augment(data.train[index].bgr, data.train[index].mask, o.augment, seed);

@@ -35,6 +35,12 @@ struct TrainOptions {
   std::string device = "auto";
   bool resume = false;              // continue from out_dir/checkpoint
   std::filesystem::path init_from;  // start from an earlier jointdq model (fine-tuning)
+  // Start the encoder from a pretrained encoder file (segment/pretrained.h, `jointdq
+  // import-weights`); the decoder and head start fresh. Not with init_from or resume.
+  std::filesystem::path pretrained;
+  // How often each data source is drawn, one weight per source in `data` (empty: every training
+  // image equally often). A source of 20 real photos beside 900 renders needs a weight to be seen.
+  std::vector<double> source_weights;
   double positive_weight = 3.0;     // BCE weight of damage pixels (damage is a few % of pixels)
   double dice_weight = 1.0;         // weight of the soft Dice term
   // "crop": the mean of each damaged crop's own Dice, so a small spall counts as much as a large
