@@ -3,7 +3,7 @@
 # cross-validation over data/real-spalling (22 real photos of spalls with masks).
 #
 #   bash bench/real_kfold.sh                   # the default model's last step, 5 folds
-#   FOLDS=5 BASE=out/v7-synth/model.pt SYNTH="out/train-data-hd" bash bench/real_kfold.sh
+#   FOLDS=5 BASE=run/model.pt SYNTH="out/train-data-hd" OUT=out/kfold-b bash bench/real_kfold.sh
 #
 # Fold k holds out the photos whose index in name order is k modulo FOLDS. For each fold it
 # fine-tunes BASE (a jointdq model; the recipe of scripts/train-default-model.sh's real-photo
@@ -12,40 +12,37 @@
 # pooled held-out result: mean recall and error per image (images with damage), pooled over
 # pixels, and F1 - and the same for BASE itself on all photos, untrained on any of them.
 #
-# Environment: FOLDS (5), BASE (default: out/v7-synth/model.pt), SYNTH (synthetic data folders,
-# default out/train-data-hd), EPOCHS (8), STEPS (60), LR (3e-4), REAL_WEIGHT (share of crops from
-# real photos, default 0.5), OUT (out/real-kfold), THREADS (0), JOINTDQ (build/src/app/jointdq),
-# EXTRA (more `jointdq train` options). Re-running resumes finished folds.
+# Environment: FOLDS (5), BASE (default: out/train-v7-synth/checkpoint/model.pt, the default
+# model's step before the real photos), SYNTH (synthetic data folders, default those of
+# scripts/train-default-model.sh), OUT (out/real-kfold), JOINTDQ (build/src/app/jointdq); the
+# training step reads REAL_EPOCHS, REAL_STEPS, REAL_LR, REAL_WEIGHT and THREADS. THRESHOLD
+# segments at that probability threshold (default: each model's own). Re-running resumes
+# unfinished folds, keeps finished ones and scores them again.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 jointdq=${JOINTDQ:-build/src/app/jointdq}
 folds=${FOLDS:-5}
-base=${BASE:-out/v7-synth/model.pt}
-read -r -a synth <<<"${SYNTH:-out/train-data-hd}"
+base=${BASE:-out/train-v7-synth/checkpoint/model.pt}
+read -r -a synth <<<"${SYNTH:-out/train-data-hd out/train-data-stains out/train-data-markers}"
 out=${OUT:-out/real-kfold}
 real=data/real-spalling
-real_weight=${REAL_WEIGHT:-0.5}
-read -r -a extra <<<"${EXTRA:-}"
 [ -f "$base" ] || { echo "real_kfold: no base model $base" >&2; exit 1; }
 mkdir -p "$out"
 
 mapfile -t names < <(ls "$real/images" | sort)
 n=${#names[@]}
-weights=()
-for _ in "${synth[@]}"; do weights+=("$(awk -v w="$real_weight" -v k="${#synth[@]}" 'BEGIN{print (1-w)/k}')"); done
-weights+=("$real_weight")
-weight_list=$(IFS=,; echo "${weights[*]}")
+
+threshold=()
+if [ -n "${THRESHOLD:-}" ]; then threshold=(--threshold "$THRESHOLD"); fi
 
 # The base model on every photo (none of them seen by it).
-if [ ! -f "$out/base/scores.json" ]; then
-  "$jointdq" segment "$real/images" --out "$out/base/seg" --model "$base" >/dev/null
-  "$jointdq" evaluate-2d --pred "$out/base/seg" --gt "$real" --json "$out/base/scores.json" >/dev/null
-fi
+rm -rf "$out/base"
+"$jointdq" segment "$real/images" --out "$out/base/seg" --model "$base" "${threshold[@]}" >/dev/null
+"$jointdq" evaluate-2d --pred "$out/base/seg" --gt "$real" --json "$out/base/scores.json" >/dev/null
 
 for ((k = 0; k < folds; ++k)); do
   f=$out/fold$k
-  [ -f "$f/scores.json" ] && continue
-  rm -rf "$f/train" "$f/test"
+  rm -rf "$f/train" "$f/test" "$f/seg"
   mkdir -p "$f/train/images" "$f/train/masks" "$f/test/images" "$f/test/masks"
   for ((i = 0; i < n; ++i)); do
     name=${names[$i]}
@@ -55,14 +52,14 @@ for ((k = 0; k < folds; ++k)); do
     ln -sf "$PWD/$real/images/$name" "$f/$part/images/$name"
     ln -sf "$PWD/$real/masks/$stem.png" "$f/$part/masks/$stem.png"
   done
-  resume=()
-  if [ -f "$f/run/checkpoint/state.json" ]; then resume=(--resume); fi
-  "$jointdq" train "${synth[@]}" "$f/train" --out "$f/run" "${resume[@]}" --init-from "$base" \
-    --source-weights "$weight_list" --epochs "${EPOCHS:-8}" --steps "${STEPS:-60}" \
-    --lr "${LR:-3e-4}" --schedule cosine --scale 0.35,1.4 --appearance 0.5 \
-    --val-fraction 0 --seed $((k + 11)) --threads "${THREADS:-0}" "${extra[@]}"
+  if [ ! -f "$f/run/done" ]; then
+    JOINTDQ=$jointdq bash scripts/train-real-step.sh "$f/run" "$base" "$f/train" $((k + 11)) \
+      "${synth[@]}"
+    touch "$f/run/done"
+  fi
   # The last epoch is the fold's model (no validation split: every held-out photo is scored).
-  "$jointdq" segment "$f/test/images" --out "$f/seg" --model "$f/run/checkpoint/model.pt" >/dev/null
+  "$jointdq" segment "$f/test/images" --out "$f/seg" --model "$f/run/checkpoint/model.pt" \
+    "${threshold[@]}" >/dev/null
   "$jointdq" evaluate-2d --pred "$f/seg" --gt "$f/test" --json "$f/scores.json" >/dev/null
 done
 

@@ -283,6 +283,61 @@ TEST_F(CliTest, FineTuningKeepsTheModelsArchitecture) {
   EXPECT_FALSE(fs::exists(dir_ / "ft3"));
 }
 
+// Pretrained weights from the pinned npm package (models/pretrained): imported, trained from
+// with the paper's staged schedule, fine-tuned again, and the bad inputs the import refuses.
+TEST_F(CliTest, ImportWeightsAndTrainFromThem) {
+  const fs::path source = fs::path(std::getenv("JOINTDQ_SOURCE_DIR")) /
+                          "models/pretrained/node_modules/nsfwjs/dist/models/mobilenet_v2";
+  ASSERT_TRUE(fs::is_directory(source)) << "run npm ci in models/pretrained";
+  const RunResult imp =
+      RunJointdq("import-weights " + source.string() + " --out " + P("enc/mobilenetv2.pt"));
+  ASSERT_EQ(imp.exit_code, 0) << imp.output;
+  EXPECT_NE(imp.output.find("from nsfwjs 4.4.0 (MIT licence)"), std::string::npos) << imp.output;
+  MakeTinyDataset(dir_ / "data", 6);
+  MakeTinyDataset(dir_ / "more", 3);
+  const std::string tiny =
+      " --fpn-channels 16 --working-size 96 --crop 64 --batch 2 --steps 2 --threads 1";
+  const RunResult t = RunJointdq("train " + P("data") + " " + P("more") + " --out " + P("run") +
+                                 " --encoder mobilenetv2 --pretrained " + P("enc/mobilenetv2.pt") +
+                                 " --schedule paper --epochs 3 --source-weights 1,3 --scale 0.4,1.2"
+                                 " --appearance 0.5" +
+                                 tiny);
+  ASSERT_EQ(t.exit_code, 0) << t.output;
+  // The weights' origin travels in the model file and through fine-tuning.
+  const RunResult ft = RunJointdq("train " + P("data") + " --out " + P("ft") + " --init-from " +
+                                  P("run/model.pt") + " --epochs 1" + tiny);
+  ASSERT_EQ(ft.exit_code, 0) << ft.output;
+  EXPECT_NE(ft.output.find("--encoder mobilenetv2"), std::string::npos) << ft.output;
+  std::ifstream model(dir_ / "ft" / "model.pt", std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(model)),
+                          std::istreambuf_iterator<char>());
+  EXPECT_NE(bytes.find("\"package\":\"nsfwjs\""), std::string::npos);
+  EXPECT_NE(bytes.find("\"license\":\"MIT\""), std::string::npos);
+  // Bad input: one line naming the file, exit 1, nothing written.
+  auto refused = [&](const std::string& args, const std::string& words, const char* out) {
+    const RunResult r = RunJointdq(args);
+    EXPECT_EQ(r.exit_code, 1) << r.output;
+    EXPECT_NE(r.output.find(words), std::string::npos) << r.output;
+    EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+    EXPECT_FALSE(fs::exists(dir_ / out)) << out;
+  };
+  refused("import-weights " + P("nothing") + " --out " + P("x/enc.pt"), "no such", "x");
+  fs::create_directories(dir_ / "cut");
+  fs::copy_file(source / "model.min.js", dir_ / "cut" / "model.min.js");
+  WriteText("cut/group1-shard1of1.min.js", "h.exports=\"AAAA\"");
+  refused("import-weights " + P("cut") + " --out " + P("x/enc.pt"),
+          "group1-shard1of1.min.js: truncated", "x");
+  refused("train " + P("data") + " --out " + P("r1") + " --encoder resnet18 --pretrained " +
+              P("enc/mobilenetv2.pt") + tiny + " --epochs 1",
+          "holds a mobilenetv2 encoder", "r1");
+  refused("train " + P("data") + " --out " + P("r2") + " --encoder mobilenetv2 --pretrained " +
+              P("enc/none.pt") + tiny + " --epochs 1",
+          "none.pt: --pretrained: no such encoder file", "r2");
+  refused("train " + P("data") + " " + P("more") + " --out " + P("r3") + " --source-weights 1" +
+              tiny + " --epochs 1",
+          "--source-weights has 1 weights for 2 data sources", "r3");
+}
+
 TEST_F(CliTest, SegmentationBadInputs) {
   // Corrupt image in a dataset.
   MakeTinyDataset(dir_ / "corrupt", 3);

@@ -105,9 +105,9 @@ void AddTrainCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--lr", o->learning_rate, "Learning rate (default 2e-3 AdamW, 1e-2 SGD)");
   cmd->add_option("--weight-decay", o->weight_decay, "Weight decay")->capture_default_str();
-  cmd->add_option(
-         "--schedule", o->schedule,
-         "cosine | constant | paper (heads, then ResNet stage 4 and up, then all at lr/10)")
+  cmd->add_option("--schedule", o->schedule,
+                  "cosine | constant | paper (heads, then the encoder's stride-16 and -32 stages, "
+                  "then all at lr/10)")
       ->check(CLI::IsMember({"cosine", "constant", "paper"}))
       ->capture_default_str();
   cmd->add_option("--val-fraction", o->val_fraction, "Share of images held out for validation")

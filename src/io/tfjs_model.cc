@@ -163,7 +163,8 @@ std::vector<std::uint8_t> ReadShard(const fs::path& path) {
     throw FileError(path, "not a TF.js weights module (no exported base64 string)");
   }
   const size_t close = bytes.find('"', open + 1);
-  if (close == std::string::npos) throw FileError(path, "truncated: the base64 string is not closed");
+  if (close == std::string::npos)
+    throw FileError(path, "truncated: the base64 string is not closed");
   return DecodeBase64(std::string_view(bytes).substr(open + 1, close - open - 1), path);
 }
 
@@ -283,7 +284,8 @@ std::string ExportedObjectLiteralToJson(std::string_view js, const fs::path& sou
         throw FileError(source, "bad number '" + literal + "' in the model");
       }
       char buf[40];
-      if (v == std::floor(v) && std::fabs(v) < 1e15 && literal.find_first_of(".eE") == literal.npos) {
+      if (v == std::floor(v) && std::fabs(v) < 1e15 &&
+          literal.find_first_of(".eE") == literal.npos) {
         std::snprintf(buf, sizeof(buf), "%.0f", v);
       } else {
         std::snprintf(buf, sizeof(buf), "%.17g", v);
@@ -301,12 +303,13 @@ std::string ExportedObjectLiteralToJson(std::string_view js, const fs::path& sou
         out += word;
       } else if (word == "void") {
         const size_t zero = SkipSpace(js, after);
-        if (zero >= js.size() || js[zero] != '0') throw FileError(source, "bad 'void' in the model");
+        if (zero >= js.size() || js[zero] != '0')
+          throw FileError(source, "bad 'void' in the model");
         out += "null";
         n = zero + 1 - i;
       } else {
-        throw FileError(source, "the model's object literal holds code ('" + word +
-                                    "'), not only data");
+        throw FileError(source,
+                        "the model's object literal holds code ('" + word + "'), not only data");
       }
       i += n;
     } else {

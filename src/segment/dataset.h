@@ -12,8 +12,8 @@ namespace jointdq::segment {
 
 struct SegmentationSample {
   std::filesystem::path image;
-  cv::Mat bgr;   // at working resolution (longer side = working_size), CV_8UC3
-  cv::Mat mask;  // same size, CV_8U, 0/255
+  cv::Mat bgr;     // at working resolution (longer side = working_size), CV_8UC3
+  cv::Mat mask;    // same size, CV_8U, 0/255
   int source = 0;  // index of the source (in the order given) the image came from
 };
 

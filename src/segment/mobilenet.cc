@@ -11,8 +11,8 @@ namespace {
 struct StageSpec {
   int t, c, n, s;
 };
-constexpr StageSpec kStages[] = {{1, 16, 1, 1},  {6, 24, 2, 2},  {6, 32, 3, 2}, {6, 64, 4, 2},
-                                 {6, 96, 3, 1},  {6, 160, 3, 2}, {6, 320, 1, 1}};
+constexpr StageSpec kStages[] = {{1, 16, 1, 1}, {6, 24, 2, 2},  {6, 32, 3, 2}, {6, 64, 4, 2},
+                                 {6, 96, 3, 1}, {6, 160, 3, 2}, {6, 320, 1, 1}};
 // Blocks whose outputs are the encoder's stride-2, 4, 8 and 16 features.
 constexpr int kFeatureBlocks[] = {0, 2, 5, 12};
 
@@ -21,14 +21,12 @@ constexpr int kFeatureBlocks[] = {0, 2, 5, 12};
 KerasConvBnImpl::KerasConvBnImpl(int in, int out, int kernel, int stride, bool depthwise,
                                  bool relu6)
     : kernel_(kernel), stride_(stride), relu6_(relu6) {
-  conv = register_module(
-      "conv", torch::nn::Conv2d(torch::nn::Conv2dOptions(in, out, kernel)
-                                    .stride(stride)
-                                    .padding(0)
-                                    .groups(depthwise ? in : 1)
-                                    .bias(false)));
-  bn = register_module("bn",
-                       torch::nn::BatchNorm2d(torch::nn::BatchNorm2dOptions(out).eps(1e-3)));
+  conv = register_module("conv", torch::nn::Conv2d(torch::nn::Conv2dOptions(in, out, kernel)
+                                                       .stride(stride)
+                                                       .padding(0)
+                                                       .groups(depthwise ? in : 1)
+                                                       .bias(false)));
+  bn = register_module("bn", torch::nn::BatchNorm2d(torch::nn::BatchNorm2dOptions(out).eps(1e-3)));
 }
 
 torch::Tensor KerasConvBnImpl::forward(const torch::Tensor& x) {

@@ -1,5 +1,6 @@
-// The damage segmentation network: a ResNet or MobileNetV2 (segment/mobilenet.h) encoder with a feature pyramid (FPN) decoder and a
-// pixel-wise damage head (semantic segmentation, one logit per pixel).
+// The damage segmentation network: a ResNet or MobileNetV2 (segment/mobilenet.h) encoder with a
+// feature pyramid (FPN) decoder and a pixel-wise damage head (semantic segmentation, one logit per
+// pixel).
 //
 // Parameter names are the checkpoint format: "encoder.stem.conv.weight",
 // "encoder.layer3.1.conv2.weight", "fpn.lateral2.weight", "head.out.bias", ... A test pins them.

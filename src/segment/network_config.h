@@ -9,8 +9,8 @@ struct NetworkConfig {
   // resnet18 | resnet34 | resnet50 | resnet101 (widths set by base_width) | mobilenetv2 (width
   // 1.0, the layout of the pretrained ImageNet weights jointdq imports; base_width unused)
   std::string encoder = "resnet18";
-  int base_width = 32;  // channels of the first ResNet stage (64 = torchvision)
-  int fpn_channels = 64;             // channels of every pyramid level
+  int base_width = 32;    // channels of the first ResNet stage (64 = torchvision)
+  int fpn_channels = 64;  // channels of every pyramid level
   // Resolution of the damage logits before the final resize: 4 = the Panoptic FPN head alone
   // (logits at 1/4 of the working size); 2 = plus a refinement decoder that brings the stem's
   // stride-2 features in, for sharper spall outlines.

@@ -104,8 +104,7 @@ TEST(Network, MobileNetV2EncoderFeedsTheSameDecoder) {
   for (const auto& item : net->named_parameters()) names.insert(item.key());
   for (const char* name : {"encoder.stem.conv.weight", "encoder.blocks.0.depthwise.conv.weight",
                            "encoder.blocks.1.expand.bn.weight", "encoder.blocks.16.project.bn.bias",
-                           "encoder.last.conv.weight", "fpn.lateral5.weight",
-                           "refine.out.bias"}) {
+                           "encoder.last.conv.weight", "fpn.lateral5.weight", "refine.out.bias"}) {
     EXPECT_EQ(names.count(name), 1u) << name;
   }
   EXPECT_EQ(names.count("encoder.blocks.0.expand.conv.weight"), 0u);  // block 0 does not expand

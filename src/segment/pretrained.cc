@@ -31,9 +31,9 @@ std::string ShapeText(const std::vector<int64_t>& shape) {
 // layers are read, not mapped).
 const std::set<std::string>& KnownLayerClasses() {
   static const std::set<std::string> known = {
-      "InputLayer", "ZeroPadding2D",      "Conv2D",  "DepthwiseConv2D",        "BatchNormalization",
-      "ReLU",       "Activation",         "Add",     "AveragePooling2D",       "GlobalAveragePooling2D",
-      "Flatten",    "Dense",              "Dropout", "Reshape"};
+      "InputLayer", "ZeroPadding2D", "Conv2D",  "DepthwiseConv2D",  "BatchNormalization",
+      "ReLU",       "Activation",    "Add",     "AveragePooling2D", "GlobalAveragePooling2D",
+      "Flatten",    "Dense",         "Dropout", "Reshape"};
   return known;
 }
 
@@ -63,9 +63,9 @@ void CopyInto(const TfjsModel& model, const std::string& name, torch::Tensor tar
     v = v.permute({2, 3, 0, 1});
   }
   if (v.sizes() != target.sizes()) {
-    throw FileError(model.topology_file,
-                    "weight '" + name + "' has shape " + ShapeText(t->shape) +
-                        ", which does not fit the encoder's " + ShapeText(target.sizes().vec()));
+    throw FileError(model.topology_file, "weight '" + name + "' has shape " + ShapeText(t->shape) +
+                                             ", which does not fit the encoder's " +
+                                             ShapeText(target.sizes().vec()));
   }
   torch::NoGradGuard no_grad;
   target.copy_(v.contiguous());
@@ -122,6 +122,24 @@ json Origin(const TfjsModel& model, const fs::path& source) {
   json origin = {{"format", "TF.js " + model.format},
                  {"weight_bytes", model.weight_bytes},
                  {"architecture", "Keras MobileNetV2, width 1.0 (keras.applications layout)"}};
+  // Which backbone layers the source kept frozen (at their ImageNet values, for a classifier
+  // fine-tuned on top) and where its own training began.
+  int frozen = 0;
+  std::string trainable_from;
+  try {
+    for (const json& layer : LayerList(model)) {
+      const json cfg = layer.value("config", json::object());
+      if (layer.value("class_name", "") == "InputLayer") continue;
+      if (cfg.value("trainable", true)) {
+        if (trainable_from.empty()) trainable_from = cfg.value("name", "");
+      } else {
+        ++frozen;
+      }
+    }
+  } catch (const InputError&) {
+  }
+  origin["source_frozen_layers"] = frozen;
+  origin["source_trainable_from"] = trainable_from;
   const fs::path package = FindPackageJson(source);
   if (package.empty()) {
     origin["package"] = nullptr;
@@ -135,8 +153,8 @@ json Origin(const TfjsModel& model, const fs::path& source) {
     origin["version"] = p.value("version", "");
     origin["license"] = p.value("license", "");
     if (p.contains("repository")) {
-      origin["repository"] = p["repository"].is_object() ? p["repository"].value("url", "")
-                                                         : p["repository"].dump();
+      origin["repository"] =
+          p["repository"].is_object() ? p["repository"].value("url", "") : p["repository"].dump();
     }
   } catch (const json::exception&) {
     origin["package"] = nullptr;
@@ -152,14 +170,16 @@ json Origin(const TfjsModel& model, const fs::path& source) {
 
 void LoadKerasMobileNetV2(const TfjsModel& model, MobileNetV2EncoderImpl& encoder) {
   if (model.format != "layers-model") {
-    throw FileError(model.topology_file, "a MobileNetV2 encoder is imported from a TF.js layers "
-                                         "model, not a " + model.format);
+    throw FileError(model.topology_file,
+                    "a MobileNetV2 encoder is imported from a TF.js layers "
+                    "model, not a " +
+                        model.format);
   }
   std::map<std::string, const json*> layers;
   for (const json& layer : LayerList(model)) {
     const std::string cls = layer.value("class_name", "");
-    const std::string name = layer.contains("config") ? layer["config"].value("name", "")
-                                                      : layer.value("name", "");
+    const std::string name =
+        layer.contains("config") ? layer["config"].value("name", "") : layer.value("name", "");
     if (KnownLayerClasses().count(cls) == 0) {
       throw FileError(model.topology_file,
                       "unknown layer '" + name + "' of class '" + cls + "' in the model");
@@ -183,9 +203,8 @@ void LoadKerasMobileNetV2(const TfjsModel& model, MobileNetV2EncoderImpl& encode
     const json& cfg = (*layer->second)["config"];
     const json strides = cfg.value("strides", json::array({1, 1}));
     if (strides != json::array({c.stride, c.stride})) {
-      throw FileError(model.topology_file, "layer '" + c.conv + "' has strides " +
-                                               strides.dump() + ", MobileNetV2 has " +
-                                               std::to_string(c.stride));
+      throw FileError(model.topology_file, "layer '" + c.conv + "' has strides " + strides.dump() +
+                                               ", MobileNetV2 has " + std::to_string(c.stride));
     }
     const std::string kernel = c.kind == "depthwise" ? "/depthwise_kernel" : "/kernel";
     CopyInto(model, c.conv + kernel, at(c.module + ".conv.weight"), c.kind);
@@ -233,8 +252,9 @@ ImportResult ImportWeights(const ImportOptions& o) {
 json LoadPretrainedEncoder(const fs::path& path, DamageSegmenter& net) {
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) {
-    throw FileError(path, "no such encoder file (scripts/setup.sh imports it; or run jointdq "
-                          "import-weights)");
+    throw FileError(path,
+                    "no such encoder file (scripts/setup.sh imports it; or run jointdq "
+                    "import-weights)");
   }
   torch::serialize::InputArchive archive;
   try {
@@ -258,8 +278,7 @@ json LoadPretrainedEncoder(const fs::path& path, DamageSegmenter& net) {
   }
   if (meta.value("encoder", "") != net->config().encoder) {
     throw FileError(path, "holds a " + meta.value("encoder", std::string("?")) +
-                              " encoder, the network being trained has " +
-                              net->config().encoder);
+                              " encoder, the network being trained has " + net->config().encoder);
   }
   torch::nn::Module& encoder = net->Encoder();
   torch::NoGradGuard no_grad;

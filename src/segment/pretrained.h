@@ -35,9 +35,9 @@ struct ImportOptions {
 };
 
 struct ImportResult {
-  nlohmann::json meta;         // what the encoder file's jointdq_meta holds
-  int tensors = 0;             // parameters and buffers written
-  std::int64_t parameters = 0; // learnable values
+  nlohmann::json meta;          // what the encoder file's jointdq_meta holds
+  int tensors = 0;              // parameters and buffers written
+  std::int64_t parameters = 0;  // learnable values
 };
 
 // Reads the source, maps it into the encoder and writes the encoder file atomically (nothing is

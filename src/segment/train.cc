@@ -286,11 +286,13 @@ void TrainOptions::Check() const {
     throw FileError(init_from, "--init-from: no such model file");
   if (!pretrained.empty()) {
     if (!init_from.empty()) {
-      throw InputError("--pretrained starts the encoder of a new model; --init-from starts a whole "
-                       "model: give one of them");
+      throw InputError(
+          "--pretrained starts the encoder of a new model; --init-from starts a whole "
+          "model: give one of them");
     }
     if (!resume && !fs::is_regular_file(pretrained))
-      throw FileError(pretrained, "--pretrained: no such encoder file (run jointdq import-weights)");
+      throw FileError(pretrained,
+                      "--pretrained: no such encoder file (run jointdq import-weights)");
   }
   if (!source_weights.empty()) {
     if (source_weights.size() != data.size()) {
@@ -355,8 +357,9 @@ TrainResult Train(const TrainOptions& o) {
     double sum = 0;
     for (size_t k = 0; k < o.data.size(); ++k) {
       if (o.source_weights[k] > 0 && by_source[k].empty()) {
-        throw FileError(o.data[k], "has no image in the training split but a weight in "
-                                   "--source-weights");
+        throw FileError(o.data[k],
+                        "has no image in the training split but a weight in "
+                        "--source-weights");
       }
       sum += o.source_weights[k];
       source_cdf.push_back(sum);

@@ -41,8 +41,8 @@ struct TrainOptions {
   // How often each data source is drawn, one weight per source in `data` (empty: every training
   // image equally often). A source of 20 real photos beside 900 renders needs a weight to be seen.
   std::vector<double> source_weights;
-  double positive_weight = 3.0;     // BCE weight of damage pixels (damage is a few % of pixels)
-  double dice_weight = 1.0;         // weight of the soft Dice term
+  double positive_weight = 3.0;  // BCE weight of damage pixels (damage is a few % of pixels)
+  double dice_weight = 1.0;      // weight of the soft Dice term
   // "crop": the mean of each damaged crop's own Dice, so a small spall counts as much as a large
   // one (the default since model v6, whose recall it raised); "batch": one soft Dice over all
   // the crops of a step, where large spalls dominate (models v2-v5).

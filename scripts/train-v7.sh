@@ -1,0 +1,67 @@
+#!/usr/bin/env bash
+# Reproduces the default model v7 on the CPU (a GPU is used when libtorch has one; none is needed):
+#   1. renders the synthetic training sets (`jointdq synth --dataset`, all surfaces, distractors,
+#      lighting and camera effects randomised), all at 1920x1080 (phone video size): 260 frames
+#      into out/train-data-hd, 200 with four extra stains each (oil, rust, water, mud: hard
+#      negatives) into out/train-data-stains, 80 with AprilTag scale markers in view into
+#      out/train-data-markers,
+#   2. trains a MobileNetV2 encoder started from ImageNet weights (models/pretrained, imported
+#      from the pinned npm package by scripts/setup.sh) under the FPN decoder and damage head on
+#      those frames with the paper's staged schedule (heads, then the stride-16 and -32 stages,
+#      then everything at lr / 10), crops rescaled 0.35-1.4x and their look randomised, into
+#      out/train-v7-synth,
+#   3. fine-tunes that on the same frames mixed with the 22 real photos of spalled concrete in
+#      data/real-spalling (half of each step's crops), scripts/train-real-step.sh, into
+#      out/train-v7-real,
+#   4. calibrates the probability threshold (best pooled F1 on synthetic frames, seeds from
+#      800000) into models/jointdq-damage.pt and evaluates it on the model card's held-out
+#      synthetic frames (bench/segment_eval),
+#   5. measures the recipe on real photos it was not trained on: bench/real_kfold.sh repeats
+#      step 3 five times, each without one fifth of the photos, and scores the held-out fifth.
+# Re-running resumes an interrupted step and skips finished ones. Needs a built tree and the
+# imported weights (scripts/setup.sh). Environment: SYNTH_EPOCHS (16), THREADS (0: all cores),
+# JOINTDQ (the binary, default build/src/app/jointdq), and train-real-step.sh's REAL_*.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+jointdq=${JOINTDQ:-build/src/app/jointdq}
+export JOINTDQ=$jointdq
+mkdir -p out
+
+render() {  # render DIR ARGS...: one synthetic set, kept when already there
+  local dir=$1
+  shift
+  [ -f "$dir/scene.json" ] || "$jointdq" synth "$@" --width 1920 --height 1080 --out "$dir" -q
+}
+render out/train-data-hd --dataset 260 --seed 5000
+render out/train-data-stains --dataset 200 --extra-stains 4 --seed 60000
+render out/train-data-markers --dataset 80 --markers --seed 40000
+synth=(out/train-data-hd out/train-data-stains out/train-data-markers)
+
+pretrained=models/pretrained/mobilenetv2-imagenet.pt
+[ -f "$pretrained" ] || bash scripts/import-pretrained.sh "$jointdq"
+run=out/train-v7-synth
+resume=()
+if [ -f "$run/checkpoint/state.json" ]; then resume=(--resume); fi
+"$jointdq" train "${synth[@]}" --out "$run" "${resume[@]}" \
+  --encoder mobilenetv2 --pretrained "$pretrained" --fpn-channels 64 --head-stride 2 \
+  --working-size 1024 --crop 320 --batch 8 --steps 100 --epochs "${SYNTH_EPOCHS:-16}" \
+  --optimizer adamw --lr 1e-3 --schedule paper --scale 0.35,1.4 --appearance 0.5 \
+  --positive-weight 2 --val-fraction 0.05 --seed 1 --threads "${THREADS:-0}"
+
+real=out/train-v7-real
+if [ ! -f "$real/done" ]; then
+  bash scripts/train-real-step.sh "$real" "$run/checkpoint/model.pt" data/real-spalling 7 \
+    "${synth[@]}"
+  touch "$real/done"
+fi
+
+mkdir -p models
+"${SEGMENT_EVAL:-$(dirname "$jointdq")/../../bench/segment_eval}" \
+  --model "$real/checkpoint/model.pt" --calibrate models/jointdq-damage.pt --frames 6 \
+  --out out/segment-eval | tee out/segment-eval.txt
+echo "models/jointdq-damage.pt updated"
+
+# Real photos the model was not trained on: the same last step per fold, at the shipped threshold.
+threshold=$(sed -n 's/^threshold \([0-9.]*\) written to.*/\1/p' out/segment-eval.txt)
+THRESHOLD=$threshold BASE="$run/checkpoint/model.pt" SYNTH="${synth[*]}" OUT=out/real-kfold \
+  bash bench/real_kfold.sh | tee out/real-kfold.txt
