@@ -171,16 +171,16 @@ TEST(TfjsModel, RefusesBadInputNamingTheFile) {
   }
   {
     const fs::path dir = JsonModel("dtype", ShardBytes());
-    std::string text = std::string(R"({"modelTopology": {}, "weightsManifest": [)") +
-                       kManifestJson + "]}";
+    std::string text =
+        std::string(R"({"modelTopology": {}, "weightsManifest": [)") + kManifestJson + "]}";
     text.replace(text.find("\"uint8\""), 7, "\"uint4\"");
     Write(dir / "model.json", text);
     ExpectRefused(dir, "model.json", "unknown quantisation dtype 'uint4'");
   }
   {
     const fs::path dir = JsonModel("escape", ShardBytes());
-    std::string text = std::string(R"({"modelTopology": {}, "weightsManifest": [)") +
-                       kManifestJson + "]}";
+    std::string text =
+        std::string(R"({"modelTopology": {}, "weightsManifest": [)") + kManifestJson + "]}";
     text.replace(text.find("group1-shard1of1.bin"), 20, "../../etc/passwd");
     Write(dir / "model.json", text);
     ExpectRefused(dir, "model.json", "leaves the model's folder");
@@ -197,8 +197,8 @@ TEST(TfjsModel, RefusesBadInputNamingTheFile) {
   }
   {
     const fs::path dir = JsonModel("b64", ShardBytes());
-    std::string text = std::string(R"({"modelTopology": {}, "weightsManifest": [)") +
-                       kManifestJson + "]}";
+    std::string text =
+        std::string(R"({"modelTopology": {}, "weightsManifest": [)") + kManifestJson + "]}";
     text.replace(text.find("group1-shard1of1.bin"), 20, "group1-shard1of1");
     Write(dir / "model.json", text);
     fs::remove(dir / "group1-shard1of1.bin");
