@@ -4,6 +4,8 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "core/error.h"
+
 namespace jointdq::segment {
 namespace {
 
@@ -64,6 +66,35 @@ TEST(Augment, RegionCentredCropsSeeSmallSpallsAsOftenAsLargeOnes) {
   EXPECT_GE(small_seen("region"), 18);  // half of 60 expected
   o.damage_centre = "spall";
   EXPECT_THROW(o.Check(), std::exception);
+}
+
+TEST(Augment, AppearanceRandomisationChangesTheLookNotTheDamage) {
+  cv::Mat img(160, 160, CV_8UC3, cv::Scalar(120, 130, 140));
+  cv::Mat mask = cv::Mat::zeros(160, 160, CV_8U);
+  cv::rectangle(mask, {60, 60, 40, 40}, 255, cv::FILLED);
+  AugmentOptions plain;
+  plain.crop_size = 128;
+  plain.min_scale = plain.max_scale = 1.0;
+  plain.blur_probability = plain.noise_probability = plain.jpeg_probability = 0;
+  plain.brightness = plain.color_jitter = 0;
+  AugmentOptions varied = plain;
+  varied.appearance_probability = 1.0;
+  double changed = 0, spread = 0;
+  for (int s = 0; s < 10; ++s) {
+    const AugmentedSample a = Augment(img, mask, plain, s);
+    const AugmentedSample b = Augment(img, mask, varied, s);
+    EXPECT_EQ(cv::norm(a.mask, b.mask, cv::NORM_INF), 0) << s;  // the damage is where it was
+    changed += cv::norm(a.bgr, b.bgr, cv::NORM_L1) / a.bgr.total();
+    // The uneven light: a flat input is no longer flat.
+    cv::Scalar mean, stddev;
+    cv::meanStdDev(b.bgr, mean, stddev);
+    spread += stddev[0];
+  }
+  EXPECT_GT(changed / 10, 10.0);  // grey levels per pixel, summed over channels
+  EXPECT_GT(spread / 10, 2.0);
+  AugmentOptions bad = plain;
+  bad.appearance_probability = 1.5;
+  EXPECT_THROW(bad.Check(), InputError);
 }
 
 }  // namespace
