@@ -375,6 +375,9 @@ TfjsModel ReadTfjsModel(const fs::path& path) {
           const std::int64_t v = d.get<std::int64_t>();
           if (v < 0) throw FileError(topology_file, "weight '" + t.name + "' has a negative size");
           t.shape.push_back(v);
+          if (v > 0 && count > kMaxTensorElements / static_cast<std::uint64_t>(v)) {
+            throw FileError(topology_file, "weight '" + t.name + "' is too large");
+          }
           count *= static_cast<std::uint64_t>(v);
           if (count > kMaxTensorElements) {
             throw FileError(topology_file, "weight '" + t.name + "' is too large");
