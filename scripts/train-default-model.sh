@@ -19,7 +19,7 @@
 #   5. measures the recipe on real photos it was not trained on: bench/real_kfold.sh repeats
 #      step 3 five times, each without one fifth of the photos, and scores the held-out fifth.
 # Re-running resumes an interrupted step and skips finished ones. Needs a built tree and the
-# imported weights (scripts/setup.sh). Environment: SYNTH_EPOCHS (16), THREADS (0: all cores),
+# imported weights (scripts/setup.sh). Environment: SYNTH_EPOCHS (14), THREADS (0: all cores),
 # JOINTDQ (the binary, default build/src/app/jointdq), and train-real-step.sh's REAL_*.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -44,7 +44,7 @@ resume=()
 if [ -f "$run/checkpoint/state.json" ]; then resume=(--resume); fi
 "$jointdq" train "${synth[@]}" --out "$run" "${resume[@]}" \
   --encoder mobilenetv2 --pretrained "$pretrained" --fpn-channels 64 --head-stride 2 \
-  --working-size 1024 --crop 320 --batch 8 --steps 100 --epochs "${SYNTH_EPOCHS:-16}" \
+  --working-size 1024 --crop 320 --batch 8 --steps 100 --epochs "${SYNTH_EPOCHS:-14}" \
   --optimizer adamw --lr 1e-3 --schedule paper --scale 0.35,1.4 --appearance 0.5 \
   --positive-weight 2 --val-fraction 0.05 --seed 1 --threads "${THREADS:-0}"
 
