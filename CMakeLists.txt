@@ -41,16 +41,29 @@ if(JOINTDQ_BUILD_TESTS)
   include(GoogleTest)
 endif()
 
-# jointdq_add_test(NAME SOURCES... LIBS ...): a GoogleTest executable beside the code it tests.
+# jointdq_add_test(NAME [SLOW FILTER] SOURCES... LIBS ...): a GoogleTest executable beside the
+# code it tests. Its tests carry the ctest label `fast` (unit tests: `scripts/test.sh --fast`),
+# except those matching the GoogleTest filter FILTER (`*`: all of them), labelled `slow`:
+# end-to-end runs, training, the browser. CI runs both.
 function(jointdq_add_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "" "SLOW" "SOURCES;LIBS" ${ARGN})
   if(NOT JOINTDQ_BUILD_TESTS)
     return()
   endif()
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
-  gtest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} DISCOVERY_TIMEOUT 120
-                       PROPERTIES ENVIRONMENT "JOINTDQ_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  set(discover WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} DISCOVERY_TIMEOUT 120)
+  set(environment ENVIRONMENT "JOINTDQ_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  if(NOT ARG_SLOW)
+    gtest_discover_tests(${name} ${discover} PROPERTIES ${environment} LABELS fast)
+    return()
+  endif()
+  gtest_discover_tests(${name} ${discover} TEST_FILTER "${ARG_SLOW}"
+                       PROPERTIES ${environment} LABELS slow)
+  if(NOT ARG_SLOW STREQUAL "*")
+    gtest_discover_tests(${name} ${discover} TEST_FILTER "-${ARG_SLOW}"
+                         PROPERTIES ${environment} LABELS fast)
+  endif()
 endfunction()
 
 # Stages, lowest first: a folder never links a folder listed after it.

@@ -5,10 +5,32 @@
 #   2. Tests built with AddressSanitizer + UndefinedBehaviorSanitizer (all stages but the
 #      libtorch segmenter); ctest.
 #   3. clang-format check of every C++ file against .clang-format.
-# Idempotent; exits non-zero on the first failure.
+# Idempotent; exits non-zero on the first failure. This is what CI runs (.ci/run).
+#
+#   bash scripts/test.sh          everything, as above
+#   bash scripts/test.sh --fast   the inner loop: the Release build and the tests labelled `fast`
+#                                 (unit tests, a few minutes after a build), then clang-format;
+#                                 installs nothing, so run the full command once first
 set -euo pipefail
 cd "$(dirname "$0")/.."
 jobs=$(nproc)
+
+case "${1:-}" in
+  "") ;;
+  --fast)
+    cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DJOINTDQ_BUILD_TESTS=ON -DJOINTDQ_BUILD_BENCH=ON >/dev/null
+    cmake --build build -j "$jobs"
+    [ -f models/pretrained/mobilenetv2-imagenet.pt ] || bash scripts/import-pretrained.sh build/src/app/jointdq
+    ctest --test-dir build -j "$jobs" -L fast --output-on-failure
+    git ls-files '*.cc' '*.h' | xargs clang-format --dry-run --Werror
+    echo "fast tests and clang-format: clean"
+    exit 0
+    ;;
+  *)
+    echo "usage: scripts/test.sh [--fast]" >&2
+    exit 2
+    ;;
+esac
 
 bash scripts/install-deps.sh
 # The report's web libraries (three.js, Chart.js, esbuild) from web/package-lock.json; the build

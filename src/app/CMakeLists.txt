@@ -16,7 +16,9 @@ endif()
 target_link_libraries(jointdq PRIVATE jointdq_quantify jointdq_synth jointdq_reconstruct jointdq_history CLI11::CLI11 spdlog::spdlog fmt::fmt)
 
 # End-to-end tests: run the real binary on good and bad inputs.
-jointdq_add_test(cli_test SOURCES cli_test.cc LIBS jointdq_testing)
+jointdq_add_test(cli_test
+  SLOW "CliTest.Train*:CliTest.FineTuning*:CliTest.ImportWeights*:CliTest.SegmentationBadInputs:CliTest.Reconstruct*"
+  SOURCES cli_test.cc LIBS jointdq_testing)
 if(JOINTDQ_BUILD_TESTS)
   target_compile_definitions(cli_test PRIVATE JOINTDQ_EXE="$<TARGET_FILE:jointdq>"
                              $<$<BOOL:${JOINTDQ_SEGMENT}>:JOINTDQ_HAVE_SEGMENT=1>)
@@ -34,7 +36,7 @@ if(JOINTDQ_BUILD_TESTS)
 endif()
 
 if(JOINTDQ_SEGMENT)
-  jointdq_add_test(run_cli_test SOURCES run_cli_test.cc LIBS jointdq_testing)
+  jointdq_add_test(run_cli_test SLOW "*" SOURCES run_cli_test.cc LIBS jointdq_testing)
   if(JOINTDQ_BUILD_TESTS)
     target_compile_definitions(run_cli_test PRIVATE JOINTDQ_EXE="$<TARGET_FILE:jointdq>")
     target_link_libraries(run_cli_test PRIVATE nlohmann_json::nlohmann_json)

@@ -1,6 +1,7 @@
 add_library(jointdq_io
   annotations.cc
   colored_mesh.cc
+  image_files.cc
   mesh_io.cc
   obj_reader.cc
   ply_reader.cc

@@ -5,9 +5,9 @@
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
-#include <set>
 
 #include "core/error.h"
+#include "io/image_files.h"
 
 namespace jointdq {
 namespace {
@@ -194,11 +194,9 @@ std::vector<AnnotatedImage> ReadMaskFolder(const std::filesystem::path& dir) {
       !std::filesystem::is_directory(masks_dir, ec)) {
     throw FileError(dir, "expected the folders images/ and masks/");
   }
-  static const std::set<std::string> kImageExtensions = {".png", ".jpg", ".jpeg", ".tif", ".tiff",
-                                                         ".bmp", ".PNG", ".JPG",  ".JPEG"};
   std::vector<std::filesystem::path> files;
   for (const auto& e : std::filesystem::directory_iterator(images_dir)) {
-    if (e.is_regular_file() && kImageExtensions.count(e.path().extension().string())) {
+    if (e.is_regular_file() && IsImageFile(e.path())) {
       files.push_back(e.path());
     }
   }

@@ -6,7 +6,7 @@
 // affine quantisation (q * scale + min) and float16.
 //
 // This is how jointdq gets pretrained encoder weights: they ship inside npm packages, the one
-// registry reachable besides Debian's (segment/import_weights.h maps them into libtorch).
+// registry reachable besides Debian's (segment/pretrained.h maps them into libtorch).
 #pragma once
 
 #include <cstdint>

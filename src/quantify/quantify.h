@@ -28,7 +28,7 @@ struct QuantifyOptions {
   // Convex quadrilaterals in the mesh's x-y plane (mesh units, corners in order) where nothing
   // is damage: the printed scale markers, whose black-and-white pattern is not pavement.
   std::vector<std::array<Eigen::Vector2d, 4>> excluded_quads;
-  // The sawcut groove, in a mesh aligned as DESIGN.md says (x along the joint, y = 0 on it, the
+  // The sawcut groove, in a mesh aligned as in docs/architecture.md (x along it, y = 0 on it, the
   // slab at z = 0): faces whose centroid lies less than groove_width_mm / 2 from y = 0 and more
   // than groove_min_depth_mm below the slab are the sawcut's walls and floor, which the colour
   // masks paint red beside a spall but which are not damage. Nearer the joint line than

@@ -23,7 +23,7 @@ target_link_libraries(jointdq_reconstruct
           opencv_calib3d opencv_aruco PkgConfig::EXIV2 Ceres::ceres nlohmann_json::nlohmann_json spdlog::spdlog
           fmt::fmt)
 
-jointdq_add_test(reconstruct_test
+jointdq_add_test(reconstruct_test SLOW "Reconstruct.*"
   SOURCES colmap_sfm_test.cc exif_test.cc geometry_test.cc joint_line_test.cc sfm_test.cc
           reconstruct_test.cc
   LIBS jointdq_reconstruct jointdq_synth jointdq_metrics jointdq_quantify opencv_core

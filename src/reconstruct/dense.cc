@@ -12,6 +12,7 @@
 #include <stdexcept>
 
 #include "core/error.h"
+#include "io/image_files.h"
 #include "reconstruct/features.h"  // ParallelFor
 
 namespace jointdq::reconstruct {
@@ -58,13 +59,7 @@ std::vector<std::filesystem::path> MatchByStem(const std::vector<std::filesystem
   std::map<std::string, std::filesystem::path> by_stem;
   for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
     if (!entry.is_regular_file()) continue;
-    std::string ext = entry.path().extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(),
-                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-    if (ext != ".png" && ext != ".jpg" && ext != ".jpeg" && ext != ".tif" && ext != ".tiff" &&
-        ext != ".bmp") {
-      continue;
-    }
+    if (!IsImageFile(entry.path())) continue;
     by_stem.emplace(entry.path().stem().string(), entry.path());
   }
   std::vector<std::filesystem::path> out;

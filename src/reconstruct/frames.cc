@@ -2,12 +2,12 @@
 
 #include <fmt/core.h>
 #include <algorithm>
-#include <cctype>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
 #include "core/error.h"
+#include "io/image_files.h"
 
 namespace jointdq::reconstruct {
 
@@ -17,17 +17,12 @@ std::vector<std::filesystem::path> ListImages(const std::filesystem::path& dir) 
   std::vector<std::filesystem::path> out;
   for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
     if (!e.is_regular_file()) continue;
-    std::string ext = e.path().extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(),
-                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-    if (ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".tif" || ext == ".tiff" ||
-        ext == ".bmp") {
-      out.push_back(e.path());
-    }
+    if (IsImageFile(e.path())) out.push_back(e.path());
   }
   if (ec) throw FileError(dir, "cannot list the folder: " + ec.message());
   std::sort(out.begin(), out.end());
-  if (out.empty()) throw FileError(dir, "the folder holds no images (.png, .jpg, .tif, .bmp)");
+  if (out.empty())
+    throw FileError(dir, "the folder holds no images (" + ImageExtensionsText() + ")");
   return out;
 }
 

@@ -14,8 +14,8 @@ struct VideoKeyframeOptions {
                              // this width) is kept
 };
 
-// Image files (.png, .jpg, .jpeg, .tif, .tiff, .bmp, any case) directly in `dir`, sorted by
-// name. Throws InputError when the folder is missing or holds no images.
+// Image files (IsImageFile: .png, .jpg, .jpeg, .tif, .tiff, .bmp, .webp, any case) directly in
+// `dir`, sorted by name. Throws InputError when the folder is missing or holds no images.
 [[nodiscard]] std::vector<std::filesystem::path> ListImages(const std::filesystem::path& dir);
 
 // Sharpness of a grey picture: variance of its Laplacian.

@@ -1,5 +1,5 @@
 // Multi-view geometry on Eigen types: triangulation, similarity transforms (Umeyama) and pose
-// comparisons. Poses are cam_from_world rigid transforms (DESIGN.md).
+// comparisons. Poses are cam_from_world rigid transforms (docs/architecture.md).
 #pragma once
 
 #include <Eigen/Core>

@@ -34,22 +34,23 @@ void ReconstructOptions::Check() const {
   if (assume_length_mm < 0 || !std::isfinite(assume_length_mm)) {
     throw InputError("--assume-length-mm must be a positive length in mm");
   }
-  if (min_frames < 2) throw InputError("min_frames must be at least 2");
-  if (features.max_image_size < 64) throw InputError("max image size must be at least 64 px");
-  if (features.max_features < 100) throw InputError("max features must be at least 100");
-  if (matching.window < 1) throw InputError("the matching window must be at least 1");
-  if (!(matching.ratio > 0 && matching.ratio < 1)) throw InputError("ratio must be in (0, 1)");
-  if (threads < 1) throw InputError("threads must be at least 1");
+  if (min_frames < 2) throw InputError("the minimum frame count must be at least 2");
+  if (features.max_image_size < 64) throw InputError("--max-image-size must be at least 64 px");
+  if (features.max_features < 100) throw InputError("--features must be at least 100");
+  if (matching.window < 1) throw InputError("--window must be at least 1");
+  if (!(matching.ratio > 0 && matching.ratio < 1))
+    throw InputError("the matching ratio test must be in (0, 1)");
+  if (threads < 1) throw InputError("--threads must be at least 1");
   if (sfm_backend != "builtin" && sfm_backend != "colmap") {
     throw InputError("--sfm " + sfm_backend + ": expected builtin or colmap");
   }
   if (intrinsics && !(intrinsics->fx > 0 && intrinsics->fy > 0)) {
-    throw InputError("intrinsics: focal lengths must be positive");
+    throw InputError("--intrinsics: focal lengths must be positive");
   }
   if (!(band_mm >= 0) || !(max_depth_mm >= 0)) {
     throw InputError("--band-mm and --max-depth-mm must be >= 0");
   }
-  if (!(max_camera_height_mm >= 0)) throw InputError("max_camera_height_mm must be >= 0");
+  if (!(max_camera_height_mm >= 0)) throw InputError("the camera height limit must be >= 0 mm");
   if (!dense && (!colors_dir.empty() || !probability_dir.empty())) {
     throw InputError("--colors and --probability need the dense surface (drop --no-dense)");
   }
@@ -381,10 +382,11 @@ ReconstructResult RunReconstruct(const ReconstructOptions& options) {
     if (mm_per_unit > 0 && options.max_camera_height_mm > 0 &&
         result.camera_height_median > options.max_camera_height_mm) {
       Warn(result,
-           fmt::format("the camera was a median {:.0f} mm above the slab: from above {:.0f} mm "
-                       "each spall is fewer pixels and the damage beside the sawcut groove is "
-                       "under-measured (README, \"The camera's height\"); film from 300-500 mm",
-                       result.camera_height_median, options.max_camera_height_mm));
+           fmt::format(
+               "the camera was a median {:.0f} mm above the slab: from above {:.0f} mm "
+               "each spall is fewer pixels and the damage beside the sawcut groove is "
+               "under-measured (docs/validation.md, \"The camera's height\"); film from 300-500 mm",
+               result.camera_height_median, options.max_camera_height_mm));
     }
   }
 

@@ -44,7 +44,7 @@ struct ReconstructOptions {
   std::string sfm_backend = "builtin";    // builtin, or colmap (Debian's colmap command line)
   // Metric runs warn when the cameras' median height above the slab exceeds this (0: never).
   // From higher up each spall is fewer pixels and the damage beside the sawcut groove is lost
-  // (README, "The camera's height": joints filmed from 330-470 mm against 0.6-0.8 m).
+  // (docs/validation.md, "The camera's height": joints filmed from 330-470 mm against 0.6-0.8 m).
   double max_camera_height_mm = 550;
   int threads = 2;
   bool quiet = false;  // no progress display

@@ -61,6 +61,6 @@ jointdq_add_test(report_test
 
 # Opens a generated report.html in headless Chromium and checks that the 3D view and the
 # charts rendered.
-jointdq_add_test(report_browser_test
+jointdq_add_test(report_browser_test SLOW "*"
   SOURCES report_browser_test.cc
   LIBS jointdq_report jointdq_testing opencv_imgcodecs)

@@ -19,7 +19,7 @@ target_link_libraries(jointdq_segment
 target_compile_definitions(jointdq_segment PRIVATE
   JOINTDQ_SOURCE_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
 
-jointdq_add_test(segment_test
+jointdq_add_test(segment_test SLOW "Train.LearnsCheckpointsAndResumes"
   SOURCES network_test.cc images_test.cc augment_test.cc loss_test.cc train_test.cc evaluate_test.cc
     predictor_test.cc pretrained_test.cc
   LIBS jointdq_segment opencv_imgproc opencv_imgcodecs)

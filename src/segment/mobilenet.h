@@ -1,6 +1,6 @@
 // MobileNetV2 (Sandler et al. 2018, width 1.0) as an encoder for the damage segmenter, laid out
 // exactly as Keras builds it (keras.applications.MobileNetV2), so weights trained there load
-// one-to-one (segment/import_weights.h): 3x3 stride-2 convolutions pad one pixel at the bottom
+// one-to-one (segment/pretrained.h): 3x3 stride-2 convolutions pad one pixel at the bottom
 // and right only ("correct_pad"), batch normalisation has epsilon 1e-3, activations are ReLU6,
 // and the input is RGB in [0, 1] (the convention of the ImageNet weights jointdq imports).
 //

@@ -111,7 +111,7 @@ class DamageSegmenterImpl : public torch::nn::Module {
   const NetworkConfig& config() const { return config_; }
 
   // The encoder module, registered as "encoder" (ResNet or MobileNetV2): pretrained weights
-  // load into it (segment/import_weights.h).
+  // load into it (segment/pretrained.h).
   torch::nn::Module& Encoder();
 
   // Parameter groups for the paper's staged schedule (heads; encoder stage 4 and up, i.e. the

@@ -5,11 +5,11 @@
 #include <map>
 #include <opencv2/imgcodecs.hpp>
 #include <optional>
-#include <set>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/progress.h"
+#include "io/image_files.h"
 #include "segment/images.h"
 #include "segment/model_file.h"
 #include "segment/predictor.h"
@@ -18,15 +18,6 @@ namespace jointdq::segment {
 namespace {
 
 namespace fs = std::filesystem;
-
-bool IsImageFile(const fs::path& p) {
-  std::string ext = p.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(),
-                 [](unsigned char c) { return std::tolower(c); });
-  static const std::set<std::string> kExt = {".png",  ".jpg", ".jpeg", ".tif",
-                                             ".tiff", ".bmp", ".webp"};
-  return kExt.count(ext) > 0;
-}
 
 void WriteImage(const fs::path& path, const cv::Mat& image) {
   std::vector<std::uint8_t> buf;
@@ -56,7 +47,8 @@ std::vector<fs::path> ExpandImageArguments(const std::vector<fs::path>& args) {
         if (e.is_regular_file() && IsImageFile(e.path())) files.push_back(e.path());
       }
       std::sort(files.begin(), files.end());
-      if (files.empty()) throw FileError(a, "the folder holds no images");
+      if (files.empty())
+        throw FileError(a, "the folder holds no images (" + ImageExtensionsText() + ")");
       out.insert(out.end(), files.begin(), files.end());
     } else if (!fs::exists(a, ec)) {
       throw FileError(a, "no such image");

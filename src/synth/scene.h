@@ -1,5 +1,5 @@
 // The synthetic joint scene: two slabs at z = 0 with a sawcut groove along the x axis (world frame
-// of DESIGN.md: x along the joint, y across, z up, mm), spalls along the groove edges, surface
+// of docs/architecture.md: x along the joint, y across, z up, mm), spalls at groove edges, surface
 // texture, distractors, markers and lighting.
 //
 // A scene is described by a SceneSpec (every random choice, drawn once from the seed) and built

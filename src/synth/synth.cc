@@ -144,8 +144,10 @@ fs::path PrepareOutput(const fs::path& out_dir) {
   std::error_code ec;
   const fs::path abs = fs::absolute(out_dir, ec);
   const fs::path parent = abs.parent_path();
+  // The output folder is created with its parents, as `mkdir -p` would.
+  fs::create_directories(parent, ec);
   if (!fs::is_directory(parent, ec)) {
-    throw FileError(out_dir, "cannot write: folder '" + parent.string() + "' does not exist");
+    throw FileError(out_dir, "cannot write: cannot create folder '" + parent.string() + "'");
   }
   if (fs::exists(abs, ec)) {
     if (!fs::is_directory(abs, ec)) throw FileError(out_dir, "cannot write: it is a file");

@@ -42,9 +42,15 @@ TEST(SynthCli, NonPositiveSizesAreErrors) {
 }
 
 TEST(SynthCli, UnwritableOutputIsAnError) {
-  RunResult r = Synth("--out /nonexistent_jointdq/out --frames 1 --width 64 --height 36");
+  // A folder that cannot be created: its would-be parent is a file.
+  const fs::path file = Temp("a-file");
+  {
+    std::FILE* f = std::fopen(file.c_str(), "w");
+    std::fclose(f);
+  }
+  RunResult r = Synth("--out " + (file / "out").string() + " --frames 1 --width 64 --height 36");
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.output.find("does not exist"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("cannot create folder"), std::string::npos) << r.output;
   // A folder with other files in it is not replaced.
   const fs::path busy = Temp("busy");
   fs::create_directories(busy);
@@ -58,7 +64,8 @@ TEST(SynthCli, UnwritableOutputIsAnError) {
 }
 
 TEST(SynthCli, SmallRunWritesTheContract) {
-  const fs::path out = Temp("ok");
+  // The output folder is created with its missing parents.
+  const fs::path out = Temp("ok") / "joint" / "frames";
   const RunResult r = Synth("--out " + out.string() + " --frames 2 --width 96 --height 54 -q");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   for (const char* f :

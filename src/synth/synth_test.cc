@@ -163,7 +163,10 @@ TEST(SynthOptions, BadInputIsRejected) {
   o = SmallOptions(TempDir("bad"));
   o.weave_mm = -1;
   EXPECT_THROW(o.Check(), InputError);
-  o = SmallOptions("/nonexistent_jointdq_folder/out");
+  // An output folder that cannot be created: its would-be parent is a file.
+  const fs::path file = TempDir("a-file");
+  std::ofstream(file) << "not a folder";
+  o = SmallOptions(file / "out");
   EXPECT_THROW(RunSynth(o), InputError);
   o = SmallOptions("/proc/jointdq_synth_out");
   EXPECT_THROW(RunSynth(o), InputError);
