@@ -16,8 +16,12 @@
 # model's step before the real photos), SYNTH (synthetic data folders, default those of
 # scripts/train-default-model.sh), OUT (out/real-kfold), JOINTDQ (build/src/app/jointdq); the
 # training step reads REAL_EPOCHS, REAL_STEPS, REAL_LR, REAL_WEIGHT and THREADS. THRESHOLD
-# segments at that probability threshold (default: each model's own). Re-running resumes
-# unfinished folds, keeps finished ones and scores them again.
+# segments at that probability threshold (default: each model's own). FOLD_LIST ("3 4") trains
+# and scores only those folds; the summary covers the folds scored so far and names the missing
+# ones. Two folds train about 1.4x faster side by side with THREADS=1 each than one after the
+# other with two threads:
+#   FOLD_LIST="0 2 4" THREADS=1 bash bench/real_kfold.sh & FOLD_LIST="1 3" THREADS=1 bash bench/real_kfold.sh
+# Re-running resumes unfinished folds, keeps finished ones and scores them again.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 jointdq=${JOINTDQ:-build/src/app/jointdq}
@@ -35,12 +39,21 @@ n=${#names[@]}
 threshold=()
 if [ -n "${THRESHOLD:-}" ]; then threshold=(--threshold "$THRESHOLD"); fi
 
-# The base model on every photo (none of them seen by it).
+# The base model on every photo (none of them seen by it), into a private folder first: runs
+# of other folds may be reading the last one.
+tmp_base=$out/base.tmp-$$
+rm -rf "$tmp_base"
+"$jointdq" segment "$real/images" --out "$tmp_base/seg" --model "$base" "${threshold[@]}" >/dev/null
+"$jointdq" evaluate-2d --pred "$tmp_base/seg" --gt "$real" --json "$tmp_base/scores.json" >/dev/null
 rm -rf "$out/base"
-"$jointdq" segment "$real/images" --out "$out/base/seg" --model "$base" "${threshold[@]}" >/dev/null
-"$jointdq" evaluate-2d --pred "$out/base/seg" --gt "$real" --json "$out/base/scores.json" >/dev/null
+mv "$tmp_base" "$out/base"
 
-for ((k = 0; k < folds; ++k)); do
+read -r -a fold_list <<<"${FOLD_LIST:-$(seq -s ' ' 0 $((folds - 1)))}"
+for k in "${fold_list[@]}"; do
+  if ! [[ "$k" =~ ^[0-9]+$ ]] || ((k >= folds)); then
+    echo "real_kfold: FOLD_LIST: $k is no fold of 0..$((folds - 1))" >&2
+    exit 1
+  fi
   f=$out/fold$k
   rm -rf "$f/train" "$f/test" "$f/seg"
   mkdir -p "$f/train/images" "$f/train/masks" "$f/test/images" "$f/test/masks"
@@ -82,13 +95,19 @@ const row = (label, s) => console.log(
 console.log(`${"".padEnd(22)} scored   recall    error      F1  pooled R  pooled E`);
 const base = JSON.parse(fs.readFileSync(`${out}/base/scores.json`)).images;
 row("base, all photos", summarise(base));
-let held = [];
+let held = [], done = [], missing = [];
 for (let k = 0; k < folds; ++k) {
-  const imgs = JSON.parse(fs.readFileSync(`${out}/fold${k}/scores.json`)).images;
+  const file = `${out}/fold${k}/scores.json`;
+  if (!fs.existsSync(file)) { missing.push(k); continue; }
+  const imgs = JSON.parse(fs.readFileSync(file)).images;
   row(`fold ${k} held out`, summarise(imgs));
   held = held.concat(imgs);
+  done.push(k);
 }
+if (done.length === 0) { console.log("no fold scored yet"); process.exit(0); }
 const s = summarise(held);
-row(`all ${folds} folds held out`, s);
-fs.writeFileSync(`${out}/summary.json`, JSON.stringify({ base: summarise(base), held_out: s }, null, 1) + "\n");
+row(missing.length ? `folds ${done.join(",")} held out` : `all ${folds} folds held out`, s);
+if (missing.length) console.log(`not scored yet: fold ${missing.join(", ")}`);
+fs.writeFileSync(`${out}/summary.json`, JSON.stringify(
+  { base: summarise(base), held_out: s, folds: done, missing }, null, 1) + "\n");
 EOF

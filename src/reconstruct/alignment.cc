@@ -20,7 +20,14 @@ double Percentile(std::vector<double> v, double q) {
 
 }  // namespace
 
+void AlignmentOptions::Check() const {
+  if (!(plane_threshold > 0)) throw InputError("slab alignment: the plane threshold must be > 0");
+  if (iterations < 1) throw InputError("slab alignment: at least 1 RANSAC iteration");
+  if (!(below_slab >= 0)) throw InputError("slab alignment: the depth below the slab must be >= 0");
+}
+
 SlabAlignment AlignToSlab(const Reconstruction& rec, const AlignmentOptions& options) {
+  options.Check();
   std::vector<Eigen::Vector3d> pts;
   for (const Track& t : rec.tracks) {
     if (t.triangulated) pts.push_back(t.xyz);

@@ -21,6 +21,7 @@ struct AlignmentOptions {
   int iterations = 500;
   double below_slab = 3.0;  // points this far below the plane count as groove or damage
   std::uint64_t seed = 1;
+  void Check() const;  // throws InputError
 };
 
 struct SlabAlignment {

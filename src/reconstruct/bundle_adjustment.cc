@@ -7,6 +7,7 @@
 #include <array>
 #include <vector>
 
+#include "core/error.h"
 #include "reconstruct/sfm.h"
 
 namespace jointdq::reconstruct {
@@ -33,7 +34,13 @@ struct ReprojectionCost {
 
 }  // namespace
 
+void BundleOptions::Check() const {
+  if (max_iterations < 1) throw InputError("bundle adjustment needs at least 1 iteration");
+  if (!(huber_px > 0)) throw InputError("the bundle adjustment's robust loss scale must be > 0 px");
+}
+
 void BundleAdjust(Reconstruction& rec, const BundleOptions& options) {
+  options.Check();
   const int n = static_cast<int>(rec.cam_from_world.size());
   std::vector<std::array<double, 6>> poses(n);
   for (int f = 0; f < n; ++f) {

@@ -11,6 +11,7 @@ struct BundleOptions {
   bool refine_distortion = false;
   int max_iterations = 50;
   double huber_px = 2.0;  // robust loss scale
+  void Check() const;     // throws InputError
 };
 
 // Refines `rec` in place, on one thread (repeatable). The first registered frame's pose is held

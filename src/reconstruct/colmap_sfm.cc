@@ -137,10 +137,18 @@ Reconstruction ReadColmapTextModel(const std::filesystem::path& model_dir,
   return rec;
 }
 
+void ColmapOptions::Check() const {
+  if (executable.empty()) throw InputError("--sfm colmap: no colmap program named");
+  if (overlap < 1) throw InputError("--sfm colmap: the sequential overlap must be at least 1");
+  if (max_image_size < 64) throw InputError("--max-image-size must be at least 64 px");
+  if (threads < 1) throw InputError("--threads must be at least 1");
+}
+
 Reconstruction RunColmapSfm(const std::vector<std::filesystem::path>& frames,
                             const std::optional<CameraIntrinsics>& intrinsics,
                             const std::filesystem::path& work_dir, const ColmapOptions& options,
                             std::map<std::string, double>* seconds) {
+  options.Check();
   if (frames.empty()) throw InputError("--sfm colmap: no frames");
   if (std::system((options.executable + " help > /dev/null 2>&1").c_str()) != 0) {
     throw InputError("--sfm colmap: the 'colmap' program was not found (apt install colmap)");

@@ -21,6 +21,7 @@ struct ColmapOptions {
   int overlap = 6;          // sequential_matcher overlap
   int max_image_size = 1280;
   int threads = 2;
+  void Check() const;  // throws InputError
 };
 
 // Runs COLMAP on `frames` (all in one folder) inside `work_dir` and imports model 0. Given

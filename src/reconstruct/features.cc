@@ -12,6 +12,8 @@
 #include <opencv2/imgproc.hpp>
 #include <thread>
 
+#include "core/error.h"
+
 namespace jointdq::reconstruct {
 
 void ParallelFor(int n, int threads, const std::function<void(int)>& fn) {
@@ -40,7 +42,21 @@ void ParallelFor(int n, int threads, const std::function<void(int)>& fn) {
   if (error) std::rethrow_exception(error);
 }
 
+void FeatureOptions::Check() const {
+  if (max_image_size < 64) throw InputError("--max-image-size must be at least 64 px");
+  if (max_features < 100) throw InputError("--features must be at least 100");
+  if (!(contrast_threshold > 0)) throw InputError("the SIFT contrast threshold must be > 0");
+}
+
+void MatchOptions::Check() const {
+  if (!(ratio > 0 && ratio < 1)) throw InputError("the matching ratio test must be in (0, 1)");
+  if (window < 1) throw InputError("--window must be at least 1");
+  if (min_inliers < 5) throw InputError("a matched pair needs at least 5 inliers");
+  if (!(ransac_px > 0)) throw InputError("the matching RANSAC threshold must be > 0 px");
+}
+
 FrameFeatures ExtractFeatures(const cv::Mat& bgr, const FeatureOptions& options) {
+  options.Check();
   FrameFeatures f;
   f.width = bgr.cols;
   f.height = bgr.rows;
@@ -117,6 +133,7 @@ std::vector<int> RatioMatches(cv::flann::Index& train_index, const cv::Mat& quer
 std::vector<PairMatches> MatchFrames(const std::vector<FrameFeatures>& features,
                                      const CameraIntrinsics& intrinsics,
                                      const MatchOptions& options, int threads) {
+  options.Check();
   const int n = static_cast<int>(features.size());
   std::vector<std::pair<int, int>> pairs;
   for (int i = 0; i < n; ++i) {

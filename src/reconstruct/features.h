@@ -17,6 +17,7 @@ struct FeatureOptions {
   int max_image_size = 1280;         // frames are downscaled so their longer side is at most this
   int max_features = 4000;           // strongest SIFT keypoints kept per frame
   double contrast_threshold = 0.02;  // SIFT contrast threshold (OpenCV's default is 0.04)
+  void Check() const;                // throws InputError
 };
 
 struct FrameFeatures {
@@ -36,6 +37,7 @@ struct MatchOptions {
   bool exhaustive = false;  // match every pair (small unordered sets)
   int min_inliers = 30;     // a pair with fewer essential-matrix inliers is dropped
   double ransac_px = 1.0;   // RANSAC threshold in working-resolution pixels
+  void Check() const;       // throws InputError
 };
 
 struct PairMatches {

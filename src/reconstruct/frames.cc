@@ -26,6 +26,11 @@ std::vector<std::filesystem::path> ListImages(const std::filesystem::path& dir) 
   return out;
 }
 
+void VideoKeyframeOptions::Check() const {
+  if (max_keyframes < 2) throw InputError("--keyframes must be at least 2");
+  if (analysis_width < 16) throw InputError("the keyframe analysis width must be at least 16 px");
+}
+
 double Sharpness(const void* cv_mat_gray) {
   const cv::Mat& gray = *static_cast<const cv::Mat*>(cv_mat_gray);
   cv::Mat lap;
@@ -38,6 +43,7 @@ double Sharpness(const void* cv_mat_gray) {
 std::vector<std::filesystem::path> ExtractVideoKeyframes(const std::filesystem::path& video,
                                                          const std::filesystem::path& out_dir,
                                                          const VideoKeyframeOptions& options) {
+  options.Check();
   // Pass 1: sharpness of every frame at a small size (frames are not kept in memory). FFmpeg
   // only: the GStreamer and camera backends probe devices and leak at exit.
   std::vector<double> sharpness;

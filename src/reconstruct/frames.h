@@ -12,6 +12,7 @@ struct VideoKeyframeOptions {
   int max_keyframes = 50;    // the video is cut into this many equal spans...
   int analysis_width = 480;  // ...and the sharpest frame of each (variance of the Laplacian at
                              // this width) is kept
+  void Check() const;        // throws InputError
 };
 
 // Image files (IsImageFile: .png, .jpg, .jpeg, .tif, .tiff, .bmp, .webp, any case) directly in

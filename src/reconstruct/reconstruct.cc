@@ -35,11 +35,9 @@ void ReconstructOptions::Check() const {
     throw InputError("--assume-length-mm must be a positive length in mm");
   }
   if (min_frames < 2) throw InputError("the minimum frame count must be at least 2");
-  if (features.max_image_size < 64) throw InputError("--max-image-size must be at least 64 px");
-  if (features.max_features < 100) throw InputError("--features must be at least 100");
-  if (matching.window < 1) throw InputError("--window must be at least 1");
-  if (!(matching.ratio > 0 && matching.ratio < 1))
-    throw InputError("the matching ratio test must be in (0, 1)");
+  features.Check();
+  matching.Check();
+  video.Check();
   if (threads < 1) throw InputError("--threads must be at least 1");
   if (sfm_backend != "builtin" && sfm_backend != "colmap") {
     throw InputError("--sfm " + sfm_backend + ": expected builtin or colmap");

@@ -407,10 +407,21 @@ class Mapper {
 
 }  // namespace
 
+void SfmOptions::Check() const {
+  if (min_pnp_inliers < 4) throw InputError("SfM: a frame needs at least 4 PnP inliers");
+  if (!(pnp_ransac_px > 0) || !(max_reprojection_px > 0)) {
+    throw InputError("SfM: the RANSAC and reprojection thresholds must be > 0 px");
+  }
+  if (!(min_triangulation_deg >= 0)) throw InputError("SfM: the triangulation angle must be >= 0");
+  if (min_init_points < 8) throw InputError("SfM: the starting pair needs at least 8 points");
+  if (threads < 1) throw InputError("--threads must be at least 1");
+}
+
 Reconstruction IncrementalSfm(const std::vector<FrameFeatures>& features,
                               const std::vector<PairMatches>& pairs,
                               const CameraIntrinsics& intrinsics, const SfmOptions& options,
                               SfmStats* stats) {
+  options.Check();
   Mapper mapper(features, pairs, intrinsics, options, stats);
   return mapper.Run();
 }

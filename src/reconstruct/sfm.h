@@ -54,6 +54,7 @@ struct SfmOptions {
   bool refine_distortion = true;       // k1, k2 in the final bundle adjustments
   int threads = 2;
   std::function<void(int registered)> on_registered;  // progress; may be empty
+  void Check() const;                                 // throws InputError
 };
 
 struct SfmStats {

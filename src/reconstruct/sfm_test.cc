@@ -6,6 +6,10 @@
 
 #include "core/error.h"
 #include "reconstruct/alignment.h"
+#include "reconstruct/bundle_adjustment.h"
+#include "reconstruct/colmap_sfm.h"
+#include "reconstruct/features.h"
+#include "reconstruct/frames.h"
 #include "reconstruct/markers.h"
 #include "reconstruct/sfm.h"
 
@@ -190,6 +194,38 @@ TEST(MarkerScale, ScalesKnownSquaresAndRefusesDisagreeingSizes) {
   // One size given for markers of different sizes: refused, never a silently wrong scale.
   EXPECT_THROW((void)ScaleFromMarkers({Square(1, 2.0), Square(2, 3.0)}, 40, {}), InputError);
   EXPECT_THROW((void)ScaleFromMarkers({}, 40, {}), InputError);
+}
+
+TEST(StepOptions, EachStepRefusesValuesItCannotWorkWith) {
+  // Defaults pass.
+  EXPECT_NO_THROW(FeatureOptions{}.Check());
+  EXPECT_NO_THROW(MatchOptions{}.Check());
+  EXPECT_NO_THROW(VideoKeyframeOptions{}.Check());
+  EXPECT_NO_THROW(SfmOptions{}.Check());
+  EXPECT_NO_THROW(BundleOptions{}.Check());
+  EXPECT_NO_THROW(ColmapOptions{}.Check());
+  EXPECT_NO_THROW(AlignmentOptions{}.Check());
+  FeatureOptions features;
+  features.max_features = 10;
+  EXPECT_THROW(features.Check(), InputError);
+  MatchOptions matching;
+  matching.ratio = 1.5;
+  EXPECT_THROW(matching.Check(), InputError);
+  VideoKeyframeOptions video;
+  video.max_keyframes = 1;
+  EXPECT_THROW(video.Check(), InputError);
+  SfmOptions sfm;
+  sfm.pnp_ransac_px = 0;
+  EXPECT_THROW(sfm.Check(), InputError);
+  BundleOptions bundle;
+  bundle.max_iterations = 0;
+  EXPECT_THROW(bundle.Check(), InputError);
+  ColmapOptions colmap;
+  colmap.executable.clear();
+  EXPECT_THROW(colmap.Check(), InputError);
+  AlignmentOptions alignment;
+  alignment.plane_threshold = -1;
+  EXPECT_THROW(alignment.Check(), InputError);
 }
 
 }  // namespace

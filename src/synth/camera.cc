@@ -4,6 +4,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "core/error.h"
 #include "synth/random.h"
 
 namespace jointdq::synth {
@@ -70,7 +71,21 @@ Pose LookAtPose(const Eigen::Vector3d& target, double height_mm, double tilt_rad
   return world_from_cam_pose.inverse();
 }
 
+void TrajectoryOptions::Check() const {
+  if (num_frames < 1) throw InputError("--frames must be at least 1");
+  if (!(x_end_mm >= x_start_mm)) throw InputError("the sweep must end at or after its start");
+  if (!(min_height_mm > 0) || !(max_height_mm >= min_height_mm)) {
+    throw InputError("the camera heights must be > 0 mm, the maximum no lower than the minimum");
+  }
+  if (!(max_tilt_deg >= 0 && max_tilt_deg < 90))
+    throw InputError("the tilt must be in [0, 90) deg");
+  if (!(weave_mm >= 0) || !(jitter_mm >= 0) || !(jitter_deg >= 0)) {
+    throw InputError("--weave-mm and the hand shake must be >= 0");
+  }
+}
+
 std::vector<Pose> HandheldTrajectory(std::uint64_t seed, const TrajectoryOptions& o) {
+  o.Check();
   Rng rng(seed);
   const double height = rng.Uniform(o.min_height_mm, o.max_height_mm);
   const double tilt = rng.Uniform(0.2, 1.0) * o.max_tilt_deg * kDeg;

@@ -43,6 +43,7 @@ struct TrajectoryOptions {
   double weave_mm = 0;
   double jitter_mm = 2.0;  // hand shake, per frame
   double jitter_deg = 0.4;
+  void Check() const;  // throws InputError
 };
 
 // A handheld sweep along the joint: smooth drift in height, tilt, roll and lateral offset, plus

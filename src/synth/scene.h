@@ -195,6 +195,7 @@ struct SceneRandomOptions {
   double damage_bias = 1.0;      // < 1 favours badly damaged joints (damage level^bias)
   int extra_stains = 0;          // more stains (oil, rust, water), half of them across the joint:
                                  // hard negatives for training; 0 leaves the scene unchanged
+  void Check() const;            // throws InputError
 };
 [[nodiscard]] SceneSpec RandomSceneSpec(std::uint64_t seed, const SceneRandomOptions& options);
 

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "core/error.h"
 #include "synth/markers.h"
 #include "synth/random.h"
 #include "synth/scene.h"
@@ -260,7 +261,15 @@ Lighting RandomLighting(Rng& rng) {
 
 }  // namespace
 
+void SceneRandomOptions::Check() const {
+  if (!(cell_mm > 0)) throw InputError("the scene's cell must be > 0 mm");
+  if (num_markers < 0) throw InputError("the marker count must be >= 0");
+  if (!(damage_bias > 0)) throw InputError("the damage bias must be > 0");
+  if (extra_stains < 0) throw InputError("--extra-stains must be >= 0");
+}
+
 SceneSpec RandomSceneSpec(std::uint64_t seed, const SceneRandomOptions& options) {
+  options.Check();
   Rng rng(seed);
   SceneSpec spec;
   spec.seed = seed;

@@ -15,10 +15,12 @@
 #include "core/error.h"
 #include "io/mesh_io.h"
 #include "quantify/quantify.h"
+#include "synth/camera.h"
 #include "synth/camera_effects.h"
 #include "synth/ground_truth.h"
 #include "synth/mask_eval.h"
 #include "synth/renderer.h"
+#include "synth/scene.h"
 #include "synth/scene_json.h"
 
 namespace jointdq::synth {
@@ -335,6 +337,23 @@ TEST(SynthOutput, DrawDatasetReplaysTheWrittenFrames) {
     ASSERT_EQ(mask.total(), frame.mask.size());
     EXPECT_TRUE(std::equal(frame.mask.begin(), frame.mask.end(), mask.data)) << "frame " << n;
   }
+}
+
+TEST(SynthOptions, TrajectoryAndSceneOptionsAreChecked) {
+  EXPECT_NO_THROW(TrajectoryOptions{}.Check());
+  EXPECT_NO_THROW(SceneRandomOptions{}.Check());
+  TrajectoryOptions t;
+  t.max_height_mm = t.min_height_mm - 1;
+  EXPECT_THROW(t.Check(), InputError);
+  t = TrajectoryOptions{};
+  t.max_tilt_deg = 95;
+  EXPECT_THROW(t.Check(), InputError);
+  SceneRandomOptions so;
+  so.cell_mm = 0;
+  EXPECT_THROW(so.Check(), InputError);
+  so = SceneRandomOptions{};
+  so.extra_stains = -2;
+  EXPECT_THROW(so.Check(), InputError);
 }
 
 }  // namespace
