@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Reproduces the default model v7 on the CPU (a GPU is used when libtorch has one; none is needed):
+# Reproduces the default model v8 on the CPU (a GPU is used when libtorch has one; none is needed):
 #   1. renders the synthetic training sets (`jointdq synth --dataset`, all surfaces, distractors,
 #      lighting and camera effects randomised), all at 1920x1080 (phone video size): 260 frames
 #      into out/train-data-hd, 200 with four extra stains each (oil, rust, water, mud: hard
