@@ -39,6 +39,14 @@ n=${#names[@]}
 threshold=()
 if [ -n "${THRESHOLD:-}" ]; then threshold=(--threshold "$THRESHOLD"); fi
 
+read -r -a fold_list <<<"${FOLD_LIST:-$(seq -s ' ' 0 $((folds - 1)))}"
+for k in "${fold_list[@]}"; do
+  if ! [[ "$k" =~ ^[0-9]+$ ]] || ((k >= folds)); then
+    echo "real_kfold: FOLD_LIST: $k is no fold of 0..$((folds - 1))" >&2
+    exit 1
+  fi
+done
+
 # The base model on every photo (none of them seen by it), into a private folder first: runs
 # of other folds may be reading the last one.
 tmp_base=$out/base.tmp-$$
@@ -48,12 +56,7 @@ rm -rf "$tmp_base"
 rm -rf "$out/base"
 mv "$tmp_base" "$out/base"
 
-read -r -a fold_list <<<"${FOLD_LIST:-$(seq -s ' ' 0 $((folds - 1)))}"
 for k in "${fold_list[@]}"; do
-  if ! [[ "$k" =~ ^[0-9]+$ ]] || ((k >= folds)); then
-    echo "real_kfold: FOLD_LIST: $k is no fold of 0..$((folds - 1))" >&2
-    exit 1
-  fi
   f=$out/fold$k
   rm -rf "$f/train" "$f/test" "$f/seg"
   mkdir -p "$f/train/images" "$f/train/masks" "$f/test/images" "$f/test/masks"
