@@ -60,7 +60,7 @@ void ParseCommon(int argc, char** argv, int first, ReconstructOptions& o) {
     const std::string k = argv[a];
     const double v = std::atof(argv[a + 1]);
     if (k == "--sfm") {
-      o.sfm_backend = argv[a + 1];
+      o.sfm_backend = ParseSfmBackend(argv[a + 1]);
     } else if (k == "--max-image-size") {
       o.features.max_image_size = static_cast<int>(v);
     } else if (k == "--features") {
@@ -268,10 +268,10 @@ int Synth(int argc, char** argv, const char* backend = nullptr, const fs::path& 
                   image);
     }
   }
-  if (backend) o.sfm_backend = backend;
+  if (backend) o.sfm_backend = ParseSfmBackend(backend);
   const ReconstructResult r = RunReconstruct(o);
   if (result) *result = r;
-  std::printf("== %s\n", o.sfm_backend.c_str());
+  std::printf("== %s\n", SfmBackendName(o.sfm_backend));
 
   std::vector<Eigen::Vector3d> got, truth;
   std::vector<int> index;

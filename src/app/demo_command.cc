@@ -4,14 +4,13 @@
 #include <spdlog/spdlog.h>
 
 #include <filesystem>
-#include <fstream>
 #include <memory>
-#include <nlohmann/json.hpp>
 #include <string>
 
 #include "app/commands.h"
 #include "core/error.h"
 #include "pipeline/inspect.h"
+#include "synth/sweep_record.h"
 #include "synth/synth.h"
 
 namespace fs = std::filesystem;
@@ -35,7 +34,6 @@ void RunDemo(DemoArgs& a) {
   fs::create_directories(a.out, ec);
   if (ec) throw FileError(a.out, "cannot create the demo folder: " + ec.message());
   const fs::path joint = a.out / "joint";
-  const fs::path scene_file = joint / "scene.json";
 
   // 1. The synthetic joint (kept for re-runs with the same settings).
   synth::SynthOptions so;
@@ -47,17 +45,7 @@ void RunDemo(DemoArgs& a) {
   so.video = true;
   so.threads = a.threads;
   so.Check();
-  bool reuse = false;
-  if (!a.force && fs::exists(scene_file, ec) && fs::exists(joint / "video.mp4", ec)) {
-    try {
-      const nlohmann::json s = nlohmann::json::parse(std::ifstream(scene_file));
-      reuse = s.value("seed", std::uint64_t{0}) == a.seed &&
-              s.value("surface", std::string()) == a.surface &&
-              s["frames"].size() == static_cast<size_t>(a.frames);
-    } catch (const std::exception&) {
-      reuse = false;
-    }
-  }
+  const bool reuse = !a.force && synth::SweepMatches(so);
   if (!reuse) {
     if (!a.quiet) {
       fmt::print(stderr, "jointdq demo: rendering a {}-frame synthetic {} joint video (seed {})\n",
@@ -65,15 +53,13 @@ void RunDemo(DemoArgs& a) {
     }
     (void)synth::RunSynth(so);
   }
-  const nlohmann::json scene = nlohmann::json::parse(std::ifstream(scene_file));
+  const synth::SweepRecord scene = synth::ReadSweepRecord(joint);
 
   // 2. The inspection, as a user would run it: the video, the printed markers' sizes.
   pipeline::InspectOptions o;
   o.input = joint / "video.mp4";
   o.report_dir = a.out / "report";
-  for (const auto& m : scene["markers"]) {
-    o.marker_mm_by_id[m["id"].get<int>()] = m["size_mm"].get<double>();
-  }
+  o.marker_mm_by_id = scene.marker_size_mm;
   o.joint_id = "demo-joint";
   o.site = "jointdq demo (synthetic)";
   o.history_db = a.out / "history.sqlite";
@@ -82,17 +68,14 @@ void RunDemo(DemoArgs& a) {
   o.quiet = a.quiet;
   const pipeline::InspectResult r = pipeline::RunInspection(o);
 
-  const nlohmann::json& j = r.report;
-  const nlohmann::json& truth = scene["ground_truth"];
-  const bool truth_ok = truth["jdi_percent"].get<double>() < o.accept_below_percent;
+  const bool truth_ok = scene.truth_jdi_percent < o.accept_below_percent;
   fmt::print("jointdq demo: synthetic {} joint, {} frames\n", a.surface, a.frames);
   fmt::print("  measured       JDI {:.2f} %, {:.0f} mm2 damaged, {} spalls, {}\n",
-             j["jdi_percent"].get<double>(), j["damage_area_mm2"].get<double>(), j["spalls"].size(),
-             j["acceptable"].get<bool>() ? "ACCEPTABLE" : "NOT ACCEPTABLE");
-  fmt::print("  ground truth   JDI {:.2f} %, {:.0f} mm2 damaged, {}\n",
-             truth["jdi_percent"].get<double>(), truth["damage_area_mm2"].get<double>(),
-             truth_ok ? "ACCEPTABLE" : "NOT ACCEPTABLE");
-  fmt::print("  time           {:.1f} s\n", j["timings_s"]["total"].get<double>());
+             r.decided.jdi_percent, r.decided.damage_area_mm2, r.spalls.size(),
+             r.decided.acceptable ? "ACCEPTABLE" : "NOT ACCEPTABLE");
+  fmt::print("  ground truth   JDI {:.2f} %, {:.0f} mm2 damaged, {}\n", scene.truth_jdi_percent,
+             scene.truth_damage_area_mm2, truth_ok ? "ACCEPTABLE" : "NOT ACCEPTABLE");
+  fmt::print("  time           {:.1f} s\n", r.timings_s.at("total"));
   fmt::print("  report         {}\n", fs::absolute(r.report_html).lexically_normal().string());
   fmt::print("  history        jointdq history demo-joint --db {}\n",
              fs::absolute(o.history_db).lexically_normal().string());

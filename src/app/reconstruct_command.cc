@@ -3,6 +3,7 @@
 #include <fmt/core.h>
 #include <spdlog/spdlog.h>
 
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -49,7 +50,7 @@ void RunReconstructCommand(ReconstructArgs& args) {
   }
   fmt::print("  time        {:.1f} s (features {:.1f}, matching {:.1f}, sfm {:.1f}, {})\n",
              r.seconds.at("total"), r.seconds.at("features"), r.seconds.at("matching"),
-             r.seconds.at("sfm"), o.sfm_backend);
+             r.seconds.at("sfm"), reconstruct::SfmBackendName(o.sfm_backend));
   if (r.mesh_faces > 0) {
     fmt::print("  mesh        {} vertices, {} faces in {:.1f} s\n", r.mesh_vertices, r.mesh_faces,
                r.seconds.at("dense"));
@@ -106,8 +107,11 @@ void AddReconstructCommand(CLI::App& app) {
   cmd->add_option("--sfm", o.sfm_backend,
                   "Structure from motion: builtin, or colmap (runs Debian's colmap command line "
                   "in DIR/colmap and imports its model)")
-      ->check(CLI::IsMember({"builtin", "colmap"}))
-      ->capture_default_str();
+      ->transform(CLI::CheckedTransformer(
+          std::map<std::string, reconstruct::SfmBackend>{
+              {"builtin", reconstruct::SfmBackend::kBuiltin},
+              {"colmap", reconstruct::SfmBackend::kColmap}}))
+      ->default_str("builtin");
   cmd->add_option("--colors", o.colors_dir,
                   "Colour-masked frames (jointdq segment's DIR/colored, <frame stem>.png): the "
                   "mesh's vertex colours come from them, so damage stays red");

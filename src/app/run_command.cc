@@ -3,6 +3,7 @@
 #include <fmt/core.h>
 #include <spdlog/spdlog.h>
 
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -22,108 +23,86 @@ struct RunArgs {
   std::filesystem::path manifest;
 };
 
-void PrintInspection(const pipeline::InspectResult& r) {
-  const nlohmann::json& j = r.report;
-  fmt::print("jointdq run: {}\n", j["input"].get<std::string>());
-  if (!j["joint"]["id"].get<std::string>().empty()) {
-    fmt::print("  joint        {}{}{}, {}\n", j["joint"]["id"].get<std::string>(),
-               j["joint"]["site"].get<std::string>().empty() ? "" : " at ",
-               j["joint"]["site"].get<std::string>(), j["joint"]["date"].get<std::string>());
+void PrintInspection(const pipeline::InspectResult& r, const pipeline::InspectOptions& o) {
+  fmt::print("jointdq run: {}\n", r.input.string());
+  if (!r.joint_id.empty()) {
+    fmt::print("  joint        {}{}{}, {}\n", r.joint_id, r.site.empty() ? "" : " at ", r.site,
+               r.date);
   }
   fmt::print("  verdict      {} (JDI {:.2f} % {} {:g} %, decided by the {} JDI)\n",
-             j["acceptable"].get<bool>() ? "ACCEPTABLE" : "NOT ACCEPTABLE",
-             j["jdi_percent"].get<double>(),
-             j["acceptable"].get<bool>() ? "<" : ">=", j["accept_below_percent"].get<double>(),
-             j["decided_by"].get<std::string>());
-  fmt::print("  JDI red      {:.2f} % ({:.0f} mm2 at threshold {})\n",
-             j["jdi"]["red"]["jdi_percent"].get<double>(),
-             j["jdi"]["red"]["damage_area_mm2"].get<double>(), j["threshold"].get<int>());
-  if (!j["jdi"]["probability"].is_null()) {
+             r.decided.acceptable ? "ACCEPTABLE" : "NOT ACCEPTABLE", r.decided.jdi_percent,
+             r.decided.acceptable ? "<" : ">=", o.accept_below_percent,
+             pipeline::JdiModeName(r.decided_by));
+  fmt::print("  JDI red      {:.2f} % ({:.0f} mm2 at threshold {})\n", r.red.jdi_percent,
+             r.red.damage_area_mm2, o.threshold);
+  if (r.fused) {
     fmt::print("  JDI fused    {:.2f} % ({:.0f} mm2 at probability >= {:g})\n",
-               j["jdi"]["probability"]["jdi_percent"].get<double>(),
-               j["jdi"]["probability"]["damage_area_mm2"].get<double>(),
-               j["min_probability"].get<double>());
+               r.fused->jdi_percent, r.fused->damage_area_mm2, o.min_probability);
   }
-  fmt::print("  scale        {} (uncertainty {:.2f} %)\n", j["scale_source"].get<std::string>(),
-             j["scale_uncertainty_percent"].get<double>());
-  fmt::print("  frames       {} of {} registered\n", j["frames_registered"].get<int>(),
-             j["frames_used"].get<int>());
-  const auto& spalls = j["spalls"];
-  fmt::print("  spalls       {}\n", spalls.size());
-  if (!spalls.empty()) {
+  fmt::print("  scale        {} (uncertainty {:.2f} %)\n", r.scale_source,
+             r.scale_uncertainty_percent);
+  fmt::print("  frames       {} of {} registered\n", r.frames_registered, r.frames_used);
+  fmt::print("  spalls       {}\n", r.spalls.size());
+  if (!r.spalls.empty()) {
     fmt::print("    {:>3} {:>5} {:>10} {:>9} {:>9} {:>10} {:>11} {:>8}\n", "id", "side",
                "length mm", "width mm", "depth mm", "area mm2", "volume mm3", "severity");
-    for (const auto& s : spalls) {
-      fmt::print("    {:>3} {:>5} {:>10.1f} {:>9.1f} {:>9.1f} {:>10.1f} {:>11.0f} {:>8}\n",
-                 s["id"].get<int>(), s["side"].get<std::string>(), s["length_mm"].get<double>(),
-                 s["width_mm"].get<double>(), s["max_depth_mm"].get<double>(),
-                 s["area_mm2"].get<double>(), s["volume_mm3"].get<double>(),
-                 s["severity"].get<std::string>());
+    for (const Spall& s : r.spalls) {
+      fmt::print("    {:>3} {:>5} {:>10.1f} {:>9.1f} {:>9.1f} {:>10.1f} {:>11.0f} {:>8}\n", s.id,
+                 s.side, s.length_mm, s.width_mm, s.max_depth_mm, s.area_mm2, s.volume_mm3,
+                 SpallSeverityName(s.severity));
     }
   }
   std::string times;
   for (const char* stage : {"frames", "segment", "reconstruct", "quantify", "report"}) {
-    if (j["timings_s"].contains(stage)) {
-      times += fmt::format("{} {:.1f}, ", stage, j["timings_s"][stage].get<double>());
+    if (const auto it = r.timings_s.find(stage); it != r.timings_s.end()) {
+      times += fmt::format("{} {:.1f}, ", stage, it->second);
     }
   }
-  fmt::print("  time         {:.1f} s ({})\n", j["timings_s"]["total"].get<double>(),
+  fmt::print("  time         {:.1f} s ({})\n", r.timings_s.at("total"),
              times.substr(0, times.size() - 2));
   if (!r.stages_reused.empty()) {
-    if (j.contains("run_wall_s")) {
-      fmt::print("  this run     {:.1f} s\n", j["run_wall_s"].get<double>());
-    }
+    fmt::print("  this run     {:.1f} s\n", r.run_wall_s);
     std::string reused;
     for (const auto& s : r.stages_reused) reused += (reused.empty() ? "" : ", ") + s;
     fmt::print("  reused       {} (finished earlier; --force re-runs them)\n", reused);
   }
-  for (const auto& w : j["warnings"]) fmt::print("  warning      {}\n", w.get<std::string>());
+  for (const auto& w : r.warnings) fmt::print("  warning      {}\n", w);
   fmt::print("  report       {}\n", r.report_html.string());
   if (r.recorded_in_history) fmt::print("  history      {}\n", r.history_db.string());
 }
 
 void RunManifest(RunArgs& args) {
   const auto rows = pipeline::ReadManifest(args.manifest, args.options);
-  struct Outcome {
-    int line;
-    std::string joint, input, verdict, error;
-    double jdi = 0;
-  };
-  std::vector<Outcome> outcomes;
+  const bool quiet = args.options.quiet;
+  const std::vector<pipeline::BatchOutcome> outcomes = pipeline::RunBatch(
+      rows,
+      [&](size_t i, const pipeline::ManifestRow& row) {
+        if (!quiet) {
+          fmt::print(stderr, "== joint {} of {} (line {}): {}\n", i + 1, rows.size(), row.line,
+                     row.options.input.string());
+        }
+      },
+      [&](size_t i, const pipeline::BatchOutcome& out) {
+        if (!out.error.empty()) {
+          fmt::print(stderr, "jointdq: error: line {}: {}\n", out.line, out.error);
+        } else if (!quiet) {
+          PrintInspection(*out.result, rows[i].options);
+        }
+      });
   int failed = 0;
-  for (size_t i = 0; i < rows.size(); ++i) {
-    const pipeline::ManifestRow& row = rows[i];
-    Outcome out{row.line, row.options.joint_id, row.options.input.string(), "", "", 0};
-    if (!args.options.quiet) {
-      fmt::print(stderr, "== joint {} of {} (line {}): {}\n", i + 1, rows.size(), row.line,
-                 row.options.input.string());
-    }
-    try {
-      const pipeline::InspectResult r = pipeline::RunInspection(row.options);
-      out.jdi = r.report["jdi_percent"].get<double>();
-      out.verdict = r.report["acceptable"].get<bool>() ? "acceptable" : "NOT acceptable";
-      if (!args.options.quiet) PrintInspection(r);
-    } catch (const InputError& e) {
-      out.error = e.what();
-      ++failed;
-      fmt::print(stderr, "jointdq: error: line {}: {}\n", row.line, e.what());
-    } catch (const std::exception& e) {
-      out.error = std::string("internal error: ") + e.what();
-      ++failed;
-      fmt::print(stderr, "jointdq: error: line {}: {}\n", row.line, out.error);
-    }
-    outcomes.push_back(out);
-  }
+  for (const pipeline::BatchOutcome& o : outcomes) failed += o.error.empty() ? 0 : 1;
   fmt::print("jointdq run --manifest {}: {} joints, {} failed\n", args.manifest.string(),
              rows.size(), failed);
   fmt::print("  {:>4}  {:<16}  {:>7}  {:<14}  {}\n", "line", "joint", "JDI %", "verdict",
              "input / error");
-  for (const Outcome& o : outcomes) {
+  for (const pipeline::BatchOutcome& o : outcomes) {
     if (o.error.empty()) {
-      fmt::print("  {:>4}  {:<16}  {:>7.2f}  {:<14}  {}\n", o.line, o.joint, o.jdi, o.verdict,
-                 o.input);
+      fmt::print("  {:>4}  {:<16}  {:>7.2f}  {:<14}  {}\n", o.line, o.joint_id,
+                 o.result->decided.jdi_percent,
+                 o.result->decided.acceptable ? "acceptable" : "NOT acceptable", o.input.string());
     } else {
-      fmt::print("  {:>4}  {:<16}  {:>7}  {:<14}  {}\n", o.line, o.joint, "-", "FAILED", o.error);
+      fmt::print("  {:>4}  {:<16}  {:>7}  {:<14}  {}\n", o.line, o.joint_id, "-", "FAILED",
+                 o.error);
     }
   }
   if (failed > 0) {
@@ -147,7 +126,7 @@ void RunRunCommand(RunArgs& args) {
   if (o.input.empty()) throw InputError("give a VIDEO or IMAGE_DIR, or --manifest joints.csv");
   if (o.report_dir.empty()) throw InputError("--out: give the report folder");
   const pipeline::InspectResult r = pipeline::RunInspection(o);
-  if (!o.quiet) PrintInspection(r);
+  if (!o.quiet) PrintInspection(r, o);
 }
 
 }  // namespace
@@ -189,8 +168,9 @@ void AddRunCommand(CLI::App& app) {
   cmd->add_option("--mode", o.mode,
                   "Which JDI decides: red (the paper's red rule on the colour-masked mesh) or "
                   "probability (the fused per-vertex damage probability); both are reported")
-      ->check(CLI::IsMember({"red", "probability"}))
-      ->capture_default_str();
+      ->transform(CLI::CheckedTransformer(std::map<std::string, pipeline::JdiMode>{
+          {"red", pipeline::JdiMode::kRed}, {"probability", pipeline::JdiMode::kProbability}}))
+      ->default_str("red");
   cmd->add_option("--min-probability", o.min_probability,
                   "Probability mode: a vertex is damage when its fused probability is >= this")
       ->capture_default_str();

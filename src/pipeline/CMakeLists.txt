@@ -5,6 +5,7 @@ add_library(jointdq_pipeline
   joint_window.cc
   manifest.cc
   report_json.cc
+  stage_runner.cc
 )
 target_link_libraries(jointdq_pipeline
   PUBLIC jointdq_quantify nlohmann_json::nlohmann_json
@@ -12,4 +13,5 @@ target_link_libraries(jointdq_pipeline
           spdlog::spdlog opencv_core opencv_imgproc opencv_imgcodecs)
 target_compile_definitions(jointdq_pipeline PRIVATE JOINTDQ_VERSION="${PROJECT_VERSION}")
 
-jointdq_add_test(pipeline_test SOURCES joint_window_test.cc manifest_test.cc LIBS jointdq_pipeline)
+jointdq_add_test(pipeline_test SOURCES joint_window_test.cc manifest_test.cc stage_runner_test.cc
+  LIBS jointdq_pipeline jointdq_reconstruct)

@@ -17,10 +17,24 @@
 #include <vector>
 
 #include "quantify/damage_rule.h"
+#include "quantify/quantify.h"
 #include "quantify/spalls.h"
 #include "segment/predict_options.h"
 
+namespace jointdq::reconstruct {
+struct ReconstructResult;
+}
+
 namespace jointdq::pipeline {
+
+struct JointWindow;
+
+// Which JDI decides the verdict: the red rule on the colour-masked mesh, or the fused damage
+// probability of the mesh's vertices.
+enum class JdiMode { kRed, kProbability };
+[[nodiscard]] const char* JdiModeName(JdiMode mode);  // "red", "probability"
+// Throws InputError naming --mode for anything else.
+[[nodiscard]] JdiMode ParseJdiMode(const std::string& name);
 
 struct InspectOptions {
   std::filesystem::path input;       // a video file or a folder of frames
@@ -37,7 +51,7 @@ struct InspectOptions {
   std::filesystem::path intrinsics;  // optional K.txt / JSON; else EXIF, else guessed + refined
 
   // Quantification.
-  std::string mode = "red";  // which JDI decides: "red" (colour-masked mesh) or "probability"
+  JdiMode mode = JdiMode::kRed;  // which JDI decides
   int threshold = 230;       // red threshold t
   DamageRule rule = DamageRule::kRed;
   double min_probability = 0.5;  // probability mode: vertex is damage when p >= this
@@ -73,13 +87,44 @@ struct InspectOptions {
   void Check() const;
 };
 
+// One JDI: the damaged area and what it gives.
+struct JdiFigures {
+  double jdi_percent = 0;
+  double damage_area_mm2 = 0;
+  bool acceptable = false;
+};
+
+// What an inspection measured, typed; report.json holds the same figures (and more).
 struct InspectResult {
   nlohmann::json report;  // what report.json holds
   std::filesystem::path report_json, report_html;
+  std::filesystem::path input;  // absolute
+  std::string joint_id, site, date;
+  JdiMode decided_by = JdiMode::kRed;
+  JdiFigures decided;                // the verdict's JDI
+  JdiFigures red;                    // the red rule's
+  std::optional<JdiFigures> fused;   // the fused probability's; none when the mesh has none
+  std::vector<Spall> spalls;         // of the deciding JDI
+  std::string scale_source;          // "markers" or "assumed-length"
+  double scale_uncertainty_percent = 0;
+  int frames_used = 0, frames_registered = 0;
+  std::map<std::string, double> timings_s;  // per stage, and "total" (reused: when they ran)
+  double run_wall_s = 0;                    // this invocation alone
+  std::vector<std::string> warnings;
   std::vector<std::string> stages_reused;  // stages skipped because they were finished
   bool recorded_in_history = false;
   std::filesystem::path history_db;
 };
+
+// The quantify options of an inspection, built in this one place: for the red JDI (`which`
+// kRed: options.rule at options.threshold, with the threshold sweep) or the fused one
+// (kProbability: at options.min_probability), with L, Dmax and the acceptance limit. With a
+// reconstruction also its scale markers (excluded, each scaled by marker_exclusion_scale), its
+// sawcut groove (excluded when exclude_groove; depression growth only where the groove was
+// found) and the joint window. Without one (to check the options) growth is as given.
+[[nodiscard]] QuantifyOptions BuildQuantifyOptions(
+    const InspectOptions& options, JdiMode which,
+    const reconstruct::ReconstructResult* recon = nullptr, const JointWindow* window = nullptr);
 
 // Runs the inspection. Throws InputError (bad input; nothing half-written is left behind, an
 // earlier report in the folder is removed only when a stage actually re-runs) or FileError.
@@ -97,5 +142,21 @@ struct ManifestRow {
 // line of the first problem.
 [[nodiscard]] std::vector<ManifestRow> ReadManifest(const std::filesystem::path& csv,
                                                     const InspectOptions& defaults);
+
+// One joint of a batch: its result, or the error that stopped it.
+struct BatchOutcome {
+  int line = 0;  // in the manifest
+  std::string joint_id;
+  std::filesystem::path input;
+  std::optional<InspectResult> result;
+  std::string error;  // empty when it succeeded
+};
+
+// Runs every row of a manifest, carrying on past joints that fail. `on_start` and `on_done`
+// (each may be empty) are called before and after each joint with its index in `rows`.
+std::vector<BatchOutcome> RunBatch(
+    const std::vector<ManifestRow>& rows,
+    const std::function<void(size_t index, const ManifestRow& row)>& on_start = {},
+    const std::function<void(size_t index, const BatchOutcome& outcome)>& on_done = {});
 
 }  // namespace jointdq::pipeline

@@ -3,18 +3,17 @@
 #include <algorithm>
 #include <cmath>
 
+#include "reconstruct/reconstruct.h"
+
 namespace jointdq::pipeline {
 
-JointWindow ChooseJointWindow(const nlohmann::json& recon, const nlohmann::json& cameras,
-                              double length_mm) {
+JointWindow ChooseJointWindow(const reconstruct::ReconstructResult& recon, double length_mm) {
   JointWindow w;
   double sum_x = 0;
   int markers = 0;
-  for (const auto& m : recon.value("markers", nlohmann::json::array())) {
-    const auto& corners = m.value("corners_world", nlohmann::json::array());
-    if (corners.size() != 4) continue;
+  for (const reconstruct::ReconstructedMarker& m : recon.markers) {
     double x = 0;
-    for (const auto& c : corners) x += c.at(0).get<double>() / 4;
+    for (const Eigen::Vector3d& c : m.corners_world) x += c.x() / 4;
     sum_x += x;
     ++markers;
   }
@@ -25,11 +24,11 @@ JointWindow ChooseJointWindow(const nlohmann::json& recon, const nlohmann::json&
   } else {
     // Camera centre C = -R^T t of each registered frame's cam_from_world [R | t].
     double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-    for (const auto& f : cameras.value("frames", nlohmann::json::array())) {
-      const auto& m = f.value("cam_from_world", nlohmann::json::array());
-      if (m.size() < 3) continue;
+    for (const auto& pose : recon.cam_from_world) {
+      if (!pose) continue;
+      const Eigen::Matrix4d& m = pose->matrix();
       double cx = 0;
-      for (int r = 0; r < 3; ++r) cx -= m.at(r).at(0).get<double>() * m.at(r).at(3).get<double>();
+      for (int r = 0; r < 3; ++r) cx -= m(r, 0) * m(r, 3);
       lo = std::min(lo, cx);
       hi = std::max(hi, cx);
     }

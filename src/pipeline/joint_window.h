@@ -6,8 +6,11 @@
 #pragma once
 
 #include <limits>
-#include <nlohmann/json.hpp>
 #include <string>
+
+namespace jointdq::reconstruct {
+struct ReconstructResult;
+}
 
 namespace jointdq::pipeline {
 
@@ -20,10 +23,9 @@ struct JointWindow {
 };
 
 // L = `length_mm` of joint (x, slab frame, mm) centred on the scale markers laid beside it (the
-// mean of their centres along the joint; recon.json's "markers"), or, with no markers, on the
-// middle of the registered cameras' path along the joint (cameras.json's "cam_from_world").
-// Neither: the whole mesh.
-[[nodiscard]] JointWindow ChooseJointWindow(const nlohmann::json& recon,
-                                            const nlohmann::json& cameras, double length_mm);
+// mean of their centres along the joint), or, with no markers, on the middle of the registered
+// cameras' path along the joint. Neither: the whole mesh.
+[[nodiscard]] JointWindow ChooseJointWindow(const reconstruct::ReconstructResult& recon,
+                                            double length_mm);
 
 }  // namespace jointdq::pipeline

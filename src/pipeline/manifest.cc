@@ -137,7 +137,11 @@ std::vector<ManifestRow> ReadManifest(const fs::path& csv, const InspectOptions&
       } else if (h == "threshold") {
         row.options.threshold = static_cast<int>(ParseNumber(v, h, csv, number));
       } else if (h == "mode") {
-        row.options.mode = v;
+        try {
+          row.options.mode = ParseJdiMode(v);
+        } catch (const InputError& e) {
+          throw FileError(csv, fmt::format("line {}: {}", number, e.what()));
+        }
       }
     }
     if (row.options.input.empty() || row.options.report_dir.empty()) {

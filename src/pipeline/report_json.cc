@@ -29,7 +29,7 @@ std::string FormatUtcNow(const char* strftime_format) {
 
 nlohmann::json BuildReportJson(const ReportInputs& in) {
   const InspectOptions& o = *in.options;
-  const bool by_probability = o.mode == "probability";
+  const bool by_probability = o.mode == JdiMode::kProbability;
   const QuantifyResult& decides = by_probability ? *in.fused : *in.red;
   nlohmann::json j;
   j["schema"] = kReportSchema;
@@ -39,7 +39,7 @@ nlohmann::json BuildReportJson(const ReportInputs& in) {
   j["joint"] = {{"id", o.joint_id}, {"site", o.site}, {"date", in.date}};
   j["input"] = std::filesystem::absolute(o.input).lexically_normal().string();
 
-  j["decided_by"] = o.mode;
+  j["decided_by"] = JdiModeName(o.mode);
   j["jdi_percent"] = decides.jdi_percent;
   j["damage_area_mm2"] = decides.damage_area_mm2;
   j["acceptable"] = decides.acceptable;
@@ -50,9 +50,8 @@ nlohmann::json BuildReportJson(const ReportInputs& in) {
   j["min_probability"] = o.min_probability;
   j["length_mm"] = o.length_mm;
   j["dmax_mm"] = o.dmax_mm;
-  const nlohmann::json& scale = (*in.recon)["scale"];
-  j["scale_source"] = scale.value("source", "none");
-  j["scale_uncertainty_percent"] = 100.0 * scale.value("relative_uncertainty", 0.0);
+  j["scale_source"] = in.recon->scale_source;
+  j["scale_uncertainty_percent"] = 100.0 * in.recon->scale_relative_uncertainty;
 
   j["jdi"]["red"] = JdiJson(*in.red);
   j["jdi"]["red"]["threshold"] = o.threshold;
@@ -106,7 +105,7 @@ nlohmann::json BuildReportJson(const ReportInputs& in) {
        "joint spalling width (102 mm) and length (0.6 m) breakpoints. Piece counts, which both "
        "standards also use, are not measured."}};
 
-  j["markers_excluded"] = {{"markers", in.recon->value("markers", nlohmann::json::array()).size()},
+  j["markers_excluded"] = {{"markers", in.recon->markers.size()},
                            {"scale", o.marker_exclusion_scale},
                            {"area_mm2", in.red->excluded_area_mm2}};
   // The sawcut groove's walls and floor, not counted as damage (QuantifyOptions::groove_width_mm).
@@ -149,13 +148,13 @@ nlohmann::json BuildReportJson(const ReportInputs& in) {
     }
   }
   j["frames_used"] = in.frames_used;
-  j["frames_registered"] = in.recon->value("frames_registered", 0);
-  j["mean_reprojection_error_px"] = in.recon->value("mean_reprojection_error_px", 0.0);
-  j["intrinsics_source"] = in.recon->value("intrinsics_source", "");
+  j["frames_registered"] = in.recon->frames_registered;
+  j["mean_reprojection_error_px"] = in.recon->mean_reprojection_px;
+  j["intrinsics_source"] = in.recon->intrinsics_source;
   // How high the phone was: the report warns above ReconstructOptions::max_camera_height_mm.
-  if (in.recon->contains("camera_height")) {
-    j["camera_height_mm"] = (*in.recon)["camera_height"];
-  }
+  j["camera_height_mm"] = {{"median", in.recon->camera_height_median},
+                           {"min", in.recon->camera_height_min},
+                           {"max", in.recon->camera_height_max}};
   nlohmann::json timings = nlohmann::json::object();
   for (const auto& [stage, s] : in.timings_s) timings[stage] = s;
   j["timings_s"] = std::move(timings);
@@ -180,13 +179,7 @@ nlohmann::json BuildReportJson(const ReportInputs& in) {
                 {"colored_frames", "colored"},
                 {"masks", "masks"},
                 {"probability", "probability"}};
-  nlohmann::json warnings = in.recon->value("warnings", nlohmann::json::array());
-  if (j["scale_source"] == "assumed-length") {
-    warnings.push_back(
-        "the scale comes from --assume-length-mm, not from markers: areas are only as "
-        "accurate as that length");
-  }
-  j["warnings"] = std::move(warnings);
+  j["warnings"] = in.warnings;
   return j;
 }
 

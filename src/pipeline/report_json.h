@@ -11,6 +11,7 @@
 #include "pipeline/joint_window.h"
 #include "quantify/quantify.h"
 #include "quantify/spalls.h"
+#include "reconstruct/reconstruct.h"
 
 namespace jointdq::pipeline {
 
@@ -24,13 +25,14 @@ struct ReportInputs {
   const QuantifyResult* fused = nullptr;      // the fused probability; null when the mesh has none
   const SpallSummary* spalls = nullptr;       // of the deciding result
   const JointWindow* window = nullptr;        // the stretch of joint measured
-  const nlohmann::json* recon = nullptr;      // recon.json
+  const reconstruct::ReconstructResult* recon = nullptr;
   const ColoredMesh* mesh = nullptr;
   int frames_used = 0;
   std::vector<std::string> stages_reused;
   std::map<std::string, double> timings_s;
   nlohmann::json segment_extra, reconstruct_extra;  // per-stage details kept with the stage
   std::string date;                                 // inspection date YYYY-MM-DD
+  std::vector<std::string> warnings;
 };
 
 // The current UTC time through std::strftime, e.g. "%Y-%m-%d" for today's date.

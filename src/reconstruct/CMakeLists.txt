@@ -15,6 +15,7 @@ add_library(jointdq_reconstruct
   dense.cc
   exif.cc
   reconstruct.cc
+  reconstruct_files.cc
   sfm.cc
 )
 target_link_libraries(jointdq_reconstruct
@@ -25,6 +26,7 @@ target_link_libraries(jointdq_reconstruct
 
 jointdq_add_test(reconstruct_test SLOW "Reconstruct.*"
   SOURCES colmap_sfm_test.cc exif_test.cc geometry_test.cc joint_line_test.cc sfm_test.cc
+          reconstruct_files_test.cc
           reconstruct_test.cc
   LIBS jointdq_reconstruct jointdq_synth jointdq_metrics jointdq_quantify opencv_core
        opencv_imgcodecs PkgConfig::EXIV2 nlohmann_json::nlohmann_json)

@@ -1,8 +1,9 @@
 // jointdq reconstruct: frames -> structure from motion -> metric scale -> slab alignment ->
 // dense surface (docs/reconstruct.md). Writes cameras.json, sparse.ply, mesh.ply and recon.json
-// into the output folder.
+// into the output folder and returns the same as a typed ReconstructResult.
 #pragma once
 
+#include <array>
 #include <filesystem>
 #include <map>
 #include <optional>
@@ -17,6 +18,12 @@
 #include "reconstruct/sfm.h"
 
 namespace jointdq::reconstruct {
+
+// The structure-from-motion engine: jointdq's own (sfm.h) or Debian's colmap command line.
+enum class SfmBackend { kBuiltin, kColmap };
+[[nodiscard]] const char* SfmBackendName(SfmBackend backend);  // "builtin", "colmap"
+// Throws InputError naming --sfm for anything but "builtin" or "colmap".
+[[nodiscard]] SfmBackend ParseSfmBackend(const std::string& name);
 
 struct ReconstructOptions {
   std::filesystem::path input;                 // a folder of images (used as given) or a video file
@@ -41,7 +48,7 @@ struct ReconstructOptions {
   double max_depth_mm = 60;               // metric runs sweep no deeper than this below the slab
   std::filesystem::path colors_dir;       // colour-masked frames (<stem>.png), for vertex colours
   std::filesystem::path probability_dir;  // damage probability maps (<stem>.png), for `damage`
-  std::string sfm_backend = "builtin";    // builtin, or colmap (Debian's colmap command line)
+  SfmBackend sfm_backend = SfmBackend::kBuiltin;
   // Metric runs warn when the cameras' median height above the slab exceeds this (0: never).
   // From higher up each spall is fewer pixels and the damage beside the sawcut groove is lost
   // (docs/validation.md, "The camera's height": joints filmed from 330-470 mm against 0.6-0.8 m).
@@ -53,23 +60,70 @@ struct ReconstructOptions {
   void Check() const;
 };
 
+// A scale marker's black square, triangulated, in the aligned world (mm when metric).
+struct ReconstructedMarker {
+  int id = 0;
+  int views = 0;  // registered frames it was triangulated from
+  std::array<Eigen::Vector3d, 4> corners_world;
+};
+
+// The dense surface's grid, as recon.json's "dense" records it (DenseResult without the grids).
+struct DenseSummary {
+  double cell = 0;                      // world units
+  int grid_width = 0, grid_height = 0;  // cells along x and y
+  double x0 = 0, y0 = 0;                // world position of cell (0, 0)
+  double z_min = 0, z_max = 0, z_step = 0;
+  int window = 0, groove_window = 0;  // NCC windows, cells
+  int valid_cells = 0, filled_cells = 0;
+  int sweep_views = 0, color_views = 0;
+  std::string colors;  // where vertex colours came from: "frames" or "colour-masked frames"
+  std::string damage;  // "probability maps" or "none"
+};
+
+// The stage's typed result: what RunReconstruct returns and what WriteReconstructResult puts in
+// cameras.json and recon.json (docs/reconstruct.md), so a later stage reads the same struct
+// whether the stage ran now or earlier. The world is the aligned slab frame: x along the joint,
+// y across it (0 on the sawcut groove when found), z up (0 on the slab); mm when metric.
 struct ReconstructResult {
+  std::filesystem::path input;
+  SfmBackend sfm_backend = SfmBackend::kBuiltin;
   int frames_in = 0;
   int frames_registered = 0;
   int points = 0;
+  int observations = 0;  // used observations of the triangulated points
   double mean_reprojection_px = 0;
-  std::string scale_source;  // "markers", "assumed-length" or "none"
-  double mm_per_unit = 0;    // 0 when not metric
+  CameraIntrinsics intrinsics;    // refined, full resolution
+  std::string intrinsics_source;  // "given", "guessed" or "exif: ..."
+  std::string scale_source;       // "markers", "assumed-length" or "none"
+  double mm_per_unit = 0;         // mm per SfM model unit; 0 when not metric
   double scale_relative_uncertainty = 0;
-  std::vector<std::string> warnings;
-  std::map<std::string, double> seconds;  // per step, and "total"
-  CameraIntrinsics intrinsics;            // refined
-  std::vector<std::filesystem::path> frames;
-  std::vector<std::optional<Pose>> cam_from_world;  // aligned world (mm when metric)
-  int mesh_vertices = 0, mesh_faces = 0;            // 0 when no mesh was written
+  std::vector<ReconstructedMarker> markers;
+  // Slab alignment: plane inliers and rms (world units), and how x was chosen.
+  int plane_inliers = 0;
+  double plane_rms = 0;
+  std::string joint_direction;
+  double groove_width_mm = 0;  // the sawcut groove's measured width; 0: not found or not metric
+  std::optional<DenseSummary> dense;  // none when the dense step was off
+  int mesh_vertices = 0, mesh_faces = 0;  // 0 when no mesh.ply was written
   // Registered cameras' heights above the slab plane (aligned z; mm when metric).
   double camera_height_median = 0, camera_height_min = 0, camera_height_max = 0;
+  // The input frames and their poses (empty when not registered). Read back from cameras.json,
+  // only the registered frames are listed.
+  std::vector<std::filesystem::path> frames;
+  std::vector<std::optional<Pose>> cam_from_world;
+  int starting_pair_i = -1, starting_pair_j = -1;  // the built-in SfM's two-view start
+  int bundle_adjustments = 0;
+  std::vector<std::string> warnings;
+  std::map<std::string, double> seconds;  // per step, and "total"
+
+  [[nodiscard]] bool Metric() const { return mm_per_unit > 0; }
 };
+
+// cameras.json (format jointdq-cameras) and recon.json (jointdq-recon) in `dir`, atomically.
+void WriteReconstructResult(const std::filesystem::path& dir, const ReconstructResult& result);
+// Reads them back. Throws FileError naming the file when one is missing, unreadable, or not of
+// its format.
+[[nodiscard]] ReconstructResult ReadReconstructResult(const std::filesystem::path& dir);
 
 // Runs the whole stage and writes its files. Throws InputError on unusable input.
 ReconstructResult RunReconstruct(const ReconstructOptions& options);

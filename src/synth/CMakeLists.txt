@@ -16,6 +16,7 @@ add_library(jointdq_synth
   scene.cc
   scene_random.cc
   scene_json.cc
+  sweep_record.cc
   synth.cc
   textures.cc
   video.cc

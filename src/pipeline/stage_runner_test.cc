@@ -1,0 +1,96 @@
+#include "pipeline/stage_runner.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <stdexcept>
+
+namespace fs = std::filesystem;
+
+namespace jointdq::pipeline {
+namespace {
+
+class StageRunnerTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::path(::testing::TempDir()) /
+           ("stage_runner_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  static void Touch(const fs::path& p) { std::ofstream(p) << "x"; }
+
+  // A stage writing `out`; counts its runs.
+  CachedStage Stage(const nlohmann::json& key, const fs::path& out, int& runs) const {
+    return {"make", key, {out}, {out}, [&runs, out] {
+              ++runs;
+              Touch(out);
+              return StageOutcome{"made", {{"runs", runs}}};
+            }};
+  }
+  fs::path dir_;
+};
+
+TEST_F(StageRunnerTest, ReusesAFinishedStageWithTheSameKey) {
+  int runs = 0;
+  const fs::path out = dir_ / "out.txt";
+  {
+    StageRunner stages(dir_, /*force=*/false, /*quiet=*/true, 1);
+    EXPECT_FALSE(stages.RunCached(Stage({{"a", 1}}, out, runs)));
+  }
+  StageRunner again(dir_, false, true, 1);
+  EXPECT_TRUE(again.RunCached(Stage({{"a", 1}}, out, runs)));
+  EXPECT_EQ(runs, 1);
+  EXPECT_EQ(again.reused(), std::vector<std::string>{"make"});
+  EXPECT_EQ(again.Extra("make").value("runs", 0), 1);
+}
+
+TEST_F(StageRunnerTest, AnotherKeyForceOrAMissingOutputRunsItAgainAndDropsTheReport) {
+  int runs = 0;
+  const fs::path out = dir_ / "out.txt";
+  StageRunner(dir_, false, true, 1).RunCached(Stage({{"a", 1}}, out, runs));
+  Touch(dir_ / "report.json");
+  EXPECT_FALSE(StageRunner(dir_, false, true, 1).RunCached(Stage({{"a", 2}}, out, runs)));
+  EXPECT_EQ(runs, 2);
+  EXPECT_FALSE(fs::exists(dir_ / "report.json"));
+  EXPECT_FALSE(StageRunner(dir_, /*force=*/true, true, 1).RunCached(Stage({{"a", 2}}, out, runs)));
+  EXPECT_EQ(runs, 3);
+  fs::remove(out);
+  EXPECT_FALSE(StageRunner(dir_, false, true, 1).RunCached(Stage({{"a", 2}}, out, runs)));
+  EXPECT_EQ(runs, 4);
+}
+
+TEST_F(StageRunnerTest, AFailedRunIsNotRecordedAndItsOldOutputsAreGone) {
+  int runs = 0;
+  const fs::path out = dir_ / "out.txt";
+  StageRunner(dir_, false, true, 1).RunCached(Stage({{"a", 1}}, out, runs));
+  StageRunner failing(dir_, false, true, 1);
+  EXPECT_THROW(failing.RunCached({"make", {{"a", 2}}, {out}, {out},
+                                  []() -> StageOutcome { throw std::runtime_error("bad input"); }}),
+               std::runtime_error);
+  EXPECT_FALSE(fs::exists(out));
+  // The stage is forgotten: even its old key runs it again.
+  EXPECT_FALSE(StageRunner(dir_, false, true, 1).RunCached(Stage({{"a", 1}}, out, runs)));
+  EXPECT_EQ(runs, 2);
+}
+
+TEST_F(StageRunnerTest, AnUnreadableRecordRunsEveryStage) {
+  int runs = 0;
+  const fs::path out = dir_ / "out.txt";
+  StageRunner(dir_, false, true, 1).RunCached(Stage({{"a", 1}}, out, runs));
+  std::ofstream(dir_ / kStateDir / kStagesFile) << "{ not json";
+  EXPECT_FALSE(StageRunner(dir_, false, true, 1).RunCached(Stage({{"a", 1}}, out, runs)));
+  EXPECT_EQ(runs, 2);
+}
+
+TEST_F(StageRunnerTest, SecondsOfAStageThatAlwaysRuns) {
+  StageRunner stages(dir_, false, true, 1);
+  stages.RunAlways("sum", [] { return std::string("done"); });
+  EXPECT_GE(stages.Seconds("sum"), 0.0);
+  EXPECT_EQ(stages.Seconds("never"), 0.0);
+  EXPECT_TRUE(stages.reused().empty());
+}
+
+}  // namespace
+}  // namespace jointdq::pipeline

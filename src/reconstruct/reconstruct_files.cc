@@ -1,0 +1,246 @@
+// cameras.json and recon.json: ReconstructResult on disk (docs/reconstruct.md).
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "reconstruct/reconstruct.h"
+
+namespace jointdq::reconstruct {
+namespace {
+
+constexpr const char* kCamerasFile = "cameras.json";
+constexpr const char* kReconFile = "recon.json";
+
+nlohmann::json Matrix4Json(const Pose& p) {
+  nlohmann::json rows = nlohmann::json::array();
+  const Eigen::Matrix4d m = p.matrix();
+  for (int r = 0; r < 4; ++r) rows.push_back({m(r, 0), m(r, 1), m(r, 2), m(r, 3)});
+  return rows;
+}
+
+Pose PoseFromJson(const nlohmann::json& rows) {
+  if (!rows.is_array() || rows.size() != 4) throw std::runtime_error("cam_from_world is not 4x4");
+  Eigen::Matrix4d m;
+  for (int r = 0; r < 4; ++r) {
+    if (!rows[r].is_array() || rows[r].size() != 4) {
+      throw std::runtime_error("cam_from_world is not 4x4");
+    }
+    for (int c = 0; c < 4; ++c) m(r, c) = rows[r][c].get<double>();
+  }
+  Pose p;
+  p.matrix() = m;
+  return p;
+}
+
+nlohmann::json IntrinsicsJson(const CameraIntrinsics& k) {
+  return {{"width", k.width}, {"height", k.height}, {"fx", k.fx}, {"fy", k.fy},
+          {"cx", k.cx},       {"cy", k.cy},         {"k1", k.k1}, {"k2", k.k2}};
+}
+
+CameraIntrinsics IntrinsicsFromJson(const nlohmann::json& j) {
+  CameraIntrinsics k;
+  k.width = j.at("width").get<int>();
+  k.height = j.at("height").get<int>();
+  k.fx = j.at("fx").get<double>();
+  k.fy = j.at("fy").get<double>();
+  k.cx = j.at("cx").get<double>();
+  k.cy = j.at("cy").get<double>();
+  k.k1 = j.at("k1").get<double>();
+  k.k2 = j.at("k2").get<double>();
+  return k;
+}
+
+nlohmann::json CamerasJson(const ReconstructResult& r) {
+  nlohmann::json cams;
+  cams["format"] = "jointdq-cameras";
+  cams["version"] = 1;
+  cams["units"] = r.Metric() ? "mm" : "arbitrary";
+  cams["intrinsics"] = IntrinsicsJson(r.intrinsics);
+  cams["frames"] = nlohmann::json::array();
+  for (size_t f = 0; f < r.frames.size() && f < r.cam_from_world.size(); ++f) {
+    if (!r.cam_from_world[f]) continue;
+    cams["frames"].push_back(
+        {{"image", r.frames[f].string()}, {"cam_from_world", Matrix4Json(*r.cam_from_world[f])}});
+  }
+  return cams;
+}
+
+nlohmann::json DenseJson(const DenseSummary& d, const ReconstructResult& r) {
+  return {{"mesh", r.mesh_faces > 0 ? "mesh.ply" : ""},
+          {"vertices", r.mesh_vertices},
+          {"faces", r.mesh_faces},
+          {"cell", d.cell},
+          {"grid", {d.grid_width, d.grid_height}},
+          {"origin_xy", {d.x0, d.y0}},
+          {"z_range", {d.z_min, d.z_max}},
+          {"z_step", d.z_step},
+          {"ncc_window", d.window},
+          {"groove_ncc_window", d.groove_window},
+          {"valid_cells", d.valid_cells},
+          {"filled_cells", d.filled_cells},
+          {"sweep_views", d.sweep_views},
+          {"color_views", d.color_views},
+          {"colors", d.colors},
+          {"damage", d.damage}};
+}
+
+DenseSummary DenseFromJson(const nlohmann::json& j) {
+  DenseSummary d;
+  d.cell = j.at("cell").get<double>();
+  d.grid_width = j.at("grid").at(0).get<int>();
+  d.grid_height = j.at("grid").at(1).get<int>();
+  d.x0 = j.at("origin_xy").at(0).get<double>();
+  d.y0 = j.at("origin_xy").at(1).get<double>();
+  d.z_min = j.at("z_range").at(0).get<double>();
+  d.z_max = j.at("z_range").at(1).get<double>();
+  d.z_step = j.at("z_step").get<double>();
+  d.window = j.at("ncc_window").get<int>();
+  d.groove_window = j.at("groove_ncc_window").get<int>();
+  d.valid_cells = j.at("valid_cells").get<int>();
+  d.filled_cells = j.at("filled_cells").get<int>();
+  d.sweep_views = j.at("sweep_views").get<int>();
+  d.color_views = j.at("color_views").get<int>();
+  d.colors = j.at("colors").get<std::string>();
+  d.damage = j.at("damage").get<std::string>();
+  return d;
+}
+
+nlohmann::json ReconJson(const ReconstructResult& r) {
+  nlohmann::json j;
+  j["format"] = "jointdq-recon";
+  j["version"] = 1;
+  j["input"] = r.input.string();
+  j["sfm"] = SfmBackendName(r.sfm_backend);
+  j["units"] = r.Metric() ? "mm" : "arbitrary";
+  j["frames_in"] = r.frames_in;
+  j["frames_registered"] = r.frames_registered;
+  j["points"] = r.points;
+  j["observations"] = r.observations;
+  j["mean_reprojection_error_px"] = r.mean_reprojection_px;
+  j["intrinsics"] = IntrinsicsJson(r.intrinsics);
+  j["intrinsics_source"] = r.intrinsics_source;
+  j["scale"] = {{"source", r.scale_source},
+                {"mm_per_model_unit", r.mm_per_unit},
+                {"relative_uncertainty", r.scale_relative_uncertainty}};
+  nlohmann::json markers = nlohmann::json::array();
+  for (const ReconstructedMarker& m : r.markers) {
+    nlohmann::json corners = nlohmann::json::array();
+    for (const auto& c : m.corners_world) corners.push_back({c.x(), c.y(), c.z()});
+    markers.push_back({{"id", m.id}, {"views", m.views}, {"corners_world", corners}});
+  }
+  j["markers"] = std::move(markers);
+  j["alignment"] = {{"plane_inliers", r.plane_inliers},
+                    {"plane_rms", r.plane_rms},
+                    {"joint_direction", r.joint_direction},
+                    {"groove_width_mm", r.groove_width_mm}};
+  if (r.dense) j["dense"] = DenseJson(*r.dense, r);
+  j["camera_height"] = {{"median", r.camera_height_median},
+                        {"min", r.camera_height_min},
+                        {"max", r.camera_height_max}};
+  j["starting_pair"] = {r.starting_pair_i, r.starting_pair_j};
+  j["bundle_adjustments"] = r.bundle_adjustments;
+  j["seconds"] = r.seconds;
+  j["warnings"] = r.warnings;
+  return j;
+}
+
+nlohmann::json ReadJsonFile(const std::filesystem::path& path, const char* format) {
+  std::ifstream in(path);
+  if (!in) throw FileError(path, "cannot be read (was the reconstruction finished?)");
+  nlohmann::json j = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
+  if (j.is_discarded() || !j.is_object()) throw FileError(path, "is not valid JSON");
+  if (j.value("format", "") != format || j.value("version", 0) != 1) {
+    throw FileError(path, std::string("is not a version 1 ") + format + " file");
+  }
+  return j;
+}
+
+void FillFromRecon(const nlohmann::json& j, ReconstructResult& r) {
+  r.input = j.at("input").get<std::string>();
+  r.sfm_backend = ParseSfmBackend(j.at("sfm").get<std::string>());
+  r.frames_in = j.at("frames_in").get<int>();
+  r.frames_registered = j.at("frames_registered").get<int>();
+  r.points = j.at("points").get<int>();
+  r.observations = j.at("observations").get<int>();
+  r.mean_reprojection_px = j.at("mean_reprojection_error_px").get<double>();
+  r.intrinsics = IntrinsicsFromJson(j.at("intrinsics"));
+  r.intrinsics_source = j.at("intrinsics_source").get<std::string>();
+  const nlohmann::json& scale = j.at("scale");
+  r.scale_source = scale.at("source").get<std::string>();
+  r.mm_per_unit = scale.at("mm_per_model_unit").get<double>();
+  r.scale_relative_uncertainty = scale.at("relative_uncertainty").get<double>();
+  for (const nlohmann::json& m : j.at("markers")) {
+    ReconstructedMarker marker;
+    marker.id = m.at("id").get<int>();
+    marker.views = m.at("views").get<int>();
+    const nlohmann::json& corners = m.at("corners_world");
+    if (corners.size() != 4) throw std::runtime_error("a marker without 4 corners");
+    for (int c = 0; c < 4; ++c) {
+      marker.corners_world[c] = Eigen::Vector3d(corners[c].at(0).get<double>(),
+                                                corners[c].at(1).get<double>(),
+                                                corners[c].at(2).get<double>());
+    }
+    r.markers.push_back(marker);
+  }
+  const nlohmann::json& align = j.at("alignment");
+  r.plane_inliers = align.at("plane_inliers").get<int>();
+  r.plane_rms = align.at("plane_rms").get<double>();
+  r.joint_direction = align.at("joint_direction").get<std::string>();
+  r.groove_width_mm = align.at("groove_width_mm").get<double>();
+  if (j.contains("dense")) {
+    r.dense = DenseFromJson(j["dense"]);
+    r.mesh_vertices = j["dense"].at("vertices").get<int>();
+    r.mesh_faces = j["dense"].at("faces").get<int>();
+  }
+  const nlohmann::json& height = j.at("camera_height");
+  r.camera_height_median = height.at("median").get<double>();
+  r.camera_height_min = height.at("min").get<double>();
+  r.camera_height_max = height.at("max").get<double>();
+  r.starting_pair_i = j.at("starting_pair").at(0).get<int>();
+  r.starting_pair_j = j.at("starting_pair").at(1).get<int>();
+  r.bundle_adjustments = j.at("bundle_adjustments").get<int>();
+  r.warnings = j.at("warnings").get<std::vector<std::string>>();
+  r.seconds = j.at("seconds").get<std::map<std::string, double>>();
+}
+
+}  // namespace
+
+const char* SfmBackendName(SfmBackend backend) {
+  return backend == SfmBackend::kColmap ? "colmap" : "builtin";
+}
+
+SfmBackend ParseSfmBackend(const std::string& name) {
+  if (name == "builtin") return SfmBackend::kBuiltin;
+  if (name == "colmap") return SfmBackend::kColmap;
+  throw InputError("--sfm " + name + ": expected builtin or colmap");
+}
+
+void WriteReconstructResult(const std::filesystem::path& dir, const ReconstructResult& result) {
+  WriteTextFileAtomically(dir / kCamerasFile, CamerasJson(result).dump(2) + "\n");
+  WriteTextFileAtomically(dir / kReconFile, ReconJson(result).dump(2) + "\n");
+}
+
+ReconstructResult ReadReconstructResult(const std::filesystem::path& dir) {
+  ReconstructResult r;
+  const std::filesystem::path recon_path = dir / kReconFile;
+  const std::filesystem::path cams_path = dir / kCamerasFile;
+  const nlohmann::json recon = ReadJsonFile(recon_path, "jointdq-recon");
+  const nlohmann::json cams = ReadJsonFile(cams_path, "jointdq-cameras");
+  try {
+    FillFromRecon(recon, r);
+  } catch (const std::exception& e) {
+    throw FileError(recon_path, std::string("is incomplete: ") + e.what());
+  }
+  try {
+    for (const nlohmann::json& f : cams.at("frames")) {
+      r.frames.emplace_back(f.at("image").get<std::string>());
+      r.cam_from_world.emplace_back(PoseFromJson(f.at("cam_from_world")));
+    }
+  } catch (const std::exception& e) {
+    throw FileError(cams_path, std::string("is incomplete: ") + e.what());
+  }
+  return r;
+}
+
+}  // namespace jointdq::reconstruct
