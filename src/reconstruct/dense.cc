@@ -12,8 +12,8 @@
 #include <stdexcept>
 
 #include "core/error.h"
+#include "core/parallel.h"
 #include "io/image_files.h"
-#include "reconstruct/features.h"  // ParallelFor
 
 namespace jointdq::reconstruct {
 

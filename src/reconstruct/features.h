@@ -3,7 +3,6 @@
 #pragma once
 
 #include <Eigen/Core>
-#include <functional>
 #include <opencv2/core.hpp>
 #include <utility>
 #include <vector>
@@ -49,8 +48,5 @@ struct PairMatches {
 [[nodiscard]] std::vector<PairMatches> MatchFrames(const std::vector<FrameFeatures>& features,
                                                    const CameraIntrinsics& intrinsics,
                                                    const MatchOptions& options, int threads);
-
-// Runs fn(i) for i in [0, n) on `threads` threads.
-void ParallelFor(int n, int threads, const std::function<void(int)>& fn);
 
 }  // namespace jointdq::reconstruct

@@ -17,6 +17,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/parallel.h"
 #include "core/progress.h"
 #include "io/ply_writer.h"
 #include "reconstruct/colmap_sfm.h"
