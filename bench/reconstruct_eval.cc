@@ -39,6 +39,7 @@
 #include "quantify/quantify.h"
 #include "reconstruct/dense.h"
 #include "reconstruct/geometry.h"
+#include "reconstruct/joint_line.h"
 #include "reconstruct/markers.h"
 #include "reconstruct/reconstruct.h"
 

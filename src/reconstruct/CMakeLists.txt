@@ -14,8 +14,12 @@ add_library(jointdq_reconstruct
   markers.cc
   dense.cc
   exif.cc
+  height_map.cc
+  joint_line.cc
+  plane_sweep.cc
   reconstruct.cc
   sfm.cc
+  view_fusion.cc
 )
 target_link_libraries(jointdq_reconstruct
   PUBLIC jointdq_io Eigen3::Eigen opencv_core

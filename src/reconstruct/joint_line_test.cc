@@ -7,7 +7,7 @@
 #include <limits>
 #include <random>
 
-#include "reconstruct/dense.h"
+#include "reconstruct/joint_line.h"
 
 namespace jointdq::reconstruct {
 namespace {

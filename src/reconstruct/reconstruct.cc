@@ -22,6 +22,7 @@
 #include "io/ply_writer.h"
 #include "reconstruct/colmap_sfm.h"
 #include "reconstruct/exif.h"
+#include "reconstruct/joint_line.h"
 #include "reconstruct/markers.h"
 
 namespace jointdq::reconstruct {

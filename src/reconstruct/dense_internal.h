@@ -1,0 +1,47 @@
+// The steps of BuildDenseSurface (dense.cc) as it calls them, and what they hand each other.
+// Internal to src/reconstruct: the public functions of each step are in its own header
+// (plane_sweep.h, height_map.h, view_fusion.h).
+#pragma once
+
+#include <opencv2/core.hpp>
+#include <vector>
+
+#include "reconstruct/dense.h"
+
+namespace jointdq::reconstruct::detail {
+
+// The sweep's photo-consistency: one cost map per plane z = r.z_min + i r.z_step, i < planes.
+struct CostVolumes {
+  std::vector<cv::Mat> matching;  // CV_32F, averaged over DenseResult::window cells
+  // Averaged over DenseResult::groove_window cells when that differs from the matching window,
+  // CV_16S to halve the memory of a second volume (plane_sweep.cc: kCost16); else empty.
+  std::vector<cv::Mat> groove;
+};
+
+// Step 1 (plane_sweep.cc): loads the frames `sweep_ids` as sweep views, lays the grid and the
+// height range into `r` (cell, window, groove_window, x0, y0, grid size, z range, sweep_views)
+// and sweeps the planes. Throws InputError when no camera is above the slab, fewer than 10
+// sparse points lie in the band, or no part of the slab is seen by enough views.
+[[nodiscard]] CostVolumes PlaneSweep(const DenseInput& in, const std::vector<int>& sweep_ids,
+                                     const DenseOptions& o, DenseResult& r);
+
+// Step 1, end (plane_sweep.cc): the best height per cell of each cost volume, cleaned up by
+// FilterHeights, into r.height (with r.score and r.filled_cells) and r.groove_height. Takes the
+// volumes to free them as soon as they are read: they are most of the sweep's memory.
+void SurfaceHeights(CostVolumes cost, const DenseOptions& o, DenseResult& r);
+
+// Step 2 (height_map.cc): the sweep's raw heights (CV_32F, NaN = none) cleaned up: a 3x3
+// median, hole filling from the neighbours, enclosed holes, the edge-preserving smoothing.
+// Returns the number of cells filled.
+int FilterHeights(cv::Mat& height, double cell, const DenseOptions& o);
+
+// Step 2 (height_map.cc): r.mesh from the valid cells of r.height, and r.valid_cells.
+void HeightGridMesh(DenseResult& r);
+
+// Step 3 (view_fusion.cc): the colour (and with probability maps the damage) of every vertex of
+// r.mesh, voted by the frames `color_ids` that see it; sets r.color_views. Throws FileError for
+// an unreadable or wrongly sized colour or probability picture.
+void FuseViews(const DenseInput& in, const std::vector<int>& color_ids, const DenseOptions& o,
+               DenseResult& r);
+
+}  // namespace jointdq::reconstruct::detail
