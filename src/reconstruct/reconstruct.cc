@@ -17,10 +17,12 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/parallel.h"
 #include "core/progress.h"
 #include "io/ply_writer.h"
 #include "reconstruct/colmap_sfm.h"
 #include "reconstruct/exif.h"
+#include "reconstruct/joint_line.h"
 #include "reconstruct/markers.h"
 
 namespace jointdq::reconstruct {
