@@ -107,10 +107,9 @@ void AddReconstructCommand(CLI::App& app) {
   cmd->add_option("--sfm", o.sfm_backend,
                   "Structure from motion: builtin, or colmap (runs Debian's colmap command line "
                   "in DIR/colmap and imports its model)")
-      ->transform(CLI::CheckedTransformer(
-          std::map<std::string, reconstruct::SfmBackend>{
-              {"builtin", reconstruct::SfmBackend::kBuiltin},
-              {"colmap", reconstruct::SfmBackend::kColmap}}))
+      ->transform(CLI::CheckedTransformer(std::map<std::string, reconstruct::SfmBackend>{
+          {"builtin", reconstruct::SfmBackend::kBuiltin},
+          {"colmap", reconstruct::SfmBackend::kColmap}}))
       ->default_str("builtin");
   cmd->add_option("--colors", o.colors_dir,
                   "Colour-masked frames (jointdq segment's DIR/colored, <frame stem>.png): the "

@@ -195,12 +195,13 @@ Prepared RunCachedStages(const InspectOptions& o, const fs::path& model,
                         {"max_frames", o.max_frames}};
   const fs::path frames_dir = from_video ? dir / "frames" : o.input;
   if (from_video) {
-    const bool reused = stages.RunCached({"frames", key, {frames_dir}, {}, [&] {
-      reconstruct::VideoKeyframeOptions vk;
-      vk.max_keyframes = o.max_frames;
-      p.frames = reconstruct::ExtractVideoKeyframes(o.input, frames_dir, vk);
-      return StageOutcome{fmt::format("{} keyframes", p.frames.size())};
-    }});
+    const bool reused =
+        stages.RunCached({"frames", key, {frames_dir}, {}, [&] {
+                            reconstruct::VideoKeyframeOptions vk;
+                            vk.max_keyframes = o.max_frames;
+                            p.frames = reconstruct::ExtractVideoKeyframes(o.input, frames_dir, vk);
+                            return StageOutcome{fmt::format("{} keyframes", p.frames.size())};
+                          }});
     if (reused) p.frames = reconstruct::ListImages(frames_dir);
   } else {
     stages.RunAlways("frames", [&] {
@@ -220,20 +221,19 @@ Prepared RunCachedStages(const InspectOptions& o, const fs::path& model,
   key["predict"] = {{"working_size", o.predict.working_size},
                     {"flip_average", o.predict.flip_average}};
   if (!o.predict.also_sizes.empty()) key["predict"]["also_sizes"] = o.predict.also_sizes;
-  stages.RunCached(
-      {"segment", key, {dir / "masks", dir / "colored", dir / "probability"}, {}, [&] {
-         segment::SegmentOptions so;
-         so.model = model;
-         so.out_dir = dir;
-         so.threads = o.threads;
-         so.quiet = o.quiet;
-         so.predict = o.predict;
-         const segment::SegmentSummary s =
-             segment::SegmentImages(p.frames, so, std::move(loaded_model));
-         return StageOutcome{fmt::format("{:.2f} s per frame", s.seconds_per_image),
-                             {{"seconds_per_image", s.seconds_per_image},
-                              {"mean_damage_fraction", s.mean_damage_fraction}}};
-       }});
+  stages.RunCached({"segment", key, {dir / "masks", dir / "colored", dir / "probability"}, {}, [&] {
+                      segment::SegmentOptions so;
+                      so.model = model;
+                      so.out_dir = dir;
+                      so.threads = o.threads;
+                      so.quiet = o.quiet;
+                      so.predict = o.predict;
+                      const segment::SegmentSummary s =
+                          segment::SegmentImages(p.frames, so, std::move(loaded_model));
+                      return StageOutcome{fmt::format("{:.2f} s per frame", s.seconds_per_image),
+                                          {{"seconds_per_image", s.seconds_per_image},
+                                           {"mean_damage_fraction", s.mean_damage_fraction}}};
+                    }});
 
   // 3. Reconstruct: the metric mesh in the slab frame.
   nlohmann::json by_id = nlohmann::json::object();
@@ -244,33 +244,34 @@ Prepared RunCachedStages(const InspectOptions& o, const fs::path& model,
   key["intrinsics"] = o.intrinsics.empty() ? nlohmann::json() : FileStamp(o.intrinsics);
   const fs::path recon_dir = dir / "reconstruction";
   std::optional<reconstruct::ReconstructResult> ran;
-  const bool reused = stages.RunCached({"reconstruct", key, {recon_dir}, {recon_dir / "mesh.ply"}, [&] {
-    reconstruct::ReconstructOptions ro;
-    ro.input = frames_dir;
-    ro.out_dir = recon_dir;
-    ro.marker_mm = o.marker_mm;
-    ro.marker_mm_by_id = o.marker_mm_by_id;
-    ro.assume_length_mm = o.assume_length_mm;
-    if (!o.intrinsics.empty()) ro.intrinsics = reconstruct::ReadIntrinsicsFile(o.intrinsics);
-    ro.colors_dir = dir / "colored";
-    ro.probability_dir = dir / "probability";
-    ro.threads = o.threads;
-    ro.quiet = o.quiet;
-    ran = reconstruct::RunReconstruct(ro);
-    if (!ran->Metric()) {
-      throw InputError(
-          o.input.string() +
-          ": no metric scale (no AprilTag markers of a known size were seen and no "
-          "--assume-length-mm was given), so no JDI in mm2 can be measured; print markers "
-          "beside the joint and give --marker-mm, or give --assume-length-mm");
-    }
-    if (ran->mesh_faces == 0) {
-      throw InputError(o.input.string() + ": the reconstruction produced no surface mesh");
-    }
-    return StageOutcome{fmt::format("{} of {} frames registered, {} faces", ran->frames_registered,
-                                    ran->frames_in, ran->mesh_faces),
-                        {{"steps", nlohmann::json(ran->seconds)}}};
-  }});
+  const bool reused = stages.RunCached(
+      {"reconstruct", key, {recon_dir}, {recon_dir / "mesh.ply"}, [&] {
+         reconstruct::ReconstructOptions ro;
+         ro.input = frames_dir;
+         ro.out_dir = recon_dir;
+         ro.marker_mm = o.marker_mm;
+         ro.marker_mm_by_id = o.marker_mm_by_id;
+         ro.assume_length_mm = o.assume_length_mm;
+         if (!o.intrinsics.empty()) ro.intrinsics = reconstruct::ReadIntrinsicsFile(o.intrinsics);
+         ro.colors_dir = dir / "colored";
+         ro.probability_dir = dir / "probability";
+         ro.threads = o.threads;
+         ro.quiet = o.quiet;
+         ran = reconstruct::RunReconstruct(ro);
+         if (!ran->Metric()) {
+           throw InputError(
+               o.input.string() +
+               ": no metric scale (no AprilTag markers of a known size were seen and no "
+               "--assume-length-mm was given), so no JDI in mm2 can be measured; print markers "
+               "beside the joint and give --marker-mm, or give --assume-length-mm");
+         }
+         if (ran->mesh_faces == 0) {
+           throw InputError(o.input.string() + ": the reconstruction produced no surface mesh");
+         }
+         return StageOutcome{fmt::format("{} of {} frames registered, {} faces",
+                                         ran->frames_registered, ran->frames_in, ran->mesh_faces),
+                             {{"steps", nlohmann::json(ran->seconds)}}};
+       }});
   p.recon = reused ? reconstruct::ReadReconstructResult(recon_dir) : std::move(*ran);
   return p;
 }
@@ -309,9 +310,9 @@ Quantified QuantifyJoint(const InspectOptions& o, const reconstruct::Reconstruct
   } else if (o.mode == JdiMode::kProbability) {
     throw InputError("--mode probability: the mesh has no fused damage probability");
   }
-  q.spalls = MeasureSpalls(q.mesh, q.Deciding(o.mode).regions, o.severity,
-                           q.options.groove_width_mm, q.options.groove_min_depth_mm,
-                           q.options.groove_rim_mm);
+  q.spalls =
+      MeasureSpalls(q.mesh, q.Deciding(o.mode).regions, o.severity, q.options.groove_width_mm,
+                    q.options.groove_min_depth_mm, q.options.groove_rim_mm);
   return q;
 }
 
@@ -365,7 +366,8 @@ void RecordInHistory(HistoryDb& history, const InspectOptions& o, InspectResult&
   insp.decided_by = JdiModeName(o.mode);
   insp.threshold = o.threshold;
   insp.spalls = static_cast<int>(result.spalls.size());
-  for (const Spall& s : result.spalls) insp.max_depth_mm = std::max(insp.max_depth_mm, s.max_depth_mm);
+  for (const Spall& s : result.spalls)
+    insp.max_depth_mm = std::max(insp.max_depth_mm, s.max_depth_mm);
   insp.report_json = result.report.dump();
   history.Record(insp);
   result.recorded_in_history = true;

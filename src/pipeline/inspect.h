@@ -52,7 +52,7 @@ struct InspectOptions {
 
   // Quantification.
   JdiMode mode = JdiMode::kRed;  // which JDI decides
-  int threshold = 230;       // red threshold t
+  int threshold = 230;           // red threshold t
   DamageRule rule = DamageRule::kRed;
   double min_probability = 0.5;  // probability mode: vertex is damage when p >= this
   double length_mm = 500, dmax_mm = 25, accept_below_percent = 3.0;
@@ -101,11 +101,11 @@ struct InspectResult {
   std::filesystem::path input;  // absolute
   std::string joint_id, site, date;
   JdiMode decided_by = JdiMode::kRed;
-  JdiFigures decided;                // the verdict's JDI
-  JdiFigures red;                    // the red rule's
-  std::optional<JdiFigures> fused;   // the fused probability's; none when the mesh has none
-  std::vector<Spall> spalls;         // of the deciding JDI
-  std::string scale_source;          // "markers" or "assumed-length"
+  JdiFigures decided;               // the verdict's JDI
+  JdiFigures red;                   // the red rule's
+  std::optional<JdiFigures> fused;  // the fused probability's; none when the mesh has none
+  std::vector<Spall> spalls;        // of the deciding JDI
+  std::string scale_source;         // "markers" or "assumed-length"
   double scale_uncertainty_percent = 0;
   int frames_used = 0, frames_registered = 0;
   std::map<std::string, double> timings_s;  // per stage, and "total" (reused: when they ran)

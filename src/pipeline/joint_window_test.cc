@@ -12,10 +12,9 @@ namespace {
 reconstruct::ReconstructedMarker Marker(double cx, double cy, double half) {
   reconstruct::ReconstructedMarker m;
   m.id = 1;
-  m.corners_world = {Eigen::Vector3d(cx - half, cy - half, 0),
-                     Eigen::Vector3d(cx + half, cy - half, 0),
-                     Eigen::Vector3d(cx + half, cy + half, 0),
-                     Eigen::Vector3d(cx - half, cy + half, 0)};
+  m.corners_world = {
+      Eigen::Vector3d(cx - half, cy - half, 0), Eigen::Vector3d(cx + half, cy - half, 0),
+      Eigen::Vector3d(cx + half, cy + half, 0), Eigen::Vector3d(cx - half, cy + half, 0)};
   return m;
 }
 

@@ -14,7 +14,8 @@ class StageRunnerTest : public ::testing::Test {
  protected:
   void SetUp() override {
     dir_ = fs::path(::testing::TempDir()) /
-           ("stage_runner_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+           ("stage_runner_" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }
@@ -66,7 +67,10 @@ TEST_F(StageRunnerTest, AFailedRunIsNotRecordedAndItsOldOutputsAreGone) {
   const fs::path out = dir_ / "out.txt";
   StageRunner(dir_, false, true, 1).RunCached(Stage({{"a", 1}}, out, runs));
   StageRunner failing(dir_, false, true, 1);
-  EXPECT_THROW(failing.RunCached({"make", {{"a", 2}}, {out}, {out},
+  EXPECT_THROW(failing.RunCached({"make",
+                                  {{"a", 2}},
+                                  {out},
+                                  {out},
                                   []() -> StageOutcome { throw std::runtime_error("bad input"); }}),
                std::runtime_error);
   EXPECT_FALSE(fs::exists(out));

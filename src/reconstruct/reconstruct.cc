@@ -193,8 +193,8 @@ CameraIntrinsics StartingIntrinsics(const ReconstructOptions& options, const fs:
   result.intrinsics_source = options.intrinsics ? "given" : "guessed";
   std::optional<ExifFocal> exif;
   if (!options.intrinsics) exif = FocalFromExif(first, size.width, size.height);
-  CameraIntrinsics k = options.intrinsics.value_or(
-      exif ? exif->intrinsics : GuessIntrinsics(size.width, size.height));
+  CameraIntrinsics k = options.intrinsics.value_or(exif ? exif->intrinsics
+                                                        : GuessIntrinsics(size.width, size.height));
   if (exif) result.intrinsics_source = "exif: " + exif->source;
   if (k.width == 0 || k.height == 0) {
     k.width = size.width;
@@ -287,7 +287,8 @@ ScaledModel SolveScaledModel(const ReconstructOptions& options, const Plan& plan
   }
   const std::vector<double> focal_starts = FocalStarts(options, plan, k);
   std::vector<MarkerDetection> all_markers;
-  for (const auto& m : detections.markers) all_markers.insert(all_markers.end(), m.begin(), m.end());
+  for (const auto& m : detections.markers)
+    all_markers.insert(all_markers.end(), m.begin(), m.end());
   ScaledModel model;
   double first_spread = 0;
   for (size_t attempt = 0; attempt < focal_starts.size(); ++attempt) {
@@ -295,8 +296,8 @@ ScaledModel SolveScaledModel(const ReconstructOptions& options, const Plan& plan
     k_start.fx = focal_starts[attempt];
     k_start.fy = k.fy * focal_starts[attempt] / k.fx;
     SfmStats attempt_stats;
-    model.rec = RunSfmOnce(options, plan, frames, detections, pairs, k, k_start, so,
-                           attempt_stats, result);
+    model.rec =
+        RunSfmOnce(options, plan, frames, detections, pairs, k, k_start, so, attempt_stats, result);
     model.stats.bundle_seconds += attempt_stats.bundle_seconds;
     model.stats.bundle_runs += attempt_stats.bundle_runs;
     model.stats.init_i = attempt_stats.init_i;
@@ -335,7 +336,8 @@ void WarnUnregistered(const Reconstruction& rec, const std::vector<fs::path>& fr
   if (result.frames_registered >= n) return;
   std::string names;
   for (int f = 0; f < n && names.size() < 200; ++f) {
-    if (!rec.cam_from_world[f]) names += (names.empty() ? "" : ", ") + frames[f].filename().string();
+    if (!rec.cam_from_world[f])
+      names += (names.empty() ? "" : ", ") + frames[f].filename().string();
   }
   Warn(result, fmt::format("{} of {} frames registered; not registered: {}",
                            result.frames_registered, n, names));
@@ -396,8 +398,9 @@ SlabAlignment AlignModel(const ReconstructOptions& options, ScaledModel& model,
   }
   result.mm_per_unit = model.mm_per_unit;
   result.plane_inliers = align.plane_inliers;
-  result.plane_rms = align.plane_rms * (model.mm_per_unit > 0 && result.scale_source ==
-                                        "assumed-length" ? model.mm_per_unit : 1.0);
+  result.plane_rms =
+      align.plane_rms *
+      (model.mm_per_unit > 0 && result.scale_source == "assumed-length" ? model.mm_per_unit : 1.0);
   result.joint_direction = align.joint_method;
   return align;
 }
@@ -435,9 +438,9 @@ void AlignToGroove(const JointLine& line, ScaledModel& model, DenseResult& dense
   const Similarity3 turn{1.0, R, Eigen::Vector3d(0, -on_line.y(), 0)};
   TransformModel(model, turn);
   for (auto& p : dense.mesh.positions) p = turn.Apply(p);
-  result.joint_direction =
-      fmt::format("sawcut groove in the dense surface ({} of {} grid columns, turned by {:.2f} deg)",
-                  line.support, line.candidates, angle * 180 / M_PI);
+  result.joint_direction = fmt::format(
+      "sawcut groove in the dense surface ({} of {} grid columns, turned by {:.2f} deg)",
+      line.support, line.candidates, angle * 180 / M_PI);
 }
 
 DenseSummary SummariseDense(const DenseResult& d, const FrameSet& set) {
@@ -541,7 +544,8 @@ ReconstructResult RunReconstruct(const ReconstructOptions& options) {
   result.input = options.input;
   result.sfm_backend = options.sfm_backend;
   std::error_code ec;
-  if (!fs::exists(options.input, ec)) throw FileError(options.input, "no such video or image folder");
+  if (!fs::exists(options.input, ec))
+    throw FileError(options.input, "no such video or image folder");
   RemoveOnFailure cleanup;
   if (!fs::exists(options.out_dir, ec)) cleanup.dir = options.out_dir;
   fs::create_directories(options.out_dir, ec);

@@ -103,7 +103,7 @@ struct ReconstructResult {
   double plane_rms = 0;
   std::string joint_direction;
   double groove_width_mm = 0;  // the sawcut groove's measured width; 0: not found or not metric
-  std::optional<DenseSummary> dense;  // none when the dense step was off
+  std::optional<DenseSummary> dense;      // none when the dense step was off
   int mesh_vertices = 0, mesh_faces = 0;  // 0 when no mesh.ply was written
   // Registered cameras' heights above the slab plane (aligned z; mm when metric).
   double camera_height_median = 0, camera_height_min = 0, camera_height_max = 0;

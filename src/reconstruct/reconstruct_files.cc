@@ -177,9 +177,9 @@ void FillFromRecon(const nlohmann::json& j, ReconstructResult& r) {
     const nlohmann::json& corners = m.at("corners_world");
     if (corners.size() != 4) throw std::runtime_error("a marker without 4 corners");
     for (int c = 0; c < 4; ++c) {
-      marker.corners_world[c] = Eigen::Vector3d(corners[c].at(0).get<double>(),
-                                                corners[c].at(1).get<double>(),
-                                                corners[c].at(2).get<double>());
+      marker.corners_world[c] =
+          Eigen::Vector3d(corners[c].at(0).get<double>(), corners[c].at(1).get<double>(),
+                          corners[c].at(2).get<double>());
     }
     r.markers.push_back(marker);
   }

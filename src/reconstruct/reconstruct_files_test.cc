@@ -104,7 +104,8 @@ TEST_F(ReconstructFiles, WhatIsWrittenIsReadBackExactly) {
   ASSERT_EQ(b.markers.size(), 1u);
   EXPECT_EQ(b.markers[0].id, 3);
   EXPECT_EQ(b.markers[0].views, 17);
-  for (int c = 0; c < 4; ++c) EXPECT_EQ(b.markers[0].corners_world[c], r.markers[0].corners_world[c]);
+  for (int c = 0; c < 4; ++c)
+    EXPECT_EQ(b.markers[0].corners_world[c], r.markers[0].corners_world[c]);
   EXPECT_EQ(b.plane_inliers, 900);
   EXPECT_EQ(b.plane_rms, r.plane_rms);
   EXPECT_EQ(b.joint_direction, r.joint_direction);
