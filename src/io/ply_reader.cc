@@ -281,31 +281,39 @@ std::uint8_t ToByte(double v) {
   return static_cast<std::uint8_t>(std::lround(v));
 }
 
-}  // namespace
+// The vertex and face elements (the first of each name), checked to be usable.
+struct MeshElements {
+  const Element* vertex = nullptr;
+  const Element* face = nullptr;
+};
 
-ColoredMesh ParsePly(std::string_view bytes, const std::filesystem::path& source) {
-  const Header header = ParseHeader(bytes, source);
-  BodyCursor cursor(bytes.substr(header.body_offset), header.format);
-  ColoredMesh mesh;
-
-  const Element* vertex_element = nullptr;
-  const Element* face_element = nullptr;
+MeshElements FindMeshElements(const Header& header, const std::filesystem::path& source) {
+  MeshElements m;
   for (const Element& e : header.elements) {
-    if (e.name == "vertex" && !vertex_element) vertex_element = &e;
-    if (e.name == "face" && !face_element) face_element = &e;
+    if (e.name == "vertex" && !m.vertex) m.vertex = &e;
+    if (e.name == "face" && !m.face) m.face = &e;
   }
-  if (!vertex_element) throw FileError(source, "the PLY file has no 'vertex' element");
-  if (!face_element) throw FileError(source, "the mesh has no faces (no 'face' element)");
-  if (vertex_element->count > std::numeric_limits<std::uint32_t>::max()) {
-    throw FileError(source, "too many vertices (" + std::to_string(vertex_element->count) + ")");
+  if (!m.vertex) throw FileError(source, "the PLY file has no 'vertex' element");
+  if (!m.face) throw FileError(source, "the mesh has no faces (no 'face' element)");
+  if (m.vertex->count > std::numeric_limits<std::uint32_t>::max()) {
+    throw FileError(source, "too many vertices (" + std::to_string(m.vertex->count) + ")");
   }
+  return m;
+}
 
-  // Which vertex properties are present, and the colour type.
+// Which vertex properties are present, and how the colours convert to 0-255.
+struct VertexLayout {
+  bool has_damage = false;
+  bool float_colors = false;  // converted once their range is known (see FinishFloatColors)
+  double color_scale = 1.0;   // integer colours: multiplies the stored value into 0-255
+};
+
+VertexLayout InspectVertexProperties(const Element& vertex, const std::filesystem::path& source) {
   bool has_xyz[3] = {false, false, false};
   int color_channels = 0;
   std::optional<Scalar> color_type;
-  bool has_damage = false;
-  for (const Property& p : vertex_element->properties) {
+  VertexLayout layout;
+  for (const Property& p : vertex.properties) {
     const Role r = VertexRole(p);
     if (r == Role::kX || r == Role::kY || r == Role::kZ) {
       has_xyz[static_cast<int>(r) - static_cast<int>(Role::kX)] = true;
@@ -314,7 +322,7 @@ ColoredMesh ParsePly(std::string_view bytes, const std::filesystem::path& source
       ++color_channels;
       color_type = p.type;
     }
-    if (r == Role::kDamage) has_damage = true;
+    if (r == Role::kDamage) layout.has_damage = true;
   }
   if (!has_xyz[0] || !has_xyz[1] || !has_xyz[2]) {
     throw FileError(source, "the vertex element lacks one of the x, y, z properties");
@@ -322,22 +330,68 @@ ColoredMesh ParsePly(std::string_view bytes, const std::filesystem::path& source
   if (color_channels != 3) {
     throw FileError(source, "the mesh has no vertex colours (red, green, blue)");
   }
-  const bool float_colors = IsFloat(*color_type);
-  const double color_scale =
+  layout.float_colors = IsFloat(*color_type);
+  layout.color_scale =
       (*color_type == Scalar::kUint16 || *color_type == Scalar::kInt16) ? 255.0 / 65535.0 : 1.0;
+  return layout;
+}
 
-  std::vector<float> raw_colors;  // only for float colours, converted once their range is known
-  bool float_colors_exceed_one = false;
+// The mesh as the body's elements fill it in, element by element.
+class MeshBuilder {
+ public:
+  MeshBuilder(const MeshElements& elements, const VertexLayout& layout,
+              const std::filesystem::path& source)
+      : elements_(elements), layout_(layout), source_(source) {}
 
-  for (const Element& e : header.elements) {
-    const size_t min_bytes = MinInstanceBytes(e, header.format);
+  // Reads every instance of `e` (any element: those that are not the mesh's are skipped).
+  void ReadElement(const Element& e, Format format, BodyCursor& cursor) {
+    const size_t min_bytes = MinInstanceBytes(e, format);
     if (min_bytes > 0 && e.count > cursor.remaining() / min_bytes) {
-      throw FileError(source, "truncated or malformed: the header declares " +
-                                  std::to_string(e.count) + " " + e.name +
-                                  " entries but the file is too short to hold them");
+      throw FileError(source_, "truncated or malformed: the header declares " +
+                                   std::to_string(e.count) + " " + e.name +
+                                   " entries but the file is too short to hold them");
     }
-    const bool is_vertex = (&e == vertex_element);
-    const bool is_face = (&e == face_element);
+    const std::vector<Role> roles = RolesOf(e);
+    Reserve(e);
+    size_t dropped_faces = 0;
+    for (std::uint64_t i = 0; i < e.count; ++i) {
+      try {
+        for (size_t k = 0; k < e.properties.size(); ++k) {
+          const Property& p = e.properties[k];
+          if (p.is_list) {
+            if (!ReadList(p, roles[k], cursor)) ++dropped_faces;
+          } else {
+            StoreScalar(i, roles[k], cursor.ReadScalar(p.type));
+          }
+        }
+      } catch (const BodyFailure& failure) {
+        throw FileError(source_, "in " + e.name + " " + std::to_string(i) + " of " +
+                                     std::to_string(e.count) + ": " + failure.problem);
+      }
+    }
+    if (dropped_faces > 0) {
+      spdlog::warn("{}: dropped {} faces with fewer than three vertices", source_.string(),
+                   dropped_faces);
+    }
+  }
+
+  // Float colours in [0, 1] scale to 0-255; if any exceeds 1 they are taken as 0-255 already.
+  ColoredMesh Finish() {
+    if (layout_.float_colors) {
+      const double scale = float_colors_exceed_one_ ? 1.0 : 255.0;
+      for (size_t i = 0; i < mesh_.colors.size(); ++i) {
+        mesh_.colors[i] = {ToByte(raw_colors_[i * 3] * scale),
+                           ToByte(raw_colors_[i * 3 + 1] * scale),
+                           ToByte(raw_colors_[i * 3 + 2] * scale)};
+      }
+    }
+    return std::move(mesh_);
+  }
+
+ private:
+  std::vector<Role> RolesOf(const Element& e) const {
+    const bool is_vertex = (&e == elements_.vertex);
+    const bool is_face = (&e == elements_.face);
     std::vector<Role> roles;
     for (const Property& p : e.properties) {
       Role r = Role::kSkip;
@@ -348,102 +402,103 @@ ColoredMesh ParsePly(std::string_view bytes, const std::filesystem::path& source
       roles.push_back(r);
     }
     if (is_face && std::find(roles.begin(), roles.end(), Role::kFaceIndices) == roles.end()) {
-      throw FileError(source, "the face element has no 'vertex_indices' list");
+      throw FileError(source_, "the face element has no 'vertex_indices' list");
     }
-    if (is_vertex) {
-      mesh.positions.resize(e.count, Eigen::Vector3d::Zero());
-      mesh.colors.resize(e.count);
-      if (has_damage) mesh.damage.resize(e.count, 0.0f);
-      if (float_colors) raw_colors.resize(e.count * 3);
-    }
-    if (is_face) mesh.triangles.reserve(e.count);
+    return roles;
+  }
 
-    size_t dropped_faces = 0;
-    std::vector<std::uint32_t> polygon;
-    for (std::uint64_t i = 0; i < e.count; ++i) {
-      try {
-        for (size_t k = 0; k < e.properties.size(); ++k) {
-          const Property& p = e.properties[k];
-          if (p.is_list) {
-            const double count_d = cursor.ReadScalar(p.count_type);
-            if (count_d < 0 || count_d > 1e6) {
-              throw BodyFailure{"invalid list length " + std::to_string(count_d)};
-            }
-            const auto count = static_cast<size_t>(count_d);
-            if (roles[k] == Role::kFaceIndices) polygon.clear();
-            for (size_t j = 0; j < count; ++j) {
-              const double v = cursor.ReadScalar(p.type);
-              if (roles[k] != Role::kFaceIndices) continue;
-              if (!(v >= 0.0) || v >= static_cast<double>(vertex_element->count)) {
-                throw BodyFailure{"vertex index " + std::to_string(static_cast<long long>(v)) +
-                                  " is out of range (the mesh has " +
-                                  std::to_string(vertex_element->count) + " vertices)"};
-              }
-              polygon.push_back(static_cast<std::uint32_t>(v));
-            }
-            if (roles[k] == Role::kFaceIndices) {
-              if (polygon.size() < 3) {
-                ++dropped_faces;
-              } else {
-                for (size_t j = 1; j + 1 < polygon.size(); ++j) {
-                  mesh.triangles.push_back({polygon[0], polygon[j], polygon[j + 1]});
-                }
-              }
-            }
-            continue;
-          }
-          const double v = cursor.ReadScalar(p.type);
-          switch (roles[k]) {
-            case Role::kX:
-              mesh.positions[i].x() = v;
-              break;
-            case Role::kY:
-              mesh.positions[i].y() = v;
-              break;
-            case Role::kZ:
-              mesh.positions[i].z() = v;
-              break;
-            case Role::kRed:
-            case Role::kGreen:
-            case Role::kBlue: {
-              const int c = static_cast<int>(roles[k]) - static_cast<int>(Role::kRed);
-              if (float_colors) {
-                raw_colors[i * 3 + c] = static_cast<float>(v);
-                if (v > 1.0) float_colors_exceed_one = true;
-              } else {
-                const std::uint8_t byte = ToByte(v * color_scale);
-                if (c == 0) mesh.colors[i].r = byte;
-                if (c == 1) mesh.colors[i].g = byte;
-                if (c == 2) mesh.colors[i].b = byte;
-              }
-              break;
-            }
-            case Role::kDamage:
-              mesh.damage[i] = static_cast<float>(std::clamp(v, 0.0, 1.0));
-              break;
-            default:
-              break;
-          }
-        }
-      } catch (const BodyFailure& failure) {
-        throw FileError(source, "in " + e.name + " " + std::to_string(i) + " of " +
-                                    std::to_string(e.count) + ": " + failure.problem);
+  void Reserve(const Element& e) {
+    if (&e == elements_.vertex) {
+      mesh_.positions.resize(e.count, Eigen::Vector3d::Zero());
+      mesh_.colors.resize(e.count);
+      if (layout_.has_damage) mesh_.damage.resize(e.count, 0.0f);
+      if (layout_.float_colors) raw_colors_.resize(e.count * 3);
+    }
+    if (&e == elements_.face) mesh_.triangles.reserve(e.count);
+  }
+
+  // Reads one list; a face's vertex indices are fan-triangulated into the mesh. False when the
+  // list was a face with fewer than three vertices (dropped).
+  bool ReadList(const Property& p, Role role, BodyCursor& cursor) {
+    const double count_d = cursor.ReadScalar(p.count_type);
+    if (count_d < 0 || count_d > 1e6) {
+      throw BodyFailure{"invalid list length " + std::to_string(count_d)};
+    }
+    const auto count = static_cast<size_t>(count_d);
+    const bool is_face = role == Role::kFaceIndices;
+    if (is_face) polygon_.clear();
+    const std::uint64_t num_vertices = elements_.vertex->count;
+    for (size_t j = 0; j < count; ++j) {
+      const double v = cursor.ReadScalar(p.type);
+      if (!is_face) continue;
+      if (!(v >= 0.0) || v >= static_cast<double>(num_vertices)) {
+        throw BodyFailure{"vertex index " + std::to_string(static_cast<long long>(v)) +
+                          " is out of range (the mesh has " + std::to_string(num_vertices) +
+                          " vertices)"};
       }
+      polygon_.push_back(static_cast<std::uint32_t>(v));
     }
-    if (dropped_faces > 0) {
-      spdlog::warn("{}: dropped {} faces with fewer than three vertices", source.string(),
-                   dropped_faces);
+    if (!is_face) return true;
+    if (polygon_.size() < 3) return false;
+    for (size_t j = 1; j + 1 < polygon_.size(); ++j) {
+      mesh_.triangles.push_back({polygon_[0], polygon_[j], polygon_[j + 1]});
+    }
+    return true;
+  }
+
+  // Stores scalar property `v` of vertex i by its role (other elements' scalars are kSkip).
+  void StoreScalar(std::uint64_t i, Role role, double v) {
+    switch (role) {
+      case Role::kX:
+        mesh_.positions[i].x() = v;
+        break;
+      case Role::kY:
+        mesh_.positions[i].y() = v;
+        break;
+      case Role::kZ:
+        mesh_.positions[i].z() = v;
+        break;
+      case Role::kRed:
+      case Role::kGreen:
+      case Role::kBlue: {
+        const int c = static_cast<int>(role) - static_cast<int>(Role::kRed);
+        if (layout_.float_colors) {
+          raw_colors_[i * 3 + c] = static_cast<float>(v);
+          if (v > 1.0) float_colors_exceed_one_ = true;
+        } else {
+          const std::uint8_t byte = ToByte(v * layout_.color_scale);
+          if (c == 0) mesh_.colors[i].r = byte;
+          if (c == 1) mesh_.colors[i].g = byte;
+          if (c == 2) mesh_.colors[i].b = byte;
+        }
+        break;
+      }
+      case Role::kDamage:
+        mesh_.damage[i] = static_cast<float>(std::clamp(v, 0.0, 1.0));
+        break;
+      default:
+        break;
     }
   }
 
-  if (float_colors) {
-    const double scale = float_colors_exceed_one ? 1.0 : 255.0;
-    for (size_t i = 0; i < mesh.colors.size(); ++i) {
-      mesh.colors[i] = {ToByte(raw_colors[i * 3] * scale), ToByte(raw_colors[i * 3 + 1] * scale),
-                        ToByte(raw_colors[i * 3 + 2] * scale)};
-    }
-  }
-  return mesh;
+  const MeshElements elements_;
+  const VertexLayout layout_;
+  const std::filesystem::path& source_;
+  ColoredMesh mesh_;
+  std::vector<float> raw_colors_;  // only for float colours, converted in Finish()
+  bool float_colors_exceed_one_ = false;
+  std::vector<std::uint32_t> polygon_;  // the face being read
+};
+
+}  // namespace
+
+ColoredMesh ParsePly(std::string_view bytes, const std::filesystem::path& source) {
+  const Header header = ParseHeader(bytes, source);
+  BodyCursor cursor(bytes.substr(header.body_offset), header.format);
+  const MeshElements elements = FindMeshElements(header, source);
+  MeshBuilder builder(elements, InspectVertexProperties(*elements.vertex, source), source);
+  for (const Element& e : header.elements) builder.ReadElement(e, header.format, cursor);
+  return builder.Finish();
 }
 
 ColoredMesh ReadPly(const std::filesystem::path& path) {

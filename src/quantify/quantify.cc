@@ -85,46 +85,53 @@ double JdiPercent(double damage_area_mm2, double length_mm, double dmax_mm) {
   return 100.0 * damage_area_mm2 / (3.0 * length_mm * dmax_mm);
 }
 
-QuantifyResult Quantify(const ColoredMesh& mesh, const QuantifyOptions& options) {
-  options.Check();
-  const size_t num_faces = mesh.triangles.size();
-  const double area_scale = options.scale_to_mm * options.scale_to_mm;
+namespace {
 
-  // Per vertex and per face, the damage score: a face is damage at threshold t iff t < score.
-  // With probabilities the scores are 0-255 probabilities and the threshold follows from
-  // min_probability; sweep thresholds are then on that 0-255 scale.
+// Per vertex, the damage score: a vertex is damage at threshold t iff t < score. With
+// probabilities the scores are 0-255 probabilities (ProbabilityScore).
+std::vector<std::uint8_t> VertexScores(const ColoredMesh& mesh, const QuantifyOptions& options) {
   const bool by_probability = options.rule == DamageRule::kProbability;
-  if (by_probability && mesh.damage.size() != mesh.positions.size()) {
-    throw InputError(
-        "the mesh has no per-vertex damage probability (a 'damage' vertex property); "
-        "quantify it by colour instead");
-  }
-  const int threshold =
-      by_probability ? ProbabilityThreshold(options.min_probability) : options.threshold;
   std::vector<std::uint8_t> vertex_score(mesh.positions.size());
   for (size_t v = 0; v < vertex_score.size(); ++v) {
     vertex_score[v] =
         static_cast<std::uint8_t>(by_probability ? ProbabilityScore(mesh.damage[v])
                                                  : DamageScore(mesh.colors[v], options.rule));
   }
-  std::vector<double> face_area_mm2(num_faces);
+  return vertex_score;
+}
+
+// Per face, its area and score (0 where excluded), and the area and face count at each score,
+// from which every threshold's damaged area follows.
+struct FaceScores {
+  std::vector<double> area_mm2;
+  std::vector<std::uint8_t> score;
+  std::vector<std::uint8_t> excluded;  // outside the window, in a marker or in the groove
   std::array<double, 256> area_by_score{};
   std::array<size_t, 256> faces_by_score{};
-  QuantifyResult result;
-  result.faces_total = num_faces;
-  result.face_is_damage.assign(num_faces, 0);
+};
+
+// A face's score is its vertices' lowest, or 0 where it is excluded: outside the window (not
+// surface either), inside a marker's quad, or in the sawcut groove. Fills the surface and
+// exclusion counts of `result` and its face_is_damage at `threshold`.
+FaceScores ScoreFaces(const ColoredMesh& mesh, const QuantifyOptions& options, int threshold,
+                      const std::vector<std::uint8_t>& vertex_score, QuantifyResult& result) {
+  const size_t num_faces = mesh.triangles.size();
+  const double area_scale = options.scale_to_mm * options.scale_to_mm;
   const bool groove = options.groove_width_mm > 0;
-  std::vector<std::uint8_t> face_score(num_faces), face_excluded(num_faces, 0);
+  FaceScores faces;
+  faces.area_mm2.resize(num_faces);
+  faces.score.resize(num_faces);
+  faces.excluded.assign(num_faces, 0);
   for (size_t f = 0; f < num_faces; ++f) {
     const Triangle& t = mesh.triangles[f];
     const double area = TriangleArea(mesh, t) * area_scale;
-    face_area_mm2[f] = area;
+    faces.area_mm2[f] = area;
     const Eigen::Vector3d c =
         (mesh.positions[t[0]] + mesh.positions[t[1]] + mesh.positions[t[2]]) / 3.0;
     if (!(c.x() >= options.window_x_from && c.x() <= options.window_x_to)) {
       ++result.faces_outside_window;
       result.outside_window_area_mm2 += area;
-      face_excluded[f] = 1;  // its score stays 0: never damage, not in the sweep
+      faces.excluded[f] = 1;  // its score stays 0: never damage, not in the sweep
       continue;
     }
     result.surface_area_mm2 += area;
@@ -136,7 +143,7 @@ QuantifyResult Quantify(const ColoredMesh& mesh, const QuantifyOptions& options)
           score = 0;
           in_marker = true;
           ++result.faces_excluded;
-          face_excluded[f] = 1;
+          faces.excluded[f] = 1;
           result.excluded_area_mm2 += area;
           break;
         }
@@ -151,95 +158,129 @@ QuantifyResult Quantify(const ColoredMesh& mesh, const QuantifyOptions& options)
         result.groove_area_mm2 += area;
         if (threshold < score) result.groove_damage_area_mm2 += area;
         score = 0;
-        face_excluded[f] = 1;
+        faces.excluded[f] = 1;
       }
     }
-    area_by_score[score] += area;
-    ++faces_by_score[score];
-    face_score[f] = score;
+    faces.area_by_score[score] += area;
+    ++faces.faces_by_score[score];
+    faces.score[f] = score;
     if (threshold < score) result.face_is_damage[f] = 1;
   }
+  return faces;
+}
 
-  // Depression growth. A growable face (below its slab, off the groove band and the markers) is
-  // damage at threshold t when a face of score > t lies in, or shares a vertex with, its
-  // connected set of growable faces: its score becomes the highest score there, so every
-  // threshold of the sweep sees the growth through area_by_score.
-  if (options.grow_depth_mm > 0) {
-    const double s = options.scale_to_mm;
-    const double band = 0.5 * options.groove_width_mm + options.grow_groove_margin_mm;
-    std::vector<double> side_z[2];
-    for (const auto& p : mesh.positions) {
-      if (std::abs(p.y() * s) >= band && p.x() >= options.window_x_from &&
-          p.x() <= options.window_x_to) {
-        side_z[p.y() > 0].push_back(p.z() * s);
-      }
-    }
-    for (int side = 0; side < 2; ++side) {
-      auto& z = side_z[side];
-      if (z.empty()) continue;
-      std::nth_element(z.begin(), z.begin() + static_cast<long>(z.size() / 2), z.end());
-      result.slab_z_mm[side] = z[z.size() / 2];
-    }
-    std::vector<std::uint8_t> growable(num_faces, 0);
-    DisjointSets sets(mesh.positions.size());
-    for (size_t f = 0; f < num_faces; ++f) {
-      if (face_excluded[f]) continue;
-      const Triangle& t = mesh.triangles[f];
-      const double cy =
-          s * (mesh.positions[t[0]].y() + mesh.positions[t[1]].y() + mesh.positions[t[2]].y()) / 3;
-      if (std::abs(cy) < band) continue;
-      const double below = result.slab_z_mm[cy > 0] - options.grow_depth_mm;
-      growable[f] = s * mesh.positions[t[0]].z() < below && s * mesh.positions[t[1]].z() < below &&
-                    s * mesh.positions[t[2]].z() < below;
-      if (growable[f]) {
-        sets.Union(t[0], t[1]);
-        sets.Union(t[0], t[2]);
-      }
-    }
-    // The highest score of the faces at each set's vertices (each vertex is its own set unless
-    // growable faces joined it).
-    std::vector<std::uint8_t> set_score(mesh.positions.size(), 0);
-    for (size_t f = 0; f < num_faces; ++f) {
-      for (std::uint32_t v : mesh.triangles[f]) {
-        std::uint8_t& m = set_score[sets.Find(v)];
-        m = std::max(m, face_score[f]);
-      }
-    }
-    for (size_t f = 0; f < num_faces; ++f) {
-      if (!growable[f]) continue;
-      const std::uint8_t own = face_score[f];
-      const std::uint8_t grown = set_score[sets.Find(mesh.triangles[f][0])];
-      if (grown <= own) continue;
-      area_by_score[own] -= face_area_mm2[f];
-      --faces_by_score[own];
-      area_by_score[grown] += face_area_mm2[f];
-      ++faces_by_score[grown];
-      if (own <= threshold && threshold < grown) {
-        result.face_is_damage[f] = 1;
-        result.grown_area_mm2 += face_area_mm2[f];
-        ++result.faces_grown;
-      }
+// The slab's height on each side of the joint (mm; [0]: y < 0, [1]: y > 0): the median height
+// of the vertices in the window beyond `band` from the joint line.
+void MeasureSlabHeights(const ColoredMesh& mesh, const QuantifyOptions& options, double band,
+                        double (&slab_z_mm)[2]) {
+  const double s = options.scale_to_mm;
+  std::vector<double> side_z[2];
+  for (const auto& p : mesh.positions) {
+    if (std::abs(p.y() * s) >= band && p.x() >= options.window_x_from &&
+        p.x() <= options.window_x_to) {
+      side_z[p.y() > 0].push_back(p.z() * s);
     }
   }
+  for (int side = 0; side < 2; ++side) {
+    auto& z = side_z[side];
+    if (z.empty()) continue;
+    std::nth_element(z.begin(), z.begin() + static_cast<long>(z.size() / 2), z.end());
+    slab_z_mm[side] = z[z.size() / 2];
+  }
+}
 
-  auto at_threshold = [&](int threshold) {
-    SweepPoint p;
-    p.threshold = threshold;
-    for (int s = threshold + 1; s < 256; ++s) {
-      p.damage_area_mm2 += area_by_score[s];
-      p.faces_damaged += faces_by_score[s];
+// Depression growth. A growable face (below its slab, off the groove band and the markers) is
+// damage at threshold t when a face of score > t lies in, or shares a vertex with, its
+// connected set of growable faces: its score becomes the highest score there, so every
+// threshold of the sweep sees the growth through area_by_score.
+void GrowDepressions(const ColoredMesh& mesh, const QuantifyOptions& options, int threshold,
+                     FaceScores& faces, QuantifyResult& result) {
+  const size_t num_faces = mesh.triangles.size();
+  const double s = options.scale_to_mm;
+  const double band = 0.5 * options.groove_width_mm + options.grow_groove_margin_mm;
+  MeasureSlabHeights(mesh, options, band, result.slab_z_mm);
+  std::vector<std::uint8_t> growable(num_faces, 0);
+  DisjointSets sets(mesh.positions.size());
+  for (size_t f = 0; f < num_faces; ++f) {
+    if (faces.excluded[f]) continue;
+    const Triangle& t = mesh.triangles[f];
+    const double cy =
+        s * (mesh.positions[t[0]].y() + mesh.positions[t[1]].y() + mesh.positions[t[2]].y()) / 3;
+    if (std::abs(cy) < band) continue;
+    const double below = result.slab_z_mm[cy > 0] - options.grow_depth_mm;
+    growable[f] = s * mesh.positions[t[0]].z() < below && s * mesh.positions[t[1]].z() < below &&
+                  s * mesh.positions[t[2]].z() < below;
+    if (growable[f]) {
+      sets.Union(t[0], t[1]);
+      sets.Union(t[0], t[2]);
     }
-    p.jdi_percent = JdiPercent(p.damage_area_mm2, options.length_mm, options.dmax_mm);
-    return p;
-  };
-  const SweepPoint main = at_threshold(threshold);
+  }
+  // The highest score of the faces at each set's vertices (each vertex is its own set unless
+  // growable faces joined it).
+  std::vector<std::uint8_t> set_score(mesh.positions.size(), 0);
+  for (size_t f = 0; f < num_faces; ++f) {
+    for (std::uint32_t v : mesh.triangles[f]) {
+      std::uint8_t& m = set_score[sets.Find(v)];
+      m = std::max(m, faces.score[f]);
+    }
+  }
+  for (size_t f = 0; f < num_faces; ++f) {
+    if (!growable[f]) continue;
+    const std::uint8_t own = faces.score[f];
+    const std::uint8_t grown = set_score[sets.Find(mesh.triangles[f][0])];
+    if (grown <= own) continue;
+    faces.area_by_score[own] -= faces.area_mm2[f];
+    --faces.faces_by_score[own];
+    faces.area_by_score[grown] += faces.area_mm2[f];
+    ++faces.faces_by_score[grown];
+    if (own <= threshold && threshold < grown) {
+      result.face_is_damage[f] = 1;
+      result.grown_area_mm2 += faces.area_mm2[f];
+      ++result.faces_grown;
+    }
+  }
+}
+
+// The damaged area and JDI at threshold t: every face whose score exceeds t.
+SweepPoint AtThreshold(const FaceScores& faces, int threshold, const QuantifyOptions& options) {
+  SweepPoint p;
+  p.threshold = threshold;
+  for (int s = threshold + 1; s < 256; ++s) {
+    p.damage_area_mm2 += faces.area_by_score[s];
+    p.faces_damaged += faces.faces_by_score[s];
+  }
+  p.jdi_percent = JdiPercent(p.damage_area_mm2, options.length_mm, options.dmax_mm);
+  return p;
+}
+
+}  // namespace
+
+QuantifyResult Quantify(const ColoredMesh& mesh, const QuantifyOptions& options) {
+  options.Check();
+  // With probabilities the threshold follows from min_probability; sweep thresholds are then on
+  // the 0-255 probability scale.
+  const bool by_probability = options.rule == DamageRule::kProbability;
+  if (by_probability && mesh.damage.size() != mesh.positions.size()) {
+    throw InputError(
+        "the mesh has no per-vertex damage probability (a 'damage' vertex property); "
+        "quantify it by colour instead");
+  }
+  const int threshold =
+      by_probability ? ProbabilityThreshold(options.min_probability) : options.threshold;
+  QuantifyResult result;
+  result.faces_total = mesh.triangles.size();
+  result.face_is_damage.assign(mesh.triangles.size(), 0);
+  FaceScores faces = ScoreFaces(mesh, options, threshold, VertexScores(mesh, options), result);
+  if (options.grow_depth_mm > 0) GrowDepressions(mesh, options, threshold, faces, result);
+
+  const SweepPoint main = AtThreshold(faces, threshold, options);
   result.faces_damaged = main.faces_damaged;
   result.damage_area_mm2 = main.damage_area_mm2;
   result.jdi_percent = main.jdi_percent;
   result.acceptable = result.jdi_percent < options.accept_below_percent;
-  for (int t : options.sweep_thresholds) result.sweep.push_back(at_threshold(t));
+  for (int t : options.sweep_thresholds) result.sweep.push_back(AtThreshold(faces, t, options));
   result.regions =
-      FindDamageRegions(mesh, result.face_is_damage, face_area_mm2, options.scale_to_mm);
+      FindDamageRegions(mesh, result.face_is_damage, faces.area_mm2, options.scale_to_mm);
   return result;
 }
 

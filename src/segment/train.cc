@@ -255,6 +255,179 @@ void SaveCheckpoint(const fs::path& out_dir, DamageSegmenter& net, torch::optim:
   fs::remove_all(old);
 }
 
+// Where training starts: new weights (or a pretrained encoder), a whole model file, or where a
+// checkpoint left off.
+struct TrainStart {
+  int epoch = 0;
+  double best_f1 = -1;
+  std::vector<EpochRecord> history;
+  json state;  // checkpoint/state.json when resuming
+};
+
+// Loads the starting weights into `net` and records their origin in `info`.
+TrainStart LoadStartingWeights(const TrainOptions& o, DamageSegmenter& net, ModelInfo& info) {
+  TrainStart start;
+  const fs::path checkpoint = o.out_dir / "checkpoint";
+  if (o.resume) {
+    if (!fs::is_regular_file(checkpoint / "state.json")) {
+      throw FileError(checkpoint,
+                      "nothing to resume: no checkpoint/state.json in the output folder");
+    }
+    LoadWeightsInto(checkpoint / "model.pt", net);
+    std::ifstream in(checkpoint / "state.json");
+    start.state = json::parse(in);
+    start.epoch = start.state.at("epochs_done");
+    start.best_f1 = start.state.value("best_f1", -1.0);
+    start.history = HistoryFromJson(start.state.at("history"));
+    info.pretrained = ReadModelInfo(checkpoint / "model.pt").pretrained;
+  } else if (!o.init_from.empty()) {
+    LoadWeightsInto(o.init_from, net);
+    info.pretrained = ReadModelInfo(o.init_from).pretrained;
+  } else if (!o.pretrained.empty()) {
+    info.pretrained = LoadPretrainedEncoder(o.pretrained, net).value("origin", json::object());
+  }
+  return start;
+}
+
+// The optimizer's state from the checkpoint, when it was saved in the stage training resumes
+// in (a new stage trains other parameters with a new optimizer).
+void RestoreOptimizer(const TrainOptions& o, const json& state, int stage, torch::Device device,
+                      torch::optim::Optimizer& opt) {
+  const fs::path file = o.out_dir / "checkpoint" / "optimizer.pt";
+  if (state.value("stage", 3) != stage || !fs::is_regular_file(file)) return;
+  torch::serialize::InputArchive archive;
+  archive.load_from(file.string(), device);
+  opt.load(archive);
+}
+
+// Draws the training image of each crop: uniformly, or with --source-weights a source by its
+// weight, then one of its images.
+class ImageSampler {
+ public:
+  ImageSampler(const TrainOptions& o, const SegmentationDataset& data)
+      : num_images_(data.train.size()), by_source_(o.data.size()) {
+    for (size_t i = 0; i < data.train.size(); ++i) by_source_[data.train[i].source].push_back(i);
+    if (o.source_weights.empty()) return;
+    double sum = 0;
+    for (size_t k = 0; k < o.data.size(); ++k) {
+      if (o.source_weights[k] > 0 && by_source_[k].empty()) {
+        throw FileError(o.data[k],
+                        "has no image in the training split but a weight in "
+                        "--source-weights");
+      }
+      sum += o.source_weights[k];
+      source_cdf_.push_back(sum);
+    }
+    for (double& c : source_cdf_) c /= sum;
+  }
+
+  size_t Draw(std::mt19937_64& rng) const {
+    if (source_cdf_.empty()) return rng() % num_images_;
+    const double u = static_cast<double>(rng() >> 11) / 9007199254740992.0;
+    size_t k = 0;
+    while (k + 1 < source_cdf_.size() && (u >= source_cdf_[k] || by_source_[k].empty())) ++k;
+    return by_source_[k][rng() % by_source_[k].size()];
+  }
+
+ private:
+  size_t num_images_;
+  std::vector<std::vector<size_t>> by_source_;  // indices into data.train per data source
+  std::vector<double> source_cdf_;              // empty: uniform over all images
+};
+
+// What every epoch of one training run shares.
+struct TrainContext {
+  const TrainOptions& o;
+  const SegmentationDataset& data;
+  const ImageSampler& sampler;
+  torch::Device device;
+  int steps;  // per epoch
+};
+
+// The training steps of one epoch: the record's epoch, mean training loss and last learning
+// rate. Throws TrainingDiverged when a step's loss is NaN or explodes against the first
+// epoch's mean (first_epoch_loss; -1 during the first epoch).
+EpochRecord TrainSteps(const TrainContext& c, DamageSegmenter& net, torch::optim::Optimizer& opt,
+                       std::mt19937_64& order_rng, int epoch, double first_epoch_loss,
+                       Progress& progress) {
+  const TrainOptions& o = c.o;
+  double loss_sum = 0;
+  double lr = 0;
+  for (int step = 0; step < c.steps; ++step) {
+    lr = LearningRateAt(o, epoch, step, c.steps);
+    SetLearningRate(opt, lr);
+    std::vector<cv::Mat> images, masks;
+    for (int b = 0; b < o.batch_size; ++b) {
+      const size_t index = c.sampler.Draw(order_rng);
+      const std::uint64_t seed =
+          o.seed * 1000003ULL + (static_cast<std::uint64_t>(epoch) * c.steps + step) * 131ULL + b;
+      AugmentedSample s =
+          Augment(c.data.train[index].bgr, c.data.train[index].mask, o.augment, seed);
+      images.push_back(std::move(s.bgr));
+      masks.push_back(std::move(s.mask));
+    }
+    torch::Tensor x = ToInputTensor(images).to(c.device);
+    torch::Tensor y = ToTargetTensor(masks).to(c.device);
+    torch::Tensor valid = torch::ones_like(y);
+    opt.zero_grad();
+    torch::Tensor loss = DamageLoss(net->forward(x), y, valid, o);
+    const double value = loss.item<double>();
+    if (!std::isfinite(value) || (first_epoch_loss > 0 && value > 50 * first_epoch_loss + 10)) {
+      throw TrainingDiverged("training diverged at epoch " + std::to_string(epoch + 1) + ", step " +
+                             std::to_string(step + 1) + ": the loss is " + std::to_string(value) +
+                             "; lower --lr (now " + std::to_string(lr) +
+                             ") and continue with --resume from the last checkpoint");
+    }
+    loss.backward();
+    opt.step();
+    loss_sum += value;
+    char detail[64];
+    std::snprintf(detail, sizeof(detail), "loss %.4f", loss_sum / (step + 1));
+    progress.Update(step + 1, detail);
+  }
+  EpochRecord record;
+  record.epoch = epoch + 1;
+  record.train_loss = loss_sum / c.steps;
+  record.learning_rate = lr;
+  return record;
+}
+
+void AddValidation(const Validation& v, EpochRecord& record) {
+  record.val_loss = v.loss;
+  record.val_recall = v.recall;
+  record.val_error = v.error;
+  record.val_iou = v.iou;
+  record.val_f1 = v.f1;
+}
+
+std::string EpochSummary(const EpochRecord& r) {
+  char summary[160];
+  std::snprintf(summary, sizeof(summary),
+                "loss %.4f | val loss %.4f recall %.1f%% error %.1f%% IoU %.3f", r.train_loss,
+                r.val_loss, 100 * r.val_recall, 100 * r.val_error, r.val_iou);
+  return summary;
+}
+
+// After each epoch: model.pt when the epoch is the best so far (validation F1, or without a
+// validation split the lowest training loss), then the checkpoint, history.csv and curves.png.
+void SaveEpoch(const TrainContext& c, DamageSegmenter& net, torch::optim::Optimizer& opt, int stage,
+               const std::vector<EpochRecord>& history, const fs::path& best_model, ModelInfo& info,
+               double& best_f1) {
+  const EpochRecord& record = history.back();
+  info.training = {{"epochs", record.epoch},
+                   {"train_images", c.data.train.size()},
+                   {"validation_images", c.data.validation.size()},
+                   {"last_epoch", HistoryJson({record})[0]}};
+  const double score = c.data.validation.empty() ? -record.train_loss : record.val_f1;
+  if (score > best_f1) {
+    best_f1 = score;
+    SaveModel(best_model, net, info);
+  }
+  SaveCheckpoint(c.o.out_dir, net, opt, info, record.epoch, stage, best_f1, history);
+  WriteTextFileAtomically(c.o.out_dir / "history.csv", HistoryCsv(history));
+  WritePng(c.o.out_dir / "curves.png", CurvesImage(history));
+}
+
 }  // namespace
 
 void TrainOptions::Check() const {
@@ -317,30 +490,7 @@ TrainResult Train(const TrainOptions& o) {
   info.network = o.network;
   info.working_size = o.working_size;
   DamageSegmenter net(o.network);
-  int start_epoch = 0;
-  int stage = StageOf(o, 0);
-  double best_f1 = -1;
-  std::vector<EpochRecord> history;
-  json state;
-  const fs::path checkpoint = o.out_dir / "checkpoint";
-  if (o.resume) {
-    if (!fs::is_regular_file(checkpoint / "state.json")) {
-      throw FileError(checkpoint,
-                      "nothing to resume: no checkpoint/state.json in the output folder");
-    }
-    LoadWeightsInto(checkpoint / "model.pt", net);
-    std::ifstream in(checkpoint / "state.json");
-    state = json::parse(in);
-    start_epoch = state.at("epochs_done");
-    best_f1 = state.value("best_f1", -1.0);
-    history = HistoryFromJson(state.at("history"));
-    info.pretrained = ReadModelInfo(checkpoint / "model.pt").pretrained;
-  } else if (!o.init_from.empty()) {
-    LoadWeightsInto(o.init_from, net);
-    info.pretrained = ReadModelInfo(o.init_from).pretrained;
-  } else if (!o.pretrained.empty()) {
-    info.pretrained = LoadPretrainedEncoder(o.pretrained, net).value("origin", json::object());
-  }
+  TrainStart start = LoadStartingWeights(o, net, info);
   // The folder once the weights are in: a model file that does not fit leaves nothing behind.
   std::error_code ec;
   fs::create_directories(o.out_dir, ec);
@@ -349,122 +499,41 @@ TrainResult Train(const TrainOptions& o) {
   const SegmentationDataset data =
       LoadSegmentationDataset(o.data, o.working_size, o.val_fraction, o.seed);
   if (data.train.empty()) throw InputError("the training split is empty: add images");
-  // Weighted sources: each step's crops draw a source by weight, then one of its images.
-  std::vector<std::vector<size_t>> by_source(o.data.size());
-  for (size_t i = 0; i < data.train.size(); ++i) by_source[data.train[i].source].push_back(i);
-  std::vector<double> source_cdf;
-  if (!o.source_weights.empty()) {
-    double sum = 0;
-    for (size_t k = 0; k < o.data.size(); ++k) {
-      if (o.source_weights[k] > 0 && by_source[k].empty()) {
-        throw FileError(o.data[k],
-                        "has no image in the training split but a weight in "
-                        "--source-weights");
-      }
-      sum += o.source_weights[k];
-      source_cdf.push_back(sum);
-    }
-    for (double& c : source_cdf) c /= sum;
-  }
-  auto draw_image = [&](std::mt19937_64& rng) -> size_t {
-    if (source_cdf.empty()) return rng() % data.train.size();
-    const double u = static_cast<double>(rng() >> 11) / 9007199254740992.0;
-    size_t k = 0;
-    while (k + 1 < source_cdf.size() && (u >= source_cdf[k] || by_source[k].empty())) ++k;
-    return by_source[k][rng() % by_source[k].size()];
-  };
+  const ImageSampler sampler(o, data);
   net->to(device);
   net->train();
-  stage = StageOf(o, start_epoch);
+  int stage = StageOf(o, start.epoch);
   std::unique_ptr<torch::optim::Optimizer> opt = MakeOptimizer(o, net, stage);
-  if (o.resume && state.value("stage", 3) == stage &&
-      fs::is_regular_file(checkpoint / "optimizer.pt")) {
-    torch::serialize::InputArchive archive;
-    archive.load_from((checkpoint / "optimizer.pt").string(), device);
-    opt->load(archive);
-  }
+  if (o.resume) RestoreOptimizer(o, start.state, stage, device, *opt);
 
   const int steps = o.steps_per_epoch > 0
                         ? o.steps_per_epoch
                         : std::max<int>(1, static_cast<int>(data.train.size()) / o.batch_size);
+  const TrainContext context{o, data, sampler, device, steps};
   const auto t_start = std::chrono::steady_clock::now();
   TrainResult result;
   result.best_model = o.out_dir / "model.pt";
-  std::mt19937_64 order_rng(o.seed * 7919 + start_epoch);
+  std::mt19937_64 order_rng(o.seed * 7919 + start.epoch);
+  std::vector<EpochRecord>& history = start.history;
+  double best_f1 = start.best_f1;
   double first_epoch_loss = history.empty() ? -1 : history.front().train_loss;
 
-  for (int epoch = start_epoch; epoch < o.epochs; ++epoch) {
+  for (int epoch = start.epoch; epoch < o.epochs; ++epoch) {
     if (StageOf(o, epoch) != stage) {
       stage = StageOf(o, epoch);
       opt = MakeOptimizer(o, net, stage);
     }
     const auto t_epoch = std::chrono::steady_clock::now();
     Progress progress("epoch " + std::to_string(epoch + 1) + "/" + std::to_string(o.epochs), steps);
-    double loss_sum = 0;
-    double lr = 0;
-    for (int step = 0; step < steps; ++step) {
-      lr = LearningRateAt(o, epoch, step, steps);
-      SetLearningRate(*opt, lr);
-      std::vector<cv::Mat> images, masks;
-      for (int b = 0; b < o.batch_size; ++b) {
-        const size_t index = draw_image(order_rng);
-        const std::uint64_t seed =
-            o.seed * 1000003ULL + (static_cast<std::uint64_t>(epoch) * steps + step) * 131ULL + b;
-        AugmentedSample s = Augment(data.train[index].bgr, data.train[index].mask, o.augment, seed);
-        images.push_back(std::move(s.bgr));
-        masks.push_back(std::move(s.mask));
-      }
-      torch::Tensor x = ToInputTensor(images).to(device);
-      torch::Tensor y = ToTargetTensor(masks).to(device);
-      torch::Tensor valid = torch::ones_like(y);
-      opt->zero_grad();
-      torch::Tensor loss = DamageLoss(net->forward(x), y, valid, o);
-      const double value = loss.item<double>();
-      if (!std::isfinite(value) || (first_epoch_loss > 0 && value > 50 * first_epoch_loss + 10)) {
-        throw TrainingDiverged("training diverged at epoch " + std::to_string(epoch + 1) +
-                               ", step " + std::to_string(step + 1) + ": the loss is " +
-                               std::to_string(value) + "; lower --lr (now " + std::to_string(lr) +
-                               ") and continue with --resume from the last checkpoint");
-      }
-      loss.backward();
-      opt->step();
-      loss_sum += value;
-      char detail[64];
-      std::snprintf(detail, sizeof(detail), "loss %.4f", loss_sum / (step + 1));
-      progress.Update(step + 1, detail);
-    }
-    EpochRecord record;
-    record.epoch = epoch + 1;
-    record.train_loss = loss_sum / steps;
+    EpochRecord record =
+        TrainSteps(context, net, *opt, order_rng, epoch, first_epoch_loss, progress);
     if (first_epoch_loss < 0) first_epoch_loss = record.train_loss;
-    const Validation v = Validate(net, data.validation, o, device);
-    record.val_loss = v.loss;
-    record.val_recall = v.recall;
-    record.val_error = v.error;
-    record.val_iou = v.iou;
-    record.val_f1 = v.f1;
-    record.learning_rate = lr;
+    AddValidation(Validate(net, data.validation, o, device), record);
     record.seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t_epoch).count();
     history.push_back(record);
-    char summary[160];
-    std::snprintf(summary, sizeof(summary),
-                  "loss %.4f | val loss %.4f recall %.1f%% error %.1f%% IoU %.3f",
-                  record.train_loss, v.loss, 100 * v.recall, 100 * v.error, v.iou);
-    progress.Finish(summary);
-
-    info.training = {{"epochs", record.epoch},
-                     {"train_images", data.train.size()},
-                     {"validation_images", data.validation.size()},
-                     {"last_epoch", HistoryJson({record})[0]}};
-    const double score = data.validation.empty() ? -record.train_loss : v.f1;
-    if (score > best_f1) {
-      best_f1 = score;
-      SaveModel(result.best_model, net, info);
-    }
-    SaveCheckpoint(o.out_dir, net, *opt, info, epoch + 1, stage, best_f1, history);
-    WriteTextFileAtomically(o.out_dir / "history.csv", HistoryCsv(history));
-    WritePng(o.out_dir / "curves.png", CurvesImage(history));
+    progress.Finish(EpochSummary(record));
+    SaveEpoch(context, net, *opt, stage, history, result.best_model, info, best_f1);
     const double hours =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count() / 3600;
     if (o.max_hours > 0 && hours >= o.max_hours && epoch + 1 < o.epochs) {
