@@ -93,7 +93,7 @@ std::vector<fs::path> RenderSet(const fs::path& dir, std::uint64_t seed, int fra
     synth::SynthOptions o;
     o.out_dir = dir / surface;
     o.seed = seed + 1000 * k++;
-    o.surface = surface;
+    o.surface = synth::ParseSurfaceChoice(surface);
     o.dataset = frames;
     o.threads = threads;
     synth::RunSynth(o);

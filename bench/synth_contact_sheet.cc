@@ -76,7 +76,7 @@ int main(int argc, char** argv) {
     SynthOptions o;
     o.out_dir = "unused";
     o.seed = seeds[n];
-    o.surface = surfaces[n % 3];
+    o.surface = ParseSurfaceChoice(surfaces[n % 3]);
     o.frames = 9;
     o.width = 1280;
     o.height = 720;

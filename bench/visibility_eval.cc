@@ -135,7 +135,7 @@ int main(int argc, char** argv) {
     for (const char* surface : {"sidewalk", "parking", "jpcp", "random"}) {
       synth::SynthOptions o;
       o.seed = seed + 1000 * k++;
-      o.surface = surface;
+      o.surface = synth::ParseSurfaceChoice(surface);
       o.dataset = frames;
       o.threads = threads;
       Tally tally;

@@ -21,7 +21,7 @@ namespace {
 struct DemoArgs {
   fs::path out = "jointdq-demo";
   std::uint64_t seed = 7;
-  std::string surface = "parking";
+  synth::SurfaceChoice surface = synth::SurfaceChoice::kParking;
   int frames = 50;
   int threads = 2;
   bool force = false;
@@ -49,7 +49,7 @@ void RunDemo(DemoArgs& a) {
   if (!reuse) {
     if (!a.quiet) {
       fmt::print(stderr, "jointdq demo: rendering a {}-frame synthetic {} joint video (seed {})\n",
-                 a.frames, a.surface, a.seed);
+                 a.frames, synth::SurfaceChoiceName(a.surface), a.seed);
     }
     (void)synth::RunSynth(so);
   }
@@ -69,7 +69,8 @@ void RunDemo(DemoArgs& a) {
   const pipeline::InspectResult r = pipeline::RunInspection(o);
 
   const bool truth_ok = scene.truth_jdi_percent < o.accept_below_percent;
-  fmt::print("jointdq demo: synthetic {} joint, {} frames\n", a.surface, a.frames);
+  fmt::print("jointdq demo: synthetic {} joint, {} frames\n", synth::SurfaceChoiceName(a.surface),
+             a.frames);
   fmt::print("  measured       JDI {:.2f} %, {:.0f} mm2 damaged, {} spalls, {}\n",
              r.decided.jdi_percent, r.decided.damage_area_mm2, r.spalls.size(),
              r.decided.acceptable ? "ACCEPTABLE" : "NOT ACCEPTABLE");
@@ -93,8 +94,8 @@ void AddDemoCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--seed", a->seed, "Random seed of the synthetic joint")->capture_default_str();
   cmd->add_option("--surface", a->surface, "sidewalk, parking, jpcp or random")
-      ->check(CLI::IsMember({"sidewalk", "parking", "jpcp", "random"}))
-      ->capture_default_str();
+      ->transform(CLI::CheckedTransformer(synth::SurfaceChoicesByName()))
+      ->default_str(std::string(synth::SurfaceChoiceName(a->surface)));
   cmd->add_option("--frames", a->frames, "Frames of the video")->capture_default_str();
   cmd->add_option("--threads", a->threads, "CPU threads")->capture_default_str();
   cmd->add_flag("--force", a->force, "Render and inspect again from scratch");

@@ -51,7 +51,8 @@ void AddSynthCommand(CLI::App& app) {
   cmd->add_option("--surface", o.surface,
                   "sidewalk (smooth), parking (texture, macrofibres, scaling), jpcp (tining), or "
                   "random (any, including mixtures)")
-      ->capture_default_str();
+      ->transform(CLI::CheckedTransformer(synth::SurfaceChoicesByName()))
+      ->default_str(std::string(synth::SurfaceChoiceName(o.surface)));
   cmd->add_option("--frames", o.frames, "Frames of the sweep along the joint")
       ->capture_default_str();
   cmd->add_option("--width", o.width, "Picture width in pixels")->capture_default_str();

@@ -38,7 +38,8 @@ bool SweepMatches(const SynthOptions& options) {
   if (options.video && !std::filesystem::exists(options.out_dir / "video.mp4", ec)) return false;
   try {
     const SweepRecord r = ReadSweepRecord(options.out_dir);
-    return r.seed == options.seed && r.surface == options.surface && r.frames == options.frames;
+    return r.seed == options.seed && r.surface == SurfaceChoiceName(options.surface) &&
+           r.frames == options.frames;
   } catch (const InputError&) {
     return false;
   }

@@ -259,7 +259,7 @@ SynthSummary RunSweep(const SynthOptions& o, const fs::path& dir) {
 std::vector<DatasetSample> DrawDataset(const SynthOptions& o) {
   std::vector<DatasetSample> samples;
   Rng master(o.seed);
-  const std::optional<Surface> fixed = ParseSurface(o.surface);
+  const std::optional<Surface> fixed = FixedSurface(o.surface);
   for (int n = 0; n < o.dataset; ++n) {
     DatasetSample sample;
     sample.sample_seed = master.Seed64();
@@ -339,7 +339,7 @@ SynthSummary RunDataset(const SynthOptions& o, const fs::path& dir) {
   doc["mode"] = "dataset";
   doc["units"] = "mm";
   doc["seed"] = o.seed;
-  doc["surface"] = o.surface;
+  doc["surface"] = std::string(SurfaceChoiceName(o.surface));
   doc["intrinsics"] = IntrinsicsToJson(PhoneIntrinsics(o.width, o.height));
   doc["frames"] = jframes;
   doc["annotations"] = {{"via", "annotations.via.json"}, {"coco", "annotations.coco.json"}};
@@ -348,14 +348,46 @@ SynthSummary RunDataset(const SynthOptions& o, const fs::path& dir) {
   return summary;
 }
 
+constexpr SurfaceChoice kSurfaceChoices[] = {SurfaceChoice::kSidewalk, SurfaceChoice::kParking,
+                                             SurfaceChoice::kJpcp, SurfaceChoice::kRandom};
+
 }  // namespace
+
+std::optional<Surface> FixedSurface(SurfaceChoice choice) {
+  switch (choice) {
+    case SurfaceChoice::kSidewalk:
+      return Surface::kSidewalk;
+    case SurfaceChoice::kParking:
+      return Surface::kParking;
+    case SurfaceChoice::kJpcp:
+      return Surface::kJpcp;
+    case SurfaceChoice::kRandom:
+      break;
+  }
+  return std::nullopt;
+}
+
+std::string_view SurfaceChoiceName(SurfaceChoice choice) {
+  const std::optional<Surface> fixed = FixedSurface(choice);
+  return fixed ? SurfaceName(*fixed) : "random";
+}
+
+SurfaceChoice ParseSurfaceChoice(std::string_view name) {
+  for (SurfaceChoice c : kSurfaceChoices) {
+    if (SurfaceChoiceName(c) == name) return c;
+  }
+  throw InputError("--surface: unknown surface '" + std::string(name) +
+                   "' (choose sidewalk, parking, jpcp or random)");
+}
+
+std::map<std::string, SurfaceChoice> SurfaceChoicesByName() {
+  std::map<std::string, SurfaceChoice> by_name;
+  for (SurfaceChoice c : kSurfaceChoices) by_name[std::string(SurfaceChoiceName(c))] = c;
+  return by_name;
+}
 
 void SynthOptions::Check() const {
   if (out_dir.empty()) throw InputError("--out: give the output folder");
-  if (surface != "random" && !ParseSurface(surface)) {
-    throw InputError("--surface: unknown surface '" + surface +
-                     "' (choose sidewalk, parking, jpcp or random)");
-  }
   if (frames <= 0)
     throw InputError("--frames must be positive (got " + std::to_string(frames) + ")");
   if (frames > 100000) throw InputError("--frames: at most 100000");
@@ -404,7 +436,7 @@ SweepSetup MakeSweep(const SynthOptions& o) {
   t.weave_mm = o.weave_mm;
   setup.poses = HandheldTrajectory(rng.Seed64(), t);
   SceneRandomOptions so;
-  so.surface = ParseSurface(o.surface);
+  so.surface = FixedSurface(o.surface);
   so.domain = GroundFootprint(setup.poses, setup.intrinsics, 20, DomainLimit());
   so.cell_mm = o.cell_mm > 0 ? o.cell_mm : AutoCell(setup.poses, setup.intrinsics);
   so.num_markers = o.markers ? 4 : 0;

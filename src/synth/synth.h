@@ -4,7 +4,10 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <map>
+#include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "synth/camera.h"
@@ -13,12 +16,25 @@
 
 namespace jointdq::synth {
 
+// What `--surface` asks for: one of the three surfaces, or a random one (which may also blend
+// another surface's look in: SceneRandomOptions::surface).
+enum class SurfaceChoice { kSidewalk, kParking, kJpcp, kRandom };
+
+// "sidewalk", "parking", "jpcp" or "random".
+[[nodiscard]] std::string_view SurfaceChoiceName(SurfaceChoice choice);
+// Throws InputError naming --surface for an unknown name.
+[[nodiscard]] SurfaceChoice ParseSurfaceChoice(std::string_view name);
+// Every choice by its name (for the command line's --surface).
+[[nodiscard]] std::map<std::string, SurfaceChoice> SurfaceChoicesByName();
+// The surface a choice fixes; empty for kRandom.
+[[nodiscard]] std::optional<Surface> FixedSurface(SurfaceChoice choice);
+
 struct SynthOptions {
-  std::filesystem::path out_dir;   // created; replaced if it holds an earlier synth output
-  std::uint64_t seed = 1;          // the same seed gives byte-identical output
-  std::string surface = "random";  // sidewalk, parking, jpcp or random
-  int frames = 50;                 // frames of the handheld sweep
-  int width = 1920;                // picture size in pixels
+  std::filesystem::path out_dir;  // created; replaced if it holds an earlier synth output
+  std::uint64_t seed = 1;         // the same seed gives byte-identical output
+  SurfaceChoice surface = SurfaceChoice::kRandom;
+  int frames = 50;   // frames of the handheld sweep
+  int width = 1920;  // picture size in pixels
   int height = 1080;
   bool markers = false;        // AprilTag tag36h11 markers on the slab
   bool video = false;          // also write video.mp4 (H.264, 30 fps)

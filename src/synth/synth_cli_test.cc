@@ -26,10 +26,13 @@ fs::path Temp(const std::string& name) {
   return p;
 }
 
+// The command line refuses the name itself (a CLI11 validation error, as for `run --mode`).
 TEST(SynthCli, UnknownSurfaceIsAnError) {
   const RunResult r = Synth("--out " + Temp("a").string() + " --surface gravel");
-  EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.output.find("unknown surface 'gravel'"), std::string::npos) << r.output;
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_LT(r.exit_code, 128) << "not a crash";
+  EXPECT_NE(r.output.find("--surface"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("gravel"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(Temp("a")));
 }
 

@@ -22,6 +22,7 @@
 #include "synth/renderer.h"
 #include "synth/scene.h"
 #include "synth/scene_json.h"
+#include "synth/sweep_record.h"
 
 namespace jointdq::synth {
 namespace {
@@ -50,7 +51,7 @@ SynthOptions SmallOptions(const fs::path& out) {
   o.frames = 3;
   o.width = 320;
   o.height = 180;
-  o.surface = "parking";
+  o.surface = SurfaceChoice::kParking;
   return o;
 }
 
@@ -146,11 +147,26 @@ TEST(SynthScene, ExtraStainsAddOnlyStains) {
   }
 }
 
+// The names `--surface` takes are the ones scene.json records.
+TEST(SynthOptions, SurfaceChoicesRoundTripTheirNames) {
+  for (const auto& [name, choice] : SurfaceChoicesByName()) {
+    EXPECT_EQ(SurfaceChoiceName(choice), name);
+    EXPECT_EQ(ParseSurfaceChoice(name), choice);
+    const std::optional<Surface> fixed = FixedSurface(choice);
+    EXPECT_EQ(fixed ? std::string(SurfaceName(*fixed)) : "random", name);
+  }
+  EXPECT_EQ(SurfaceChoicesByName().size(), 4u);
+  try {
+    (void)ParseSurfaceChoice("gravel");
+    ADD_FAILURE() << "gravel was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("--surface"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("'gravel'"), std::string::npos) << e.what();
+  }
+}
+
 TEST(SynthOptions, BadInputIsRejected) {
   SynthOptions o = SmallOptions(TempDir("bad"));
-  o.surface = "gravel";
-  EXPECT_THROW(o.Check(), InputError);
-  o = SmallOptions(TempDir("bad"));
   o.width = 0;
   EXPECT_THROW(o.Check(), InputError);
   o = SmallOptions(TempDir("bad"));
@@ -196,6 +212,30 @@ TEST(SynthOutput, SameSeedGivesIdenticalBytes) {
   o.seed = 8;
   RunSynth(o);
   EXPECT_NE(ReadAll(a / "images/0000.png"), ReadAll(o.out_dir / "images/0000.png"));
+}
+
+// SweepMatches compares scene.json's surface name with the option's. A kRandom sweep records
+// the surface it drew, so it never matches and is rendered again.
+TEST(SynthOutput, SweepMatchesOnlyTheOptionsItWasRenderedWith) {
+  const SynthOptions o = SmallOptions(TempDir("matches"));
+  EXPECT_FALSE(SweepMatches(o));
+  RunSynth(o);
+  EXPECT_TRUE(SweepMatches(o));
+  EXPECT_EQ(ReadSweepRecord(o.out_dir).surface, "parking");
+  SynthOptions other = o;
+  other.surface = SurfaceChoice::kJpcp;
+  EXPECT_FALSE(SweepMatches(other));
+  other.surface = SurfaceChoice::kRandom;
+  EXPECT_FALSE(SweepMatches(other));
+  other = o;
+  other.seed = o.seed + 1;
+  EXPECT_FALSE(SweepMatches(other));
+  other = o;
+  other.frames = o.frames + 1;
+  EXPECT_FALSE(SweepMatches(other));
+  other = o;
+  other.video = true;  // and there is no video.mp4
+  EXPECT_FALSE(SweepMatches(other));
 }
 
 TEST(SynthOutput, GroundTruthMatchesQuantifyAndMasks) {
@@ -297,7 +337,7 @@ TEST(SynthOutput, MarkersAreDetectedAtTheirProjectedCorners) {
 TEST(SynthOutput, DatasetWritesIndependentFrames) {
   const fs::path out = TempDir("dataset");
   SynthOptions o = SmallOptions(out);
-  o.surface = "random";
+  o.surface = SurfaceChoice::kRandom;
   o.dataset = 3;
   RunSynth(o);
   const nlohmann::json scene = ReadJson(out / "scene.json");
@@ -315,7 +355,7 @@ TEST(SynthOutput, DatasetWritesIndependentFrames) {
 TEST(SynthOutput, DrawDatasetReplaysTheWrittenFrames) {
   const fs::path out = TempDir("dataset_replay");
   SynthOptions o = SmallOptions(out);
-  o.surface = "random";
+  o.surface = SurfaceChoice::kRandom;
   o.dataset = 2;
   o.jpeg_quality = 0;  // PNG only, so the bytes compare exactly
   RunSynth(o);
