@@ -63,6 +63,15 @@ class CliTest : public ::testing::Test {
   fs::path dir_;
 };
 
+TEST_F(CliTest, UsageErrorsExitOneLikeOtherBadInput) {
+  for (const char* args :
+       {"synth --bogus", "synth --surface gravel --out x", "quantify", "nosuchcommand"}) {
+    const RunResult r = RunJointdq(args);
+    EXPECT_EQ(r.exit_code, 1) << args << ": " << r.output;
+    EXPECT_FALSE(r.output.empty()) << args;
+  }
+}
+
 TEST_F(CliTest, HelpExplainsTheCommand) {
   const RunResult top = RunJointdq("--help");
   EXPECT_EQ(top.exit_code, 0);

@@ -35,7 +35,9 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // --help and --version exit 0; a usage error (unknown flag, bad value) exits 1 like every
+    // other bad input, after CLI11's message.
+    return app.exit(e) == 0 ? 0 : 1;
   } catch (const jointdq::InputError& e) {
     std::fprintf(stderr, "jointdq: error: %s\n", e.what());
     return 1;
