@@ -40,10 +40,10 @@ void BM_ReadPly2MFaces(benchmark::State& state) {
 
 void BM_Quantify2MFaces(benchmark::State& state) {
   const ColoredMesh mesh = jointdq::ReadMesh(LargePly());
-  jointdq::QuantifyOptions options;
+  jointdq::quantify::QuantifyOptions options;
   options.sweep_thresholds = {190, 210, 230, 250};
   for (auto _ : state) {
-    auto result = jointdq::Quantify(mesh, options);
+    auto result = jointdq::quantify::Quantify(mesh, options);
     benchmark::DoNotOptimize(result.damage_area_mm2);
   }
 }
@@ -53,7 +53,7 @@ void BM_Quantify2MFacesAllDamaged(benchmark::State& state) {
   const ColoredMesh mesh = jointdq::testing::MakeGrid(
       1000, 1000, 0.5, {0.0, 0.0}, [](double, double) { return jointdq::testing::kDamageRed; });
   for (auto _ : state) {
-    auto result = jointdq::Quantify(mesh, {});
+    auto result = jointdq::quantify::Quantify(mesh, {});
     benchmark::DoNotOptimize(result.damage_area_mm2);
   }
 }
@@ -62,12 +62,12 @@ void BM_Quantify2MFacesAllDamaged(benchmark::State& state) {
 void BM_ReadQuantifyWrite2MFaces(benchmark::State& state) {
   const auto& path = LargePly();
   const auto out = std::filesystem::temp_directory_path() / "jointdq_bench_colored.ply";
-  jointdq::QuantifyOptions options;
+  jointdq::quantify::QuantifyOptions options;
   options.sweep_thresholds = {190, 210, 230, 250};
   for (auto _ : state) {
     const ColoredMesh mesh = jointdq::ReadMesh(path);
-    auto result = jointdq::Quantify(mesh, options);
-    jointdq::WriteMesh(out, jointdq::PaintDamageGreen(mesh, result.face_is_damage));
+    auto result = jointdq::quantify::Quantify(mesh, options);
+    jointdq::WriteMesh(out, jointdq::quantify::PaintDamageGreen(mesh, result.face_is_damage));
     benchmark::DoNotOptimize(result.damage_area_mm2);
   }
 }

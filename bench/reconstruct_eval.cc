@@ -337,15 +337,15 @@ int Synth(int argc, char** argv, const char* backend = nullptr, const fs::path& 
       // Damage in 3D against the truth's area (the red rule on the colours; the fused
       // probability > 0.5 when there is one).
       const double truth = scene["ground_truth"]["damage_area_mm2"].get<double>();
-      jointdq::QuantifyOptions qo;
-      const double red = jointdq::Quantify(mesh, qo).damage_area_mm2;
+      jointdq::quantify::QuantifyOptions qo;
+      const double red = jointdq::quantify::Quantify(mesh, qo).damage_area_mm2;
       double fused = NAN;
       if (!mesh.damage.empty()) {
         for (size_t i = 0; i < mesh.colors.size(); ++i) {
           mesh.colors[i] =
               mesh.damage[i] > 0.5f ? jointdq::Rgb8{255, 0, 0} : jointdq::Rgb8{128, 128, 128};
         }
-        fused = jointdq::Quantify(mesh, qo).damage_area_mm2;
+        fused = jointdq::quantify::Quantify(mesh, qo).damage_area_mm2;
       }
       std::printf(
           "damage area: truth %.1f mm2, red rule %.1f mm2 (%+.1f %%), fused "

@@ -335,7 +335,8 @@ JointFiles ReadJointFiles(const fs::path& synth, const fs::path& report_dir) {
   f.report = ReadJson(report_dir / "report.json");
   f.cams = ReadJson(report_dir / "reconstruction" / "cameras.json");
   f.gt = jointdq::ReadPly(synth / "gt_mesh.ply");
-  f.gt_damage = jointdq::Quantify(f.gt, jointdq::QuantifyOptions()).face_is_damage;
+  f.gt_damage =
+      jointdq::quantify::Quantify(f.gt, jointdq::quantify::QuantifyOptions()).face_is_damage;
   f.mesh = jointdq::ReadPly(report_dir / "reconstruction" / "mesh.ply");
   f.recon = ReadJson(report_dir / "reconstruction" / "recon.json");
   return f;
@@ -360,8 +361,9 @@ JointResult ReportFacts(const std::string& name, const JointFiles& f) {
 // The quantify settings the report was measured with, in the report's frame (before the
 // alignment), with the flags' overrides: its marker exclusion, window along the joint
 // (report.json "window"; older reports: none), sawcut groove and depression growth.
-jointdq::QuantifyOptions ReportQuantifyOptions(const JointFiles& f, const EvalOptions& eo) {
-  jointdq::QuantifyOptions o;
+jointdq::quantify::QuantifyOptions ReportQuantifyOptions(const JointFiles& f,
+                                                         const EvalOptions& eo) {
+  jointdq::quantify::QuantifyOptions o;
   const double exclusion = f.report["markers_excluded"].value("scale", 1.4);
   for (const auto& m : f.recon["markers"]) {
     std::array<Eigen::Vector2d, 4> q;
@@ -369,7 +371,7 @@ jointdq::QuantifyOptions ReportQuantifyOptions(const JointFiles& f, const EvalOp
       q[c] = Eigen::Vector2d(m["corners_world"][c][0].get<double>(),
                              m["corners_world"][c][1].get<double>());
     }
-    o.excluded_quads.push_back(jointdq::ScaleQuad(q, exclusion));
+    o.excluded_quads.push_back(jointdq::quantify::ScaleQuad(q, exclusion));
   }
   if (f.report.contains("window") && f.report["window"]["x_from_mm"].is_number()) {
     o.window_x_from = f.report["window"]["x_from_mm"].get<double>();
@@ -397,12 +399,13 @@ jointdq::QuantifyOptions ReportQuantifyOptions(const JointFiles& f, const EvalOp
   return o;
 }
 
-FaceSet DamagedFaces(const ColoredMesh& mesh, const jointdq::QuantifyOptions& o) {
-  return jointdq::Quantify(mesh, o).face_is_damage;
+FaceSet DamagedFaces(const ColoredMesh& mesh, const jointdq::quantify::QuantifyOptions& o) {
+  return jointdq::quantify::Quantify(mesh, o).face_is_damage;
 }
 
-jointdq::QuantifyOptions ByProbability(jointdq::QuantifyOptions o, double min_probability) {
-  o.rule = jointdq::DamageRule::kProbability;
+jointdq::quantify::QuantifyOptions ByProbability(jointdq::quantify::QuantifyOptions o,
+                                                 double min_probability) {
+  o.rule = jointdq::quantify::DamageRule::kProbability;
   o.min_probability = min_probability;
   return o;
 }
@@ -410,10 +413,10 @@ jointdq::QuantifyOptions ByProbability(jointdq::QuantifyOptions o, double min_pr
 // The tables' rules: red at each of kThresholds ("190".."250") and the fused probability at
 // the default minimum ("fused"; when the mesh has one).
 std::map<std::string, FaceSet> DamageByRule(const ColoredMesh& mesh,
-                                            const jointdq::QuantifyOptions& base) {
+                                            const jointdq::quantify::QuantifyOptions& base) {
   std::map<std::string, FaceSet> damage;
   for (int t : kThresholds) {
-    jointdq::QuantifyOptions o = base;
+    jointdq::quantify::QuantifyOptions o = base;
     o.threshold = t;
     damage[std::to_string(t)] = DamagedFaces(mesh, o);
   }
@@ -432,7 +435,7 @@ struct Variant {
 
 // The fused probability's threshold: recall / error / JDI at several minimum probabilities.
 std::vector<Variant> ProbabilitySweep(const ColoredMesh& mesh,
-                                      const jointdq::QuantifyOptions& base) {
+                                      const jointdq::quantify::QuantifyOptions& base) {
   std::vector<Variant> out;
   for (double p : {0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8}) {
     out.push_back({"p>=", p, DamagedFaces(mesh, ByProbability(base, p))});
@@ -463,7 +466,8 @@ std::vector<std::vector<int>> EdgeNeighbours(const ColoredMesh& mesh) {
 
 // Hysteresis in 3D: the red faces at t = 230, grown over the edge-connected faces that the
 // fused probability marks at a lower minimum (exclusions kept).
-std::vector<Variant> Hysteresis(const ColoredMesh& mesh, const jointdq::QuantifyOptions& base,
+std::vector<Variant> Hysteresis(const ColoredMesh& mesh,
+                                const jointdq::quantify::QuantifyOptions& base,
                                 const FaceSet& red230) {
   const std::vector<std::vector<int>> neighbours = EdgeNeighbours(mesh);
   std::vector<Variant> out;
@@ -570,7 +574,7 @@ Score ScoreOf(const Comparison& c, const FaceSet& damaged) {
   sc.error = gt_total > 0 ? (pred_total - pred_matched) / gt_total : 0;
   sc.area = pred_total;
   sc.truth = gt_total;
-  sc.jdi = jointdq::JdiPercent(pred_total, 500, 25);
+  sc.jdi = jointdq::quantify::JdiPercent(pred_total, 500, 25);
   return sc;
 }
 
@@ -856,7 +860,8 @@ FaceSet AllRed230(const ColoredMesh& mesh) {
   for (size_t f = 0; f < mesh.triangles.size(); ++f) {
     bool red = true;
     for (const std::uint32_t v : mesh.triangles[f]) {
-      red = red && jointdq::IsDamageColor(mesh.colors[v], 230, jointdq::DamageRule::kRed);
+      red = red && jointdq::quantify::IsDamageColor(mesh.colors[v], 230,
+                                                    jointdq::quantify::DamageRule::kRed);
     }
     all_red[f] = red;
   }
@@ -981,7 +986,7 @@ JointResult Evaluate(const fs::path& synth, const fs::path& report_dir, const Ev
   JointResult r = ReportFacts(synth.filename().string(), f);
   // Damage in the report's frame, with the report's exclusions; the scores below compare it
   // with the truth once the mesh is aligned (face indices do not change).
-  const jointdq::QuantifyOptions base = ReportQuantifyOptions(f, eo);
+  const jointdq::quantify::QuantifyOptions base = ReportQuantifyOptions(f, eo);
   const std::map<std::string, FaceSet> damage = DamageByRule(f.mesh, base);
   std::vector<Variant> variants;
   if (eo.prob_sweep && !f.mesh.damage.empty()) variants = ProbabilitySweep(f.mesh, base);

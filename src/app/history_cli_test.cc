@@ -20,8 +20,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-using jointdq::HistoryDb;
-using jointdq::Inspection;
+using jointdq::history::HistoryDb;
+using jointdq::history::Inspection;
 using RunResult = jointdq::testing::CommandResult;
 
 RunResult RunJointdq(const std::string& args, const std::string& prefix = "") {
@@ -112,8 +112,8 @@ TEST_F(HistoryCliTest, PrintsTheTimeSeriesAndWritesPlotCsvAndJson) {
   }
   const cv::Mat img = cv::imread(png.string(), cv::IMREAD_COLOR);
   ASSERT_FALSE(img.empty());
-  EXPECT_EQ(img.cols, jointdq::kTrendPlotWidth);
-  EXPECT_EQ(img.rows, jointdq::kTrendPlotHeight);
+  EXPECT_EQ(img.cols, jointdq::history::kTrendPlotWidth);
+  EXPECT_EQ(img.rows, jointdq::history::kTrendPlotHeight);
 
   const std::string csv_text = ReadBytes(csv);
   EXPECT_EQ(std::count(csv_text.begin(), csv_text.end(), '\n'), 4) << csv_text;

@@ -90,11 +90,11 @@ std::string CsvField(const std::string& s) {
   return out + "\"";
 }
 
-std::string HistoryCsv(const std::vector<Inspection>& rows) {
+std::string HistoryCsv(const std::vector<history::Inspection>& rows) {
   std::ostringstream out;
   out << "joint_id,site,date,recorded_at,jdi_percent,damage_area_mm2,acceptable,decided_by,"
          "threshold,spalls,max_depth_mm,report_dir,input\n";
-  for (const Inspection& r : rows) {
+  for (const history::Inspection& r : rows) {
     out << CsvField(r.joint_id) << ',' << CsvField(r.site) << ',' << r.date << ',' << r.recorded_at
         << ',' << fmt::format("{:.4f}", r.jdi_percent) << ','
         << fmt::format("{:.3f}", r.damage_area_mm2) << ',' << (r.acceptable ? "true" : "false")
@@ -106,13 +106,13 @@ std::string HistoryCsv(const std::vector<Inspection>& rows) {
 }
 
 nlohmann::json HistoryJson(const std::string& joint_id, const fs::path& db,
-                           const std::vector<Inspection>& rows) {
+                           const std::vector<history::Inspection>& rows) {
   nlohmann::json j;
   j["schema"] = "jointdq.history/1";
   j["joint_id"] = joint_id;
   j["database"] = fs::absolute(db).lexically_normal().string();
   j["inspections"] = nlohmann::json::array();
-  for (const Inspection& r : rows) {
+  for (const history::Inspection& r : rows) {
     j["inspections"].push_back({{"date", r.date},
                                 {"recorded_at", r.recorded_at},
                                 {"site", r.site},
@@ -133,15 +133,16 @@ std::string Signed(double v, int decimals) {
   return fmt::format("{}{:.{}f}", v >= 0 ? "+" : "-", std::fabs(v), decimals);
 }
 
-void PrintTable(const HistoryArgs& args, const fs::path& db, const std::vector<Inspection>& rows) {
-  const Inspection& last = rows.back();
+void PrintTable(const HistoryArgs& args, const fs::path& db,
+                const std::vector<history::Inspection>& rows) {
+  const history::Inspection& last = rows.back();
   fmt::print("jointdq history: joint {}{}, {} inspection{} in {}\n", last.joint_id,
              last.site.empty() ? "" : " (site " + last.site + ")", rows.size(),
              rows.size() == 1 ? "" : "s", db.string());
   fmt::print("  {:<10}  {:>6}  {:>6}  {:>10}  {:>9}  {:<14}  {:>6}  {:>9}  {}\n", "date", "JDI %",
              "change", "damage mm2", "change", "verdict", "spalls", "depth mm", "report");
   for (size_t i = 0; i < rows.size(); ++i) {
-    const Inspection& r = rows[i];
+    const history::Inspection& r = rows[i];
     const std::string d_jdi = i == 0 ? "-" : Signed(r.jdi_percent - rows[i - 1].jdi_percent, 2);
     const std::string d_area =
         i == 0 ? "-" : Signed(r.damage_area_mm2 - rows[i - 1].damage_area_mm2, 1);
@@ -150,7 +151,7 @@ void PrintTable(const HistoryArgs& args, const fs::path& db, const std::vector<I
                r.max_depth_mm, r.report_dir);
   }
   if (rows.size() >= 2) {
-    const Inspection& prev = rows[rows.size() - 2];
+    const history::Inspection& prev = rows[rows.size() - 2];
     const int days = DaysBetween(prev.date, last.date);
     fmt::print("  since {} ({} day{}): JDI {} points, damage {} mm2", prev.date, days,
                days == 1 ? "" : "s", Signed(last.jdi_percent - prev.jdi_percent, 2),
@@ -165,13 +166,13 @@ void PrintTable(const HistoryArgs& args, const fs::path& db, const std::vector<I
   if (!args.json.empty()) fmt::print("  json         {}\n", args.json.string());
 }
 
-void PrintJointList(const fs::path& db, const std::vector<JointSummary>& joints) {
+void PrintJointList(const fs::path& db, const std::vector<history::JointSummary>& joints) {
   fmt::print("jointdq history: {} joint{} in {}\n", joints.size(), joints.size() == 1 ? "" : "s",
              db.string());
   if (joints.empty()) return;
   fmt::print("  {:<24}  {:>11}  {:<10}  {:<10}  {:>10}  {:<14}  {}\n", "joint", "inspections",
              "first", "latest", "latest JDI", "verdict", "site");
-  for (const JointSummary& j : joints) {
+  for (const history::JointSummary& j : joints) {
     fmt::print("  {:<24}  {:>11}  {:<10}  {:<10}  {:>10.2f}  {:<14}  {}\n", j.joint_id,
                j.inspections, j.first_date, j.last_date, j.latest_jdi_percent,
                Verdict(j.latest_acceptable), j.site);
@@ -202,8 +203,8 @@ void RunHistory(HistoryArgs& args) {
                      ": must be a positive JDI %");
   }
   if (args.db && args.db->empty()) throw InputError("--db: the database path is empty");
-  const fs::path db_path = args.db ? *args.db : DefaultHistoryDbPath();
-  const HistoryDb db = HistoryDb::OpenReadOnly(db_path);
+  const fs::path db_path = args.db ? *args.db : history::DefaultHistoryDbPath();
+  const history::HistoryDb db = history::HistoryDb::OpenReadOnly(db_path);
   if (args.list) {
     if (!args.plot.empty() || !args.csv.empty() || !args.json.empty()) {
       throw InputError("--list prints the joints only; --plot, --csv and --json need a JOINT_ID");
@@ -211,8 +212,8 @@ void RunHistory(HistoryArgs& args) {
     if (!args.quiet) PrintJointList(db_path, db.JointSummaries());
     return;
   }
-  ValidateJointId(args.joint_id);
-  const std::vector<Inspection> rows = db.ForJoint(args.joint_id);
+  history::ValidateJointId(args.joint_id);
+  const std::vector<history::Inspection> rows = db.ForJoint(args.joint_id);
   if (rows.empty()) ThrowUnknownJoint(args.joint_id, db_path, db.Joints());
 
   if (args.no_plot) {
@@ -230,9 +231,9 @@ void RunHistory(HistoryArgs& args) {
   }
 
   // Everything is rendered before anything is written; each file is written atomically.
-  const std::vector<unsigned char> png = args.plot.empty()
-                                             ? std::vector<unsigned char>{}
-                                             : RenderTrendPlotPng(rows, args.accept_below_percent);
+  const std::vector<unsigned char> png =
+      args.plot.empty() ? std::vector<unsigned char>{}
+                        : history::RenderTrendPlotPng(rows, args.accept_below_percent);
   const std::string csv = args.csv.empty() ? "" : HistoryCsv(rows);
   const std::string json =
       args.json.empty() ? "" : HistoryJson(args.joint_id, db_path, rows).dump(2) + "\n";

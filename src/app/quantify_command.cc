@@ -26,7 +26,7 @@ struct QuantifyArgs {
   std::filesystem::path json;
   std::vector<double> window_x_mm;
   bool quiet = false;
-  QuantifyOptions options;
+  quantify::QuantifyOptions options;
 };
 
 void CheckOutputPath(const std::filesystem::path& out, const std::filesystem::path& input,
@@ -43,11 +43,11 @@ void CheckOutputPath(const std::filesystem::path& out, const std::filesystem::pa
   }
 }
 
-void PrintSummary(const QuantifyArgs& args, const QuantifyResult& r) {
-  const QuantifyOptions& o = args.options;
+void PrintSummary(const QuantifyArgs& args, const quantify::QuantifyResult& r) {
+  const quantify::QuantifyOptions& o = args.options;
   fmt::print("jointdq quantify: {}\n", args.mesh.string());
   fmt::print("  faces          {} total, {} damaged (rule '{}', threshold {})\n", r.faces_total,
-             r.faces_damaged, DamageRuleName(o.rule), o.threshold);
+             r.faces_damaged, quantify::DamageRuleName(o.rule), o.threshold);
   fmt::print("  surface area   {:.1f} mm2\n", r.surface_area_mm2);
   if (r.faces_outside_window > 0 || std::isfinite(o.window_x_from) ||
       std::isfinite(o.window_x_to)) {
@@ -70,15 +70,15 @@ void PrintSummary(const QuantifyArgs& args, const QuantifyResult& r) {
              r.acceptable ? "<" : ">=", o.accept_below_percent);
   if (!r.sweep.empty()) {
     fmt::print("  threshold sweep\n    {:>9}  {:>14}  {:>8}\n", "threshold", "damage mm2", "JDI %");
-    for (const SweepPoint& p : r.sweep) {
+    for (const quantify::SweepPoint& p : r.sweep) {
       fmt::print("    {:>9}  {:>14.1f}  {:>8.2f}\n", p.threshold, p.damage_area_mm2, p.jdi_percent);
     }
   }
 }
 
 void RunQuantify(QuantifyArgs& args) {
-  QuantifyOptions& o = args.options;
-  o.rule = *ParseDamageRule(args.rule);  // CLI11 already restricted the choices
+  quantify::QuantifyOptions& o = args.options;
+  o.rule = *quantify::ParseDamageRule(args.rule);  // CLI11 already restricted the choices
   if (args.scale) {
     if (args.units != "mm") throw InputError("give either --units or --scale, not both");
     o.scale_to_mm = *args.scale;
@@ -97,10 +97,12 @@ void RunQuantify(QuantifyArgs& args) {
   CheckOutputPath(args.json, args.mesh, "--json");
 
   const ColoredMesh mesh = ReadMesh(args.mesh);
-  const QuantifyResult result = Quantify(mesh, o);
-  if (!args.out_ply.empty()) WriteMesh(args.out_ply, PaintDamageGreen(mesh, result.face_is_damage));
+  const quantify::QuantifyResult result = quantify::Quantify(mesh, o);
+  if (!args.out_ply.empty())
+    WriteMesh(args.out_ply, quantify::PaintDamageGreen(mesh, result.face_is_damage));
   if (!args.json.empty()) {
-    WriteTextFileAtomically(args.json, QuantifyReportJson(result, o, args.mesh).dump(2) + "\n");
+    WriteTextFileAtomically(args.json,
+                            quantify::QuantifyReportJson(result, o, args.mesh).dump(2) + "\n");
   }
   if (!args.quiet) PrintSummary(args, result);
 }

@@ -46,10 +46,10 @@ void PrintInspection(const pipeline::InspectResult& r, const pipeline::InspectOp
   if (!r.spalls.empty()) {
     fmt::print("    {:>3} {:>5} {:>10} {:>9} {:>9} {:>10} {:>11} {:>8}\n", "id", "side",
                "length mm", "width mm", "depth mm", "area mm2", "volume mm3", "severity");
-    for (const Spall& s : r.spalls) {
+    for (const quantify::Spall& s : r.spalls) {
       fmt::print("    {:>3} {:>5} {:>10.1f} {:>9.1f} {:>9.1f} {:>10.1f} {:>11.0f} {:>8}\n", s.id,
                  s.side, s.length_mm, s.width_mm, s.max_depth_mm, s.area_mm2, s.volume_mm3,
-                 SpallSeverityName(s.severity));
+                 quantify::SpallSeverityName(s.severity));
     }
   }
   std::string times;
@@ -113,7 +113,7 @@ void RunManifest(RunArgs& args) {
 
 void RunRunCommand(RunArgs& args) {
   pipeline::InspectOptions& o = args.options;
-  o.rule = *ParseDamageRule(args.rule);
+  o.rule = *quantify::ParseDamageRule(args.rule);
   o.marker_mm_by_id = ParseMarkerSizes(args.marker_sizes);
   if (o.quiet) spdlog::set_level(spdlog::level::err);
   if (!args.manifest.empty()) {

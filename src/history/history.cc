@@ -19,7 +19,7 @@
 
 #include "core/error.h"
 
-namespace jointdq {
+namespace jointdq::history {
 namespace {
 
 namespace fs = std::filesystem;
@@ -580,4 +580,4 @@ int64_t HistoryDb::InspectionCount() const {
   return QueryInt(db_.get(), path_, "SELECT count(*) FROM inspections", "read the history");
 }
 
-}  // namespace jointdq
+}  // namespace jointdq::history

@@ -16,7 +16,7 @@
 
 struct sqlite3;
 
-namespace jointdq {
+namespace jointdq::history {
 
 // One inspection of one joint, as recorded after a run.
 struct Inspection {
@@ -121,4 +121,4 @@ class HistoryDb {
   bool read_only_ = false;
 };
 
-}  // namespace jointdq
+}  // namespace jointdq::history

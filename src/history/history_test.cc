@@ -18,7 +18,7 @@
 
 #include "core/error.h"
 
-namespace jointdq {
+namespace jointdq::history {
 namespace {
 
 namespace fs = std::filesystem;
@@ -496,4 +496,4 @@ TEST_F(HistoryTest, CrashWithAHalfWrittenDatabaseFileIsRolledBack) {
 }
 
 }  // namespace
-}  // namespace jointdq
+}  // namespace jointdq::history

@@ -13,7 +13,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 
-namespace jointdq {
+namespace jointdq::history {
 namespace {
 
 namespace fs = std::filesystem;
@@ -270,4 +270,4 @@ void WriteTrendPlot(const fs::path& png, const std::vector<Inspection>& inspecti
   });
 }
 
-}  // namespace jointdq
+}  // namespace jointdq::history

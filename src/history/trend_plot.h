@@ -6,7 +6,7 @@
 
 #include "history/history.h"
 
-namespace jointdq {
+namespace jointdq::history {
 
 inline constexpr int kTrendPlotWidth = 1200;  // pixels
 inline constexpr int kTrendPlotHeight = 860;  // pixels
@@ -24,4 +24,4 @@ inline constexpr int kTrendPlotHeight = 860;  // pixels
 void WriteTrendPlot(const std::filesystem::path& png, const std::vector<Inspection>& inspections,
                     double accept_below_percent = 3.0);
 
-}  // namespace jointdq
+}  // namespace jointdq::history

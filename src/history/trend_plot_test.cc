@@ -16,7 +16,7 @@
 
 #include "core/error.h"
 
-namespace jointdq {
+namespace jointdq::history {
 namespace {
 
 namespace fs = std::filesystem;
@@ -141,4 +141,4 @@ TEST_F(TrendPlotTest, NothingIsWrittenOnError) {
 }
 
 }  // namespace
-}  // namespace jointdq
+}  // namespace jointdq::history

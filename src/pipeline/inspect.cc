@@ -61,8 +61,8 @@ void PrepareReportDir(const fs::path& dir, const fs::path& input) {
 }
 
 // A few colour-masked frames, evenly spread, as JPEGs at most 960 px wide.
-std::vector<ReportImage> SampleFrames(const std::vector<fs::path>& colored, int count) {
-  std::vector<ReportImage> out;
+std::vector<report::ReportImage> SampleFrames(const std::vector<fs::path>& colored, int count) {
+  std::vector<report::ReportImage> out;
   if (colored.empty()) return out;
   const int n = std::min<int>(count, static_cast<int>(colored.size()));
   for (int i = 0; i < n; ++i) {
@@ -87,7 +87,7 @@ void InspectOptions::Check() const {
   std::error_code ec;
   if (!fs::exists(input, ec)) throw FileError(input, "no such video or folder");
   if (report_dir.empty()) throw InputError("--out: give the report folder");
-  if (rule == DamageRule::kProbability) {
+  if (rule == quantify::DamageRule::kProbability) {
     throw InputError("--rule must be a colour rule (red or paper); use --mode probability");
   }
   if (marker_mm < 0 || assume_length_mm < 0) {
@@ -111,8 +111,8 @@ void InspectOptions::Check() const {
   }
   if (max_frames < 3) throw InputError("--max-frames must be at least 3");
   if (threads < 1) throw InputError("--threads must be at least 1");
-  if (!joint_id.empty()) ValidateJointId(joint_id);
-  if (!date.empty()) ValidateInspectionDate(date);
+  if (!joint_id.empty()) history::ValidateJointId(joint_id);
+  if (!date.empty()) history::ValidateInspectionDate(date);
   if (!intrinsics.empty() && !fs::is_regular_file(intrinsics, ec)) {
     throw FileError(intrinsics, "no such intrinsics file");
   }
@@ -132,12 +132,12 @@ JdiMode ParseJdiMode(const std::string& name) {
   throw InputError("--mode must be 'red' or 'probability' (got '" + name + "')");
 }
 
-QuantifyOptions BuildQuantifyOptions(const InspectOptions& o, JdiMode which,
-                                     const reconstruct::ReconstructResult* recon,
-                                     const JointWindow* window) {
-  QuantifyOptions q;
+quantify::QuantifyOptions BuildQuantifyOptions(const InspectOptions& o, JdiMode which,
+                                               const reconstruct::ReconstructResult* recon,
+                                               const JointWindow* window) {
+  quantify::QuantifyOptions q;
   q.threshold = o.threshold;
-  q.rule = which == JdiMode::kProbability ? DamageRule::kProbability : o.rule;
+  q.rule = which == JdiMode::kProbability ? quantify::DamageRule::kProbability : o.rule;
   q.min_probability = o.min_probability;
   q.length_mm = o.length_mm;
   q.dmax_mm = o.dmax_mm;
@@ -152,7 +152,7 @@ QuantifyOptions BuildQuantifyOptions(const InspectOptions& o, JdiMode which,
   for (const reconstruct::ReconstructedMarker& m : recon->markers) {
     std::array<Eigen::Vector2d, 4> quad;
     for (int c = 0; c < 4; ++c) quad[c] = m.corners_world[c].head<2>();
-    q.excluded_quads.push_back(ScaleQuad(quad, o.marker_exclusion_scale));
+    q.excluded_quads.push_back(quantify::ScaleQuad(quad, o.marker_exclusion_scale));
   }
   if (o.exclude_groove) q.groove_width_mm = recon->groove_width_mm;
   if (window) {
@@ -276,7 +276,7 @@ Prepared RunCachedStages(const InspectOptions& o, const fs::path& model,
   return p;
 }
 
-JdiFigures Figures(const QuantifyResult& r) {
+JdiFigures Figures(const quantify::QuantifyResult& r) {
   return {r.jdi_percent, r.damage_area_mm2, r.acceptable};
 }
 
@@ -284,11 +284,11 @@ JdiFigures Figures(const QuantifyResult& r) {
 struct Quantified {
   ColoredMesh mesh;
   JointWindow window;
-  QuantifyOptions options;  // of the red JDI
-  QuantifyResult red;
-  std::optional<QuantifyResult> fused;
-  SpallSummary spalls;
-  [[nodiscard]] const QuantifyResult& Deciding(JdiMode mode) const {
+  quantify::QuantifyOptions options;  // of the red JDI
+  quantify::QuantifyResult red;
+  std::optional<quantify::QuantifyResult> fused;
+  quantify::SpallSummary spalls;
+  [[nodiscard]] const quantify::QuantifyResult& Deciding(JdiMode mode) const {
     return mode == JdiMode::kProbability ? *fused : red;
   }
 };
@@ -304,34 +304,35 @@ Quantified QuantifyJoint(const InspectOptions& o, const reconstruct::Reconstruct
     q.window = ChooseJointWindow(recon, o.length_mm);
   }
   q.options = BuildQuantifyOptions(o, JdiMode::kRed, &recon, &q.window);
-  q.red = Quantify(q.mesh, q.options);
+  q.red = quantify::Quantify(q.mesh, q.options);
   if (!q.mesh.damage.empty()) {
-    q.fused = Quantify(q.mesh, BuildQuantifyOptions(o, JdiMode::kProbability, &recon, &q.window));
+    q.fused = quantify::Quantify(q.mesh,
+                                 BuildQuantifyOptions(o, JdiMode::kProbability, &recon, &q.window));
   } else if (o.mode == JdiMode::kProbability) {
     throw InputError("--mode probability: the mesh has no fused damage probability");
   }
-  q.spalls =
-      MeasureSpalls(q.mesh, q.Deciding(o.mode).regions, o.severity, q.options.groove_width_mm,
-                    q.options.groove_min_depth_mm, q.options.groove_rim_mm);
+  q.spalls = quantify::MeasureSpalls(q.mesh, q.Deciding(o.mode).regions, o.severity,
+                                     q.options.groove_width_mm, q.options.groove_min_depth_mm,
+                                     q.options.groove_rim_mm);
   return q;
 }
 
 // Stage 5's pictures and meshes: mesh_damage.ply, mesh.glb, top_view.png; returns what
 // report.html embeds.
-ReportAssets WriteReportFiles(const fs::path& dir, const Quantified& q, JdiMode mode,
-                              const std::vector<fs::path>& frames) {
-  const QuantifyResult& decides = q.Deciding(mode);
-  const ColoredMesh green = PaintDamageGreen(q.mesh, decides.face_is_damage);
+report::ReportAssets WriteReportFiles(const fs::path& dir, const Quantified& q, JdiMode mode,
+                                      const std::vector<fs::path>& frames) {
+  const quantify::QuantifyResult& decides = q.Deciding(mode);
+  const ColoredMesh green = quantify::PaintDamageGreen(q.mesh, decides.face_is_damage);
   WriteMesh(dir / "mesh_damage.ply", green);
-  WriteGlb(dir / "mesh.glb", green);
-  const cv::Mat top =
-      RenderTopView(q.mesh, decides.face_is_damage, 4.0, q.window.x_from_mm, q.window.x_to_mm);
-  const std::string top_png = EncodePng(top);
+  report::WriteGlb(dir / "mesh.glb", green);
+  const cv::Mat top = report::RenderTopView(q.mesh, decides.face_is_damage, 4.0, q.window.x_from_mm,
+                                            q.window.x_to_mm);
+  const std::string top_png = report::EncodePng(top);
   WriteFileAtomically(dir / "top_view.png", [&](std::ostream& out) {
     out.write(top_png.data(), static_cast<std::streamsize>(top_png.size()));
   });
-  ReportAssets assets;
-  assets.viewer_glb = MeshToGlb(SimplifyForViewer(green, kViewerMaxFaces));
+  report::ReportAssets assets;
+  assets.viewer_glb = report::MeshToGlb(report::SimplifyForViewer(green, report::kViewerMaxFaces));
   assets.top_view = {"Top view: damage in green", "image/png", top_png};
   std::vector<fs::path> colored;
   std::error_code ec;
@@ -353,8 +354,8 @@ std::vector<std::string> ReportWarnings(const reconstruct::ReconstructResult& re
   return warnings;
 }
 
-void RecordInHistory(HistoryDb& history, const InspectOptions& o, InspectResult& result) {
-  Inspection insp;
+void RecordInHistory(history::HistoryDb& history, const InspectOptions& o, InspectResult& result) {
+  history::Inspection insp;
   insp.joint_id = o.joint_id;
   insp.site = o.site;
   insp.date = result.date;
@@ -366,7 +367,7 @@ void RecordInHistory(HistoryDb& history, const InspectOptions& o, InspectResult&
   insp.decided_by = JdiModeName(o.mode);
   insp.threshold = o.threshold;
   insp.spalls = static_cast<int>(result.spalls.size());
-  for (const Spall& s : result.spalls)
+  for (const quantify::Spall& s : result.spalls)
     insp.max_depth_mm = std::max(insp.max_depth_mm, s.max_depth_mm);
   insp.report_json = result.report.dump();
   history.Record(insp);
@@ -381,10 +382,11 @@ InspectResult RunInspection(const InspectOptions& o) {
   const auto t_start = std::chrono::steady_clock::now();
   const fs::path dir = o.report_dir;
   // A history database that cannot be written fails now, not after minutes of work.
-  std::optional<HistoryDb> history;
+  std::optional<history::HistoryDb> history;
   if (!o.joint_id.empty()) {
-    history.emplace(HistoryDb::Open(o.history_db.empty() ? DefaultHistoryDbPath() : o.history_db,
-                                    /*create=*/true));
+    history.emplace(history::HistoryDb::Open(
+        o.history_db.empty() ? history::DefaultHistoryDbPath() : o.history_db,
+        /*create=*/true));
   }
   // So does a model file that cannot be loaded, before the frames are extracted.
   const fs::path model = o.model.empty() ? segment::DefaultModelPath() : o.model;
@@ -402,7 +404,7 @@ InspectResult RunInspection(const InspectOptions& o) {
     q = QuantifyJoint(o, recon, dir / "reconstruction" / "mesh.ply");
     return fmt::format("JDI {:.2f} %", q.Deciding(o.mode).jdi_percent);
   });
-  const QuantifyResult& decides = q.Deciding(o.mode);
+  const quantify::QuantifyResult& decides = q.Deciding(o.mode);
 
   InspectResult result;
   result.input = fs::absolute(o.input).lexically_normal();
@@ -426,7 +428,7 @@ InspectResult RunInspection(const InspectOptions& o) {
   stages.RunAlways("report", [&] {
     const auto t0 = std::chrono::steady_clock::now();
     stages.RemoveReport();
-    const ReportAssets assets = WriteReportFiles(dir, q, o.mode, prepared.frames);
+    const report::ReportAssets assets = WriteReportFiles(dir, q, o.mode, prepared.frames);
     for (const char* stage : {"frames", "segment", "reconstruct", "quantify"}) {
       result.timings_s[stage] = stages.Seconds(stage);
     }
@@ -459,7 +461,7 @@ InspectResult RunInspection(const InspectOptions& o) {
     result.report["run_wall_s"] = result.run_wall_s;
     result.report_html = dir / "report.html";
     result.report_json = dir / "report.json";
-    WriteReportHtml(result.report_html, result.report, assets);
+    report::WriteReportHtml(result.report_html, result.report, assets);
     WriteTextFileAtomically(result.report_json, result.report.dump(2) + "\n");
     return std::string();
   });

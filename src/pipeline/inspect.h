@@ -53,10 +53,10 @@ struct InspectOptions {
   // Quantification.
   JdiMode mode = JdiMode::kRed;  // which JDI decides
   int threshold = 230;           // red threshold t
-  DamageRule rule = DamageRule::kRed;
+  quantify::DamageRule rule = quantify::DamageRule::kRed;
   double min_probability = 0.5;  // probability mode: vertex is damage when p >= this
   double length_mm = 500, dmax_mm = 25, accept_below_percent = 3.0;
-  SeverityOptions severity;
+  quantify::SeverityOptions severity;
   // Faces on the scale markers are never damage: each marker's black square scaled by this
   // about its centre (1.25 is the tag's white border; the rest covers reconstruction blur).
   double marker_exclusion_scale = 1.4;
@@ -101,11 +101,11 @@ struct InspectResult {
   std::filesystem::path input;  // absolute
   std::string joint_id, site, date;
   JdiMode decided_by = JdiMode::kRed;
-  JdiFigures decided;               // the verdict's JDI
-  JdiFigures red;                   // the red rule's
-  std::optional<JdiFigures> fused;  // the fused probability's; none when the mesh has none
-  std::vector<Spall> spalls;        // of the deciding JDI
-  std::string scale_source;         // "markers" or "assumed-length"
+  JdiFigures decided;                   // the verdict's JDI
+  JdiFigures red;                       // the red rule's
+  std::optional<JdiFigures> fused;      // the fused probability's; none when the mesh has none
+  std::vector<quantify::Spall> spalls;  // of the deciding JDI
+  std::string scale_source;             // "markers" or "assumed-length"
   double scale_uncertainty_percent = 0;
   int frames_used = 0, frames_registered = 0;
   std::map<std::string, double> timings_s;  // per stage, and "total" (reused: when they ran)
@@ -122,7 +122,7 @@ struct InspectResult {
 // reconstruction also its scale markers (excluded, each scaled by marker_exclusion_scale), its
 // sawcut groove (excluded when exclude_groove; depression growth only where the groove was
 // found) and the joint window. Without one (to check the options) growth is as given.
-[[nodiscard]] QuantifyOptions BuildQuantifyOptions(
+[[nodiscard]] quantify::QuantifyOptions BuildQuantifyOptions(
     const InspectOptions& options, JdiMode which,
     const reconstruct::ReconstructResult* recon = nullptr, const JointWindow* window = nullptr);
 

@@ -9,7 +9,7 @@
 namespace jointdq::pipeline {
 namespace {
 
-nlohmann::json JdiJson(const QuantifyResult& r) {
+nlohmann::json JdiJson(const quantify::QuantifyResult& r) {
   return {{"jdi_percent", r.jdi_percent},
           {"damage_area_mm2", r.damage_area_mm2},
           {"acceptable", r.acceptable},
@@ -23,7 +23,7 @@ nlohmann::json JdiByRuleJson(const ReportInputs& in) {
   nlohmann::json j;
   j["red"] = JdiJson(*in.red);
   j["red"]["threshold"] = o.threshold;
-  j["red"]["rule"] = std::string(DamageRuleName(o.rule));
+  j["red"]["rule"] = std::string(quantify::DamageRuleName(o.rule));
   if (in.fused) {
     j["probability"] = JdiJson(*in.fused);
     j["probability"]["min_probability"] = o.min_probability;
@@ -33,9 +33,9 @@ nlohmann::json JdiByRuleJson(const ReportInputs& in) {
   return j;
 }
 
-nlohmann::json SweepJson(const std::vector<SweepPoint>& points) {
+nlohmann::json SweepJson(const std::vector<quantify::SweepPoint>& points) {
   nlohmann::json sweep = nlohmann::json::array();
-  for (const SweepPoint& p : points) {
+  for (const quantify::SweepPoint& p : points) {
     sweep.push_back({{"threshold", p.threshold},
                      {"jdi_percent", p.jdi_percent},
                      {"damage_area_mm2", p.damage_area_mm2}});
@@ -43,9 +43,9 @@ nlohmann::json SweepJson(const std::vector<SweepPoint>& points) {
   return sweep;
 }
 
-nlohmann::json SpallsJson(const std::vector<Spall>& list) {
+nlohmann::json SpallsJson(const std::vector<quantify::Spall>& list) {
   nlohmann::json spalls = nlohmann::json::array();
-  for (const Spall& s : list) {
+  for (const quantify::Spall& s : list) {
     spalls.push_back({{"id", s.id},
                       {"side", s.side},
                       {"x_from_mm", s.x_from_mm},
@@ -55,12 +55,12 @@ nlohmann::json SpallsJson(const std::vector<Spall>& list) {
                       {"max_depth_mm", s.max_depth_mm},
                       {"area_mm2", s.area_mm2},
                       {"volume_mm3", s.volume_mm3},
-                      {"severity", std::string(SpallSeverityName(s.severity))}});
+                      {"severity", std::string(quantify::SpallSeverityName(s.severity))}});
   }
   return spalls;
 }
 
-nlohmann::json SeverityRuleJson(const SeverityOptions& sv) {
+nlohmann::json SeverityRuleJson(const quantify::SeverityOptions& sv) {
   return {{"low", fmt::format("width <= {:g} mm and depth <= {:g} mm", sv.low_max_width_mm,
                               sv.low_max_depth_mm)},
           {"medium", fmt::format("not low, width <= {:g} mm and length <= {:g} mm",
@@ -79,7 +79,7 @@ nlohmann::json SeverityRuleJson(const SeverityOptions& sv) {
 
 // The sawcut groove's walls and floor, not counted as damage (QuantifyOptions::groove_width_mm).
 nlohmann::json GrooveExcludedJson(const ReportInputs& in) {
-  const QuantifyOptions& q = *in.quantify;
+  const quantify::QuantifyOptions& q = *in.quantify;
   return {
       {"enabled", in.options->exclude_groove},   {"width_mm", q.groove_width_mm},
       {"min_depth_mm", q.groove_min_depth_mm},   {"rim_mm", q.groove_rim_mm},
@@ -103,9 +103,10 @@ nlohmann::json WindowJson(const ReportInputs& in) {
 }
 
 // Depression growth (QuantifyOptions::grow_depth_mm), for the deciding rule.
-nlohmann::json DepressionGrowthJson(const ReportInputs& in, const QuantifyResult& decides) {
+nlohmann::json DepressionGrowthJson(const ReportInputs& in,
+                                    const quantify::QuantifyResult& decides) {
   const InspectOptions& o = *in.options;
-  const QuantifyOptions& q = *in.quantify;
+  const quantify::QuantifyOptions& q = *in.quantify;
   nlohmann::json j = {
       {"enabled", q.grow_depth_mm > 0},
       {"depth_mm", o.grow_depth_mm},
@@ -113,8 +114,8 @@ nlohmann::json DepressionGrowthJson(const ReportInputs& in, const QuantifyResult
       {"area_mm2", decides.grown_area_mm2},
       {"faces", decides.faces_grown},
       {"slab_z_mm", {decides.slab_z_mm[0], decides.slab_z_mm[1]}},
-      {"jdi_percent_without",
-       JdiPercent(decides.damage_area_mm2 - decides.grown_area_mm2, o.length_mm, o.dmax_mm)}};
+      {"jdi_percent_without", quantify::JdiPercent(decides.damage_area_mm2 - decides.grown_area_mm2,
+                                                   o.length_mm, o.dmax_mm)}};
   if (o.grow_depth_mm > 0 && !(q.grow_depth_mm > 0)) {
     j["note"] = "off: no sawcut groove was found to keep the growth off";
   }
@@ -177,7 +178,7 @@ std::string FormatUtcNow(const char* strftime_format) {
 nlohmann::json BuildReportJson(const ReportInputs& in) {
   const InspectOptions& o = *in.options;
   const bool by_probability = o.mode == JdiMode::kProbability;
-  const QuantifyResult& decides = by_probability ? *in.fused : *in.red;
+  const quantify::QuantifyResult& decides = by_probability ? *in.fused : *in.red;
   nlohmann::json j;
   j["schema"] = kReportSchema;
   j["schema_version"] = kReportSchemaVersion;
@@ -193,7 +194,7 @@ nlohmann::json BuildReportJson(const ReportInputs& in) {
   j["verdict"] = decides.acceptable ? "acceptable" : "not acceptable";
   j["accept_below_percent"] = o.accept_below_percent;
   j["threshold"] = o.threshold;
-  j["rule"] = std::string(DamageRuleName(o.rule));
+  j["rule"] = std::string(quantify::DamageRuleName(o.rule));
   j["min_probability"] = o.min_probability;
   j["length_mm"] = o.length_mm;
   j["dmax_mm"] = o.dmax_mm;

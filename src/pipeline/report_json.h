@@ -20,11 +20,12 @@ inline constexpr int kReportSchemaVersion = 1;
 
 struct ReportInputs {
   const InspectOptions* options = nullptr;
-  const QuantifyOptions* quantify = nullptr;  // the options of both results below
-  const QuantifyResult* red = nullptr;        // the red rule on the colour-masked mesh
-  const QuantifyResult* fused = nullptr;      // the fused probability; null when the mesh has none
-  const SpallSummary* spalls = nullptr;       // of the deciding result
-  const JointWindow* window = nullptr;        // the stretch of joint measured
+  const quantify::QuantifyOptions* quantify = nullptr;  // the options of both results below
+  const quantify::QuantifyResult* red = nullptr;        // the red rule on the colour-masked mesh
+  const quantify::QuantifyResult* fused =
+      nullptr;  // the fused probability; null when the mesh has none
+  const quantify::SpallSummary* spalls = nullptr;  // of the deciding result
+  const JointWindow* window = nullptr;             // the stretch of joint measured
   const reconstruct::ReconstructResult* recon = nullptr;
   const ColoredMesh* mesh = nullptr;
   int frames_used = 0;

@@ -7,7 +7,7 @@
 
 #include "quantify/disjoint_sets.h"
 
-namespace jointdq {
+namespace jointdq::quantify {
 namespace {
 
 bool PositionLess(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
@@ -76,4 +76,4 @@ std::vector<DamageRegion> FindDamageRegions(const ColoredMesh& mesh,
   return regions;
 }
 
-}  // namespace jointdq
+}  // namespace jointdq::quantify

@@ -7,7 +7,7 @@
 
 #include "io/colored_mesh.h"
 
-namespace jointdq {
+namespace jointdq::quantify {
 
 struct DamageRegion {
   double area_mm2 = 0.0;  // sum of the region's face areas
@@ -25,4 +25,4 @@ struct DamageRegion {
     const ColoredMesh& mesh, const std::vector<std::uint8_t>& face_is_damage,
     const std::vector<double>& face_area_mm2, double scale_to_mm);
 
-}  // namespace jointdq
+}  // namespace jointdq::quantify

@@ -5,7 +5,7 @@
 #include "quantify/quantify.h"
 #include "testing/analytic_meshes.h"
 
-namespace jointdq {
+namespace jointdq::quantify {
 namespace {
 
 using testing::kDamageRed;
@@ -44,4 +44,4 @@ TEST(DamageRegions, FacesWithSplitVerticesStillConnect) {
 }
 
 }  // namespace
-}  // namespace jointdq
+}  // namespace jointdq::quantify

@@ -1,6 +1,6 @@
 #include "quantify/damage_rule.h"
 
-namespace jointdq {
+namespace jointdq::quantify {
 
 std::string_view DamageRuleName(DamageRule rule) {
   switch (rule) {
@@ -21,4 +21,4 @@ std::optional<DamageRule> ParseDamageRule(std::string_view name) {
   return std::nullopt;
 }
 
-}  // namespace jointdq
+}  // namespace jointdq::quantify

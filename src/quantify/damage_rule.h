@@ -12,7 +12,7 @@
 
 #include "io/colored_mesh.h"
 
-namespace jointdq {
+namespace jointdq::quantify {
 
 enum class DamageRule {
   kRed,    // R > t and max(G, B) < 255 - t (default)
@@ -50,4 +50,4 @@ enum class DamageRule {
   return threshold < DamageScore(color, rule);
 }
 
-}  // namespace jointdq
+}  // namespace jointdq::quantify

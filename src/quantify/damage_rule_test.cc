@@ -2,7 +2,7 @@
 
 #include <gtest/gtest.h>
 
-namespace jointdq {
+namespace jointdq::quantify {
 namespace {
 
 TEST(DamageRule, RedRuleNeedsHighRedAndLowOthers) {
@@ -41,4 +41,4 @@ TEST(DamageRule, Names) {
 }
 
 }  // namespace
-}  // namespace jointdq
+}  // namespace jointdq::quantify

@@ -6,7 +6,7 @@
 #include <numeric>
 #include <vector>
 
-namespace jointdq {
+namespace jointdq::quantify {
 
 class DisjointSets {
  public:
@@ -28,4 +28,4 @@ class DisjointSets {
   std::vector<std::uint32_t> parent_;
 };
 
-}  // namespace jointdq
+}  // namespace jointdq::quantify

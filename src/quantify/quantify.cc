@@ -8,7 +8,7 @@
 #include "core/error.h"
 #include "quantify/disjoint_sets.h"
 
-namespace jointdq {
+namespace jointdq::quantify {
 namespace {
 
 void CheckThreshold(int t, const std::string& option) {
@@ -316,4 +316,4 @@ ColoredMesh PaintDamageGreen(const ColoredMesh& mesh,
   return out;
 }
 
-}  // namespace jointdq
+}  // namespace jointdq::quantify

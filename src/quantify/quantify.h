@@ -14,7 +14,7 @@
 #include "quantify/damage_regions.h"
 #include "quantify/damage_rule.h"
 
-namespace jointdq {
+namespace jointdq::quantify {
 
 struct QuantifyOptions {
   int threshold = 230;                 // red threshold t, 0-255 (the paper's best: 230)
@@ -130,4 +130,4 @@ struct QuantifyResult {
 [[nodiscard]] ColoredMesh PaintDamageGreen(const ColoredMesh& mesh,
                                            const std::vector<std::uint8_t>& face_is_damage);
 
-}  // namespace jointdq
+}  // namespace jointdq::quantify

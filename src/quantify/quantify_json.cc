@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-namespace jointdq {
+namespace jointdq::quantify {
 namespace {
 
 nlohmann::json Vec3(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
@@ -75,4 +75,4 @@ nlohmann::json QuantifyReportJson(const QuantifyResult& result, const QuantifyOp
   return j;
 }
 
-}  // namespace jointdq
+}  // namespace jointdq::quantify

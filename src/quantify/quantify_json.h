@@ -6,10 +6,10 @@
 
 #include "quantify/quantify.h"
 
-namespace jointdq {
+namespace jointdq::quantify {
 
 [[nodiscard]] nlohmann::json QuantifyReportJson(const QuantifyResult& result,
                                                 const QuantifyOptions& options,
                                                 const std::filesystem::path& mesh_path);
 
-}  // namespace jointdq
+}  // namespace jointdq::quantify

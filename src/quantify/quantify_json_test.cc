@@ -4,7 +4,7 @@
 
 #include "testing/analytic_meshes.h"
 
-namespace jointdq {
+namespace jointdq::quantify {
 namespace {
 
 TEST(QuantifyJson, HasTheDocumentedKeys) {
@@ -29,4 +29,4 @@ TEST(QuantifyJson, HasTheDocumentedKeys) {
 }
 
 }  // namespace
-}  // namespace jointdq
+}  // namespace jointdq::quantify

@@ -8,7 +8,7 @@
 #include "core/error.h"
 #include "testing/analytic_meshes.h"
 
-namespace jointdq {
+namespace jointdq::quantify {
 namespace {
 
 using testing::kBrightGrey;
@@ -345,4 +345,4 @@ TEST(PaintDamageGreen, DamagedFacesGreenOthersUnchanged) {
 }
 
 }  // namespace
-}  // namespace jointdq
+}  // namespace jointdq::quantify

@@ -9,7 +9,7 @@
 #include "core/error.h"
 #include "quantify/quantify.h"
 
-namespace jointdq {
+namespace jointdq::quantify {
 namespace {
 
 void CheckPositive(double v, const char* option) {
@@ -130,4 +130,4 @@ SpallSummary MeasureSpalls(const ColoredMesh& mesh, const std::vector<DamageRegi
   return out;
 }
 
-}  // namespace jointdq
+}  // namespace jointdq::quantify

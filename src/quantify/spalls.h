@@ -12,7 +12,7 @@
 #include "io/colored_mesh.h"
 #include "quantify/damage_regions.h"
 
-namespace jointdq {
+namespace jointdq::quantify {
 
 enum class SpallSeverity { kLow, kMedium, kHigh };
 
@@ -72,4 +72,4 @@ struct SpallSummary {
                                          double groove_min_depth_mm = 2.0,
                                          double groove_rim_mm = 1.0);
 
-}  // namespace jointdq
+}  // namespace jointdq::quantify

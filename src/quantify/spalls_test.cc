@@ -8,7 +8,7 @@
 #include "quantify/quantify.h"
 #include "testing/analytic_meshes.h"
 
-namespace jointdq {
+namespace jointdq::quantify {
 namespace {
 
 using testing::kDamageRed;
@@ -136,9 +136,9 @@ TEST(QuantifyProbability, UsesFusedProbability) {
 }
 
 }  // namespace
-}  // namespace jointdq
+}  // namespace jointdq::quantify
 
-namespace jointdq {
+namespace jointdq::quantify {
 namespace {
 
 TEST(QuantifyExclusion, FacesInsideQuadsAreNotDamage) {
@@ -158,4 +158,4 @@ TEST(QuantifyExclusion, FacesInsideQuadsAreNotDamage) {
 }
 
 }  // namespace
-}  // namespace jointdq
+}  // namespace jointdq::quantify

@@ -207,13 +207,13 @@ TEST(Reconstruct, SyntheticJointIsMetricAndAligned) {
   // measure of accuracy).
   const double truth_area = scene["ground_truth"]["damage_area_mm2"].get<double>();
   ASSERT_GT(truth_area, 100);
-  QuantifyOptions qo;
-  const QuantifyResult red = Quantify(mesh, qo);
+  quantify::QuantifyOptions qo;
+  const quantify::QuantifyResult red = quantify::Quantify(mesh, qo);
   EXPECT_NEAR(red.damage_area_mm2, truth_area, 0.3 * truth_area);
   for (size_t i = 0; i < mesh.colors.size(); ++i) {
     mesh.colors[i] = mesh.damage[i] > 0.5f ? Rgb8{255, 0, 0} : Rgb8{128, 128, 128};
   }
-  const QuantifyResult fused = Quantify(mesh, qo);
+  const quantify::QuantifyResult fused = quantify::Quantify(mesh, qo);
   std::printf("damage area: truth %.1f mm2, red rule %.1f mm2, fused probability %.1f mm2\n",
               truth_area, red.damage_area_mm2, fused.damage_area_mm2);
   EXPECT_NEAR(fused.damage_area_mm2, truth_area, 0.3 * truth_area);

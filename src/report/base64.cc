@@ -1,6 +1,6 @@
 #include "report/base64.h"
 
-namespace jointdq {
+namespace jointdq::report {
 
 std::string Base64Encode(std::string_view bytes) {
   static constexpr char kAlphabet[] =
@@ -29,4 +29,4 @@ std::string Base64Encode(std::string_view bytes) {
   return out;
 }
 
-}  // namespace jointdq
+}  // namespace jointdq::report

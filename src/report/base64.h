@@ -4,8 +4,8 @@
 #include <string>
 #include <string_view>
 
-namespace jointdq {
+namespace jointdq::report {
 
 [[nodiscard]] std::string Base64Encode(std::string_view bytes);
 
-}  // namespace jointdq
+}  // namespace jointdq::report

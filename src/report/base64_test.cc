@@ -2,7 +2,7 @@
 
 #include <gtest/gtest.h>
 
-namespace jointdq {
+namespace jointdq::report {
 namespace {
 
 TEST(Base64, Rfc4648Vectors) {
@@ -18,4 +18,4 @@ TEST(Base64, Rfc4648Vectors) {
 TEST(Base64, BinaryBytes) { EXPECT_EQ(Base64Encode(std::string("\x00\xff\xfe", 3)), "AP/+"); }
 
 }  // namespace
-}  // namespace jointdq
+}  // namespace jointdq::report

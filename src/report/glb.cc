@@ -15,7 +15,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 
-namespace jointdq {
+namespace jointdq::report {
 namespace {
 
 template <typename T>
@@ -267,4 +267,4 @@ ColoredMesh SimplifyForViewer(const ColoredMesh& mesh, size_t max_faces) {
   return Cluster(mesh, lo, 2 * extent + 1);  // one cell: no faces left
 }
 
-}  // namespace jointdq
+}  // namespace jointdq::report

@@ -8,7 +8,7 @@
 
 #include "io/colored_mesh.h"
 
-namespace jointdq {
+namespace jointdq::report {
 
 // Faces of the mesh embedded in report.html: about 4 MB of GLB, drawn smoothly by a laptop
 // browser without a GPU.
@@ -34,4 +34,4 @@ void WriteGlb(const std::filesystem::path& path, const ColoredMesh& mesh);
 // The sRGB -> linear conversion MeshToGlb applies to each colour channel.
 [[nodiscard]] std::uint8_t SrgbToLinear8(std::uint8_t srgb);
 
-}  // namespace jointdq
+}  // namespace jointdq::report

@@ -14,7 +14,7 @@
 #include "core/error.h"
 #include "testing/analytic_meshes.h"
 
-namespace jointdq {
+namespace jointdq::report {
 namespace {
 
 using testing::kDamageRed;
@@ -187,4 +187,4 @@ TEST(SimplifyForViewer, AveragesDamage) {
 }
 
 }  // namespace
-}  // namespace jointdq
+}  // namespace jointdq::report

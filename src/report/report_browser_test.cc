@@ -14,7 +14,7 @@
 #include "testing/analytic_meshes.h"
 #include "testing/run_command.h"
 
-namespace jointdq {
+namespace jointdq::report {
 namespace {
 
 namespace fs = std::filesystem;
@@ -125,4 +125,4 @@ TEST(ReportBrowser, CorruptedMeshReportsAnError) {
 }
 
 }  // namespace
-}  // namespace jointdq
+}  // namespace jointdq::report

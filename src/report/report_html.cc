@@ -16,7 +16,7 @@
 #include "report/base64.h"
 #include "report/embedded_web.h"
 
-namespace jointdq {
+namespace jointdq::report {
 namespace {
 
 using nlohmann::json;
@@ -489,4 +489,4 @@ void WriteReportHtml(const std::filesystem::path& path, const nlohmann::json& re
   WriteTextFileAtomically(path, RenderReportHtml(report, assets));
 }
 
-}  // namespace jointdq
+}  // namespace jointdq::report

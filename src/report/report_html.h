@@ -9,7 +9,7 @@
 
 #include <nlohmann/json_fwd.hpp>
 
-namespace jointdq {
+namespace jointdq::report {
 
 // An image embedded in the report.
 struct ReportImage {
@@ -48,4 +48,4 @@ void WriteReportHtml(const std::filesystem::path& path, const nlohmann::json& re
 // UTF-8 is replaced. JSON.parse of the result gives back `report`.
 [[nodiscard]] std::string JsonForScriptBlock(const nlohmann::json& report);
 
-}  // namespace jointdq
+}  // namespace jointdq::report

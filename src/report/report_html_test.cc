@@ -7,7 +7,7 @@
 #include "core/error.h"
 #include "report/embedded_web.h"
 
-namespace jointdq {
+namespace jointdq::report {
 namespace {
 
 using nlohmann::json;
@@ -186,4 +186,4 @@ TEST(EscapeHtml, EscapesTheFiveCharacters) {
 }
 
 }  // namespace
-}  // namespace jointdq
+}  // namespace jointdq::report

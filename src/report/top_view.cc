@@ -10,7 +10,7 @@
 
 #include "core/error.h"
 
-namespace jointdq {
+namespace jointdq::report {
 namespace {
 
 constexpr int kMarginPx = 16;
@@ -159,4 +159,4 @@ std::string EncodePng(const cv::Mat& image) {
   return {bytes.begin(), bytes.end()};
 }
 
-}  // namespace jointdq
+}  // namespace jointdq::report

@@ -11,7 +11,7 @@
 
 #include "io/colored_mesh.h"
 
-namespace jointdq {
+namespace jointdq::report {
 
 // The longest side of a top view, in pixels; px_per_mm is lowered to fit.
 inline constexpr int kTopViewMaxPixels = 4000;
@@ -34,4 +34,4 @@ inline constexpr int kTopViewMaxPixels = 4000;
 // PNG bytes of an 8-bit image (BGR or grey), for report.html and files.
 [[nodiscard]] std::string EncodePng(const cv::Mat& image);
 
-}  // namespace jointdq
+}  // namespace jointdq::report

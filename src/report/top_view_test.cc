@@ -7,7 +7,7 @@
 #include "core/error.h"
 #include "testing/analytic_meshes.h"
 
-namespace jointdq {
+namespace jointdq::report {
 namespace {
 
 using testing::kConcreteGrey;
@@ -133,4 +133,4 @@ TEST(TopView, EncodesAsPng) {
 }
 
 }  // namespace
-}  // namespace jointdq
+}  // namespace jointdq::report

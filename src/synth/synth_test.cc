@@ -252,7 +252,7 @@ TEST(SynthOutput, GroundTruthMatchesQuantifyAndMasks) {
   EXPECT_EQ(scene["units"], "mm");
   EXPECT_EQ(scene["surface"], "parking");
   const ColoredMesh mesh = ReadMesh(out / "gt_mesh.ply");
-  const QuantifyResult q = Quantify(mesh, QuantifyOptions{});
+  const quantify::QuantifyResult q = quantify::Quantify(mesh, quantify::QuantifyOptions{});
   const double truth = scene["ground_truth"]["damage_area_mm2"];
   ASSERT_GT(truth, 0.0);
   EXPECT_NEAR(q.damage_area_mm2, truth, 1e-6 * truth);
