@@ -8,6 +8,7 @@
 #include <string>
 
 #include "app/commands.h"
+#include "app/enum_option.h"
 #include "core/error.h"
 #include "pipeline/inspect.h"
 #include "synth/sweep_record.h"
@@ -93,9 +94,8 @@ void AddDemoCommand(CLI::App& app) {
   cmd->add_option("-o,--out", a->out, "Demo folder (joint/, report/, history.sqlite)")
       ->capture_default_str();
   cmd->add_option("--seed", a->seed, "Random seed of the synthetic joint")->capture_default_str();
-  cmd->add_option("--surface", a->surface, "sidewalk, parking, jpcp or random")
-      ->transform(CLI::CheckedTransformer(synth::SurfaceChoicesByName()))
-      ->default_str(std::string(synth::SurfaceChoiceName(a->surface)));
+  AddEnumOption(cmd, "--surface", a->surface, synth::SurfaceChoicesByName(),
+                "sidewalk, parking, jpcp or random");
   cmd->add_option("--frames", a->frames, "Frames of the video")->capture_default_str();
   cmd->add_option("--threads", a->threads, "CPU threads")->capture_default_str();
   cmd->add_flag("--force", a->force, "Render and inspect again from scratch");

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "app/commands.h"
+#include "app/enum_option.h"
 #include "app/marker_sizes.h"
 #include "core/error.h"
 #include "reconstruct/reconstruct.h"
@@ -104,13 +105,9 @@ void AddReconstructCommand(CLI::App& app) {
                 "Match every pair of frames (automatic for folders of up to 30 images)");
   cmd->add_option("--keyframes", o.video.max_keyframes, "Keyframes taken from a video")
       ->capture_default_str();
-  cmd->add_option("--sfm", o.sfm_backend,
-                  "Structure from motion: builtin, or colmap (runs Debian's colmap command line "
-                  "in DIR/colmap and imports its model)")
-      ->transform(CLI::CheckedTransformer(std::map<std::string, reconstruct::SfmBackend>{
-          {"builtin", reconstruct::SfmBackend::kBuiltin},
-          {"colmap", reconstruct::SfmBackend::kColmap}}))
-      ->default_str("builtin");
+  AddEnumOption(cmd, "--sfm", o.sfm_backend, reconstruct::SfmBackendsByName(),
+                "Structure from motion: builtin, or colmap (runs Debian's colmap command line "
+                "in DIR/colmap and imports its model)");
   cmd->add_option("--colors", o.colors_dir,
                   "Colour-masked frames (jointdq segment's DIR/colored, <frame stem>.png): the "
                   "mesh's vertex colours come from them, so damage stays red");

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "app/commands.h"
+#include "app/enum_option.h"
 #include "app/marker_sizes.h"
 #include "core/error.h"
 #include "pipeline/inspect.h"
@@ -165,12 +166,9 @@ void AddRunCommand(CLI::App& app) {
   cmd->add_option("--rule", args->rule, "red: R > t and max(G,B) < 255 - t; paper: R > t only")
       ->check(CLI::IsMember({"red", "paper"}))
       ->capture_default_str();
-  cmd->add_option("--mode", o.mode,
-                  "Which JDI decides: red (the paper's red rule on the colour-masked mesh) or "
-                  "probability (the fused per-vertex damage probability); both are reported")
-      ->transform(CLI::CheckedTransformer(std::map<std::string, pipeline::JdiMode>{
-          {"red", pipeline::JdiMode::kRed}, {"probability", pipeline::JdiMode::kProbability}}))
-      ->default_str("red");
+  AddEnumOption(cmd, "--mode", o.mode, pipeline::JdiModesByName(),
+                "Which JDI decides: red (the paper's red rule on the colour-masked mesh) or "
+                "probability (the fused per-vertex damage probability); both are reported");
   cmd->add_option("--min-probability", o.min_probability,
                   "Probability mode: a vertex is damage when its fused probability is >= this")
       ->capture_default_str();

@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "app/commands.h"
+#include "app/enum_option.h"
 #include "synth/synth.h"
 
 namespace jointdq::app {
@@ -48,11 +49,9 @@ void AddSynthCommand(CLI::App& app) {
                   "Output folder (created; an earlier synth output there is replaced)")
       ->required();
   cmd->add_option("--seed", o.seed, "Random seed")->capture_default_str();
-  cmd->add_option("--surface", o.surface,
-                  "sidewalk (smooth), parking (texture, macrofibres, scaling), jpcp (tining), or "
-                  "random (any, including mixtures)")
-      ->transform(CLI::CheckedTransformer(synth::SurfaceChoicesByName()))
-      ->default_str(std::string(synth::SurfaceChoiceName(o.surface)));
+  AddEnumOption(cmd, "--surface", o.surface, synth::SurfaceChoicesByName(),
+                "sidewalk (smooth), parking (texture, macrofibres, scaling), jpcp (tining), or "
+                "random (any, including mixtures)");
   cmd->add_option("--frames", o.frames, "Frames of the sweep along the joint")
       ->capture_default_str();
   cmd->add_option("--width", o.width, "Picture width in pixels")->capture_default_str();

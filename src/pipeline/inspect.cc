@@ -126,9 +126,14 @@ const char* JdiModeName(JdiMode mode) {
   return mode == JdiMode::kProbability ? "probability" : "red";
 }
 
+std::map<std::string, JdiMode> JdiModesByName() {
+  return {{JdiModeName(JdiMode::kRed), JdiMode::kRed},
+          {JdiModeName(JdiMode::kProbability), JdiMode::kProbability}};
+}
+
 JdiMode ParseJdiMode(const std::string& name) {
-  if (name == "red") return JdiMode::kRed;
-  if (name == "probability") return JdiMode::kProbability;
+  const auto modes = JdiModesByName();
+  if (const auto it = modes.find(name); it != modes.end()) return it->second;
   throw InputError("--mode must be 'red' or 'probability' (got '" + name + "')");
 }
 

@@ -33,6 +33,8 @@ struct JointWindow;
 // probability of the mesh's vertices.
 enum class JdiMode { kRed, kProbability };
 [[nodiscard]] const char* JdiModeName(JdiMode mode);  // "red", "probability"
+// Every mode by its name (for the command line's --mode).
+[[nodiscard]] std::map<std::string, JdiMode> JdiModesByName();
 // Throws InputError naming --mode for anything else.
 [[nodiscard]] JdiMode ParseJdiMode(const std::string& name);
 

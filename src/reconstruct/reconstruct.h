@@ -22,6 +22,8 @@ namespace jointdq::reconstruct {
 // The structure-from-motion engine: jointdq's own (sfm.h) or Debian's colmap command line.
 enum class SfmBackend { kBuiltin, kColmap };
 [[nodiscard]] const char* SfmBackendName(SfmBackend backend);  // "builtin", "colmap"
+// Every backend by its name (for the command line's --sfm).
+[[nodiscard]] std::map<std::string, SfmBackend> SfmBackendsByName();
 // Throws InputError naming --sfm for anything but "builtin" or "colmap".
 [[nodiscard]] SfmBackend ParseSfmBackend(const std::string& name);
 

@@ -1,5 +1,6 @@
 // cameras.json and recon.json: ReconstructResult on disk (docs/reconstruct.md).
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 
 #include "core/atomic_file.h"
@@ -210,9 +211,14 @@ const char* SfmBackendName(SfmBackend backend) {
   return backend == SfmBackend::kColmap ? "colmap" : "builtin";
 }
 
+std::map<std::string, SfmBackend> SfmBackendsByName() {
+  return {{SfmBackendName(SfmBackend::kBuiltin), SfmBackend::kBuiltin},
+          {SfmBackendName(SfmBackend::kColmap), SfmBackend::kColmap}};
+}
+
 SfmBackend ParseSfmBackend(const std::string& name) {
-  if (name == "builtin") return SfmBackend::kBuiltin;
-  if (name == "colmap") return SfmBackend::kColmap;
+  const auto backends = SfmBackendsByName();
+  if (const auto it = backends.find(name); it != backends.end()) return it->second;
   throw InputError("--sfm " + name + ": expected builtin or colmap");
 }
 
