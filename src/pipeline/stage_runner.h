@@ -51,8 +51,8 @@ class StageRunner {
   [[nodiscard]] double Seconds(const std::string& name) const;
   [[nodiscard]] nlohmann::json Extra(const std::string& name) const;
   [[nodiscard]] const std::vector<std::string>& reused() const { return reused_; }
-  // The report folder held finished stages before this run (a run that fails before any
-  // stage finished leaves no folder it created).
+  // REPORT_DIR/.jointdq/stages.json: it exists once a stage has finished (a run that fails
+  // before that removes the report folder it created).
   [[nodiscard]] std::filesystem::path stages_file() const { return path_; }
   // report.json and report.html: removed whenever a stage re-runs.
   void RemoveReport() const;
