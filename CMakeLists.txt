@@ -15,8 +15,19 @@ option(JOINTDQ_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSaniti
 # The segmentation stage links libtorch, which is not built with sanitizers; the sanitizer
 # build in scripts/test.sh leaves it out.
 option(JOINTDQ_SEGMENT "Build the libtorch segmentation stage (train, segment, evaluate-2d)" ON)
+# libFuzzer harnesses (fuzz/, bench/fuzz.sh): clang only; every library is then instrumented for
+# coverage and built with the sanitizers. Configure it with -DJOINTDQ_SEGMENT=OFF (libtorch is
+# not instrumented; the segmenter's own file parser, the model description, is fuzzed anyway).
+option(JOINTDQ_FUZZ "Build the libFuzzer harnesses in fuzz/ (clang, with the sanitizers)" OFF)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+if(JOINTDQ_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "JOINTDQ_FUZZ needs clang: configure with -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  set(JOINTDQ_SANITIZE ON)
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 if(JOINTDQ_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
@@ -71,19 +82,18 @@ add_subdirectory(src/core)
 add_subdirectory(src/io)
 add_subdirectory(src/metrics)
 add_subdirectory(src/quantify)
-if(JOINTDQ_SEGMENT)
-  add_subdirectory(src/segment)
-endif()
+add_subdirectory(src/segment)  # without JOINTDQ_SEGMENT only the model file's description
 add_subdirectory(src/synth)
 add_subdirectory(src/reconstruct)
 add_subdirectory(src/report)
 add_subdirectory(src/history)
-if(JOINTDQ_SEGMENT)
-  add_subdirectory(src/pipeline)
-endif()
+add_subdirectory(src/pipeline)  # without JOINTDQ_SEGMENT only its file readers
 add_subdirectory(src/testing)
 add_subdirectory(src/app)
 
 if(JOINTDQ_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(JOINTDQ_FUZZ)
+  add_subdirectory(fuzz)
 endif()

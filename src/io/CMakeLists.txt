@@ -1,4 +1,5 @@
 add_library(jointdq_io
+  annotation_mask.cc
   annotations.cc
   colored_mesh.cc
   image_files.cc
@@ -9,9 +10,9 @@ add_library(jointdq_io
   tfjs_model.cc
 )
 target_link_libraries(jointdq_io
-  PUBLIC jointdq_core nlohmann_json::nlohmann_json
-  PRIVATE tinyobjloader::tinyobjloader opencv_core opencv_imgcodecs spdlog::spdlog)
+  PUBLIC jointdq_core nlohmann_json::nlohmann_json opencv_core
+  PRIVATE tinyobjloader::tinyobjloader opencv_imgcodecs spdlog::spdlog)
 
 jointdq_add_test(io_test
-  SOURCES annotations_test.cc ply_reader_test.cc ply_writer_test.cc obj_reader_test.cc mesh_io_test.cc tfjs_model_test.cc
+  SOURCES annotation_mask_test.cc annotations_test.cc ply_reader_test.cc ply_writer_test.cc obj_reader_test.cc mesh_io_test.cc tfjs_model_test.cc
   LIBS jointdq_io opencv_core opencv_imgcodecs nlohmann_json::nlohmann_json)

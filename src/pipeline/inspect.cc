@@ -122,21 +122,6 @@ void InspectOptions::Check() const {
   severity.Check();
 }
 
-const char* JdiModeName(JdiMode mode) {
-  return mode == JdiMode::kProbability ? "probability" : "red";
-}
-
-std::map<std::string, JdiMode> JdiModesByName() {
-  return {{JdiModeName(JdiMode::kRed), JdiMode::kRed},
-          {JdiModeName(JdiMode::kProbability), JdiMode::kProbability}};
-}
-
-JdiMode ParseJdiMode(const std::string& name) {
-  const auto modes = JdiModesByName();
-  if (const auto it = modes.find(name); it != modes.end()) return it->second;
-  throw InputError("--mode must be 'red' or 'probability' (got '" + name + "')");
-}
-
 quantify::QuantifyOptions BuildQuantifyOptions(const InspectOptions& o, JdiMode which,
                                                const reconstruct::ReconstructResult* recon,
                                                const JointWindow* window) {

@@ -1,4 +1,14 @@
 # Stage 1-2 of the method: the deep-learning damage segmenter (libtorch) and its tools.
+
+# The model file's description (architecture, input convention, provenance): plain JSON, built
+# without libtorch too, so the fuzzers (fuzz/) reach its parser.
+add_library(jointdq_model_info model_info.cc)
+target_link_libraries(jointdq_model_info PUBLIC jointdq_core nlohmann_json::nlohmann_json)
+
+if(NOT JOINTDQ_SEGMENT)
+  return()
+endif()
+
 add_library(jointdq_segment
   augment.cc
   dataset.cc
@@ -14,7 +24,7 @@ add_library(jointdq_segment
   train.cc
 )
 target_link_libraries(jointdq_segment
-  PUBLIC jointdq_io jointdq_metrics ${TORCH_LIBRARIES} opencv_core nlohmann_json::nlohmann_json
+  PUBLIC jointdq_io jointdq_metrics jointdq_model_info ${TORCH_LIBRARIES} opencv_core nlohmann_json::nlohmann_json
   PRIVATE opencv_imgproc opencv_imgcodecs opencv_plot)
 target_compile_definitions(jointdq_segment PRIVATE
   JOINTDQ_SOURCE_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")

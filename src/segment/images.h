@@ -8,6 +8,7 @@
 #include <opencv2/core.hpp>
 #include <vector>
 
+#include "io/annotation_mask.h"  // ReadDamageMask, with the annotations
 #include "io/annotations.h"
 
 namespace jointdq::segment {
@@ -15,11 +16,6 @@ namespace jointdq::segment {
 // Reads an image as 8-bit BGR (grey and 16-bit images are converted; EXIF orientation is
 // applied). Throws InputError naming the file if it is missing or cannot be decoded.
 [[nodiscard]] cv::Mat ReadImageBgr(const std::filesystem::path& path);
-
-// The ground-truth damage mask (CV_8U, 0/255) of `annotated` for an image of `image_size`.
-// Throws InputError naming the file for a polygon outside the image, a mask or RLE of another
-// size, or an unreadable mask.
-[[nodiscard]] cv::Mat ReadDamageMask(const AnnotatedImage& annotated, cv::Size image_size);
 
 // The size an image is processed at: longer side = working_size, aspect kept.
 [[nodiscard]] cv::Size WorkingSize(cv::Size image_size, int working_size);

@@ -15,7 +15,6 @@ namespace jointdq::segment {
 namespace {
 
 constexpr const char* kMetaKey = "jointdq_meta";
-constexpr const char* kFormat = "jointdq.segmenter/1";
 
 std::string ShapeString(const torch::Tensor& t) {
   std::ostringstream s;
@@ -65,56 +64,10 @@ ModelInfo ReadInfo(torch::serialize::InputArchive& archive, const std::filesyste
   if (!archive.try_read(kMetaKey, meta) || !meta.isString()) {
     throw FileError(path, "not a jointdq model file (no jointdq_meta)");
   }
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(meta.toStringRef());
-  } catch (const nlohmann::json::exception&) {
-    throw FileError(path, "corrupt model description");
-  }
-  return ModelInfoFromJson(j, path);
+  return ModelInfoFromDescription(meta.toStringRef(), path);
 }
 
 }  // namespace
-
-nlohmann::json ToJson(const ModelInfo& info) {
-  return {{"format", kFormat},
-          {"encoder", info.network.encoder},
-          {"base_width", info.network.base_width},
-          {"fpn_channels", info.network.fpn_channels},
-          {"head_stride", info.network.head_stride},
-          {"working_size", info.working_size},
-          {"probability_threshold", info.probability_threshold},
-          {"training", info.training},
-          {"pretrained", info.pretrained}};
-}
-
-ModelInfo ModelInfoFromJson(const nlohmann::json& j, const std::filesystem::path& source) {
-  ModelInfo info;
-  try {
-    if (j.value("format", "") != kFormat) {
-      throw FileError(source, "unsupported model format '" + j.value("format", "") + "'");
-    }
-    info.network.encoder = j.at("encoder").get<std::string>();
-    info.network.base_width = j.at("base_width").get<int>();
-    info.network.fpn_channels = j.at("fpn_channels").get<int>();
-    info.network.head_stride = j.value("head_stride", 4);  // files before the refine decoder
-    info.working_size = j.at("working_size").get<int>();
-    info.probability_threshold = j.value("probability_threshold", 0.5);
-    info.training = j.value("training", nlohmann::json::object());
-    info.pretrained = j.value("pretrained", nlohmann::json());
-  } catch (const nlohmann::json::exception& e) {
-    throw FileError(source, std::string("corrupt model description: ") + e.what());
-  }
-  try {
-    info.network.Check();
-  } catch (const InputError& e) {
-    throw FileError(source, e.what());
-  }
-  if (info.working_size < 64 || info.working_size > 8192) {
-    throw FileError(source, "working size out of range");
-  }
-  return info;
-}
 
 void SaveModel(const std::filesystem::path& path, DamageSegmenter& net, const ModelInfo& info) {
   torch::serialize::OutputArchive archive;

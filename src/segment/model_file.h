@@ -1,29 +1,15 @@
 // Model files: the network's parameters and buffers under their module names, plus a JSON
-// description ("jointdq_meta") of the architecture and the input convention, so a file alone
-// says how to build and feed its network.
+// description ("jointdq_meta", segment/model_info.h) of the architecture and the input
+// convention, so a file alone says how to build and feed its network.
 #pragma once
 
 #include <filesystem>
-#include <nlohmann/json.hpp>
 #include <string>
 
+#include "segment/model_info.h"
 #include "segment/network.h"
 
 namespace jointdq::segment {
-
-struct ModelInfo {
-  NetworkConfig network;
-  int working_size = 768;              // input images are resized so their longer side is this (px)
-  double probability_threshold = 0.5;  // damage when p >= this
-  nlohmann::json training;             // provenance: data, epochs, metrics (free-form)
-  // Where the encoder's starting weights came from (package, version, licence; null when trained
-  // from scratch): the attribution the weights' licence asks for, kept through fine-tuning.
-  nlohmann::json pretrained;
-};
-
-[[nodiscard]] nlohmann::json ToJson(const ModelInfo& info);
-[[nodiscard]] ModelInfo ModelInfoFromJson(const nlohmann::json& j,
-                                          const std::filesystem::path& source);
 
 // Writes `net` and `info` to `path` atomically.
 void SaveModel(const std::filesystem::path& path, DamageSegmenter& net, const ModelInfo& info);

@@ -8,17 +8,6 @@
 namespace jointdq::segment {
 namespace F = torch::nn::functional;
 
-void NetworkConfig::Check() const {
-  if (encoder != "resnet18" && encoder != "resnet34" && encoder != "resnet50" &&
-      encoder != "resnet101" && encoder != "mobilenetv2") {
-    throw InputError("unknown encoder '" + encoder +
-                     "' (expected resnet18, resnet34, resnet50, resnet101 or mobilenetv2)");
-  }
-  if (base_width < 8 || base_width > 256) throw InputError("base width must be 8 to 256");
-  if (fpn_channels < 8 || fpn_channels > 512) throw InputError("FPN channels must be 8 to 512");
-  if (head_stride != 2 && head_stride != 4) throw InputError("head stride must be 2 or 4");
-}
-
 ConvBnReluImpl::ConvBnReluImpl(int in, int out, int kernel, int stride, bool relu) : relu_(relu) {
   conv = register_module("conv", torch::nn::Conv2d(torch::nn::Conv2dOptions(in, out, kernel)
                                                        .stride(stride)

@@ -1,0 +1,72 @@
+#include "segment/model_info.h"
+
+#include "core/error.h"
+
+namespace jointdq::segment {
+namespace {
+
+constexpr const char* kFormat = "jointdq.segmenter/1";
+
+}  // namespace
+
+void NetworkConfig::Check() const {
+  if (encoder != "resnet18" && encoder != "resnet34" && encoder != "resnet50" &&
+      encoder != "resnet101" && encoder != "mobilenetv2") {
+    throw InputError("unknown encoder '" + encoder +
+                     "' (expected resnet18, resnet34, resnet50, resnet101 or mobilenetv2)");
+  }
+  if (base_width < 8 || base_width > 256) throw InputError("base width must be 8 to 256");
+  if (fpn_channels < 8 || fpn_channels > 512) throw InputError("FPN channels must be 8 to 512");
+  if (head_stride != 2 && head_stride != 4) throw InputError("head stride must be 2 or 4");
+}
+
+nlohmann::json ToJson(const ModelInfo& info) {
+  return {{"format", kFormat},
+          {"encoder", info.network.encoder},
+          {"base_width", info.network.base_width},
+          {"fpn_channels", info.network.fpn_channels},
+          {"head_stride", info.network.head_stride},
+          {"working_size", info.working_size},
+          {"probability_threshold", info.probability_threshold},
+          {"training", info.training},
+          {"pretrained", info.pretrained}};
+}
+
+ModelInfo ModelInfoFromJson(const nlohmann::json& j, const std::filesystem::path& source) {
+  ModelInfo info;
+  try {
+    if (j.value("format", "") != kFormat) {
+      throw FileError(source, "unsupported model format '" + j.value("format", "") + "'");
+    }
+    info.network.encoder = j.at("encoder").get<std::string>();
+    info.network.base_width = j.at("base_width").get<int>();
+    info.network.fpn_channels = j.at("fpn_channels").get<int>();
+    info.network.head_stride = j.value("head_stride", 4);  // files before the refine decoder
+    info.working_size = j.at("working_size").get<int>();
+    info.probability_threshold = j.value("probability_threshold", 0.5);
+    info.training = j.value("training", nlohmann::json::object());
+    info.pretrained = j.value("pretrained", nlohmann::json());
+  } catch (const nlohmann::json::exception& e) {
+    throw FileError(source, std::string("corrupt model description: ") + e.what());
+  }
+  try {
+    info.network.Check();
+  } catch (const InputError& e) {
+    throw FileError(source, e.what());
+  }
+  if (info.working_size < 64 || info.working_size > 8192) {
+    throw FileError(source, "working size out of range");
+  }
+  if (!(info.probability_threshold > 0 && info.probability_threshold < 1)) {
+    throw FileError(source, "probability threshold out of range (0 to 1, exclusive)");
+  }
+  return info;
+}
+
+ModelInfo ModelInfoFromDescription(std::string_view text, const std::filesystem::path& source) {
+  const nlohmann::json j = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
+  if (j.is_discarded()) throw FileError(source, "corrupt model description");
+  return ModelInfoFromJson(j, source);
+}
+
+}  // namespace jointdq::segment
