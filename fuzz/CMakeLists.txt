@@ -15,6 +15,7 @@ set(harnesses
   history_fuzz      jointdq_history
   stage_record_fuzz jointdq_pipeline_files
   tfjs_model_fuzz   jointdq_io
+  image_header_fuzz jointdq_io
 )
 add_custom_target(fuzz)
 list(LENGTH harnesses n)

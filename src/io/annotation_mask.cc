@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "io/image_header.h"
 
 namespace jointdq {
 namespace {
@@ -55,6 +56,7 @@ cv::Mat ReadDamageMask(const AnnotatedImage& a, cv::Size image_size) {
     }
   }
   if (!a.mask.empty()) {
+    CheckImageSize(a.mask);
     cv::Mat m = cv::imread(a.mask.string(), cv::IMREAD_GRAYSCALE);
     if (m.empty()) throw FileError(a.mask, "cannot read the mask image");
     if (m.size() != image_size) {

@@ -17,6 +17,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "core/error.h"
+#include "io/image_header.h"
 
 namespace jointdq {
 namespace {
@@ -123,6 +124,7 @@ ColoredMesh ReadObj(const std::filesystem::path& path) {
     auto it = textures.find(material_id);
     if (it == textures.end()) {
       const std::filesystem::path texture_path = folder / name;
+      CheckImageSize(texture_path);
       cv::Mat image =
           cv::imread(texture_path.string(), cv::IMREAD_COLOR | cv::IMREAD_IGNORE_ORIENTATION);
       if (image.empty())

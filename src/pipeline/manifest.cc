@@ -1,6 +1,7 @@
 // Batch manifests for `jointdq run --manifest joints.csv`.
 #include <fmt/core.h>
 
+#include <cmath>
 #include <fstream>
 #include <map>
 #include <set>
@@ -52,7 +53,7 @@ double ParseNumber(const std::string& text, const std::string& column, const fs:
   try {
     size_t used = 0;
     const double v = std::stod(text, &used);
-    if (used == text.size()) return v;
+    if (used == text.size() && std::isfinite(v)) return v;
   } catch (const std::exception&) {
   }
   throw FileError(csv,
@@ -135,7 +136,13 @@ std::vector<ManifestRow> ReadManifest(const fs::path& csv, const InspectOptions&
       } else if (h == "intrinsics") {
         row.options.intrinsics = resolve(v);
       } else if (h == "threshold") {
-        row.options.threshold = static_cast<int>(ParseNumber(v, h, csv, number));
+        const double t = ParseNumber(v, h, csv, number);
+        if (!(t >= 0 && t <= 255) || t != std::floor(t)) {
+          throw FileError(csv, fmt::format("line {}: column threshold: '{}' is not a whole number "
+                                           "from 0 to 255",
+                                           number, v));
+        }
+        row.options.threshold = static_cast<int>(t);
       } else if (h == "mode") {
         try {
           row.options.mode = ParseJdiMode(v);

@@ -62,6 +62,18 @@ TEST(Manifest, ProblemsNameFileAndLine) {
   EXPECT_NE(message("input,report_dir\n").find("lists no joints"), std::string::npos);
   EXPECT_NE(message("input,report_dir\n\"a,r\n").find("unterminated quote"), std::string::npos);
   EXPECT_THROW((void)ReadManifest("/no/such/manifest.csv", {}), InputError);
+  // Found by fuzz/manifest_fuzz: 1e300 was cast to int (undefined behaviour), nan and inf passed.
+  EXPECT_NE(message("input,report_dir,threshold\na,r,1e300\n")
+                .find("line 2: column threshold: "
+                      "'1e300' is not a whole number "
+                      "from 0 to 255"),
+            std::string::npos);
+  EXPECT_NE(message("input,report_dir,threshold\na,r,229.5\n").find("not a whole number"),
+            std::string::npos);
+  EXPECT_NE(message("input,report_dir,marker_mm\na,r,nan\n").find("'nan' is not a number"),
+            std::string::npos);
+  EXPECT_NE(message("input,report_dir,assume_length_mm\na,r,-inf\n").find("is not a number"),
+            std::string::npos);
 }
 
 }  // namespace

@@ -8,6 +8,7 @@
 
 #include "core/error.h"
 #include "io/image_files.h"
+#include "io/image_header.h"
 
 namespace jointdq::reconstruct {
 
@@ -17,7 +18,10 @@ std::vector<std::filesystem::path> ListImages(const std::filesystem::path& dir) 
   std::vector<std::filesystem::path> out;
   for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
     if (!e.is_regular_file()) continue;
-    if (IsImageFile(e.path())) out.push_back(e.path());
+    if (IsImageFile(e.path())) {
+      CheckImageSize(e.path());  // a header claiming 10^10 pixels is refused before decoding
+      out.push_back(e.path());
+    }
   }
   if (ec) throw FileError(dir, "cannot list the folder: " + ec.message());
   std::sort(out.begin(), out.end());
@@ -25,6 +29,27 @@ std::vector<std::filesystem::path> ListImages(const std::filesystem::path& dir) 
     throw FileError(dir, "the folder holds no images (" + ImageExtensionsText() + ")");
   return out;
 }
+
+namespace {
+
+// Refuses a video whose frames (as its header states them, or as decoded) or frame count are
+// over the limits; unknown figures (0, negative) pass.
+void CheckVideoLimits(const std::filesystem::path& video, double width, double height,
+                      double frames) {
+  if (width > 0 && height > 0 && width * height > static_cast<double>(kMaxVideoFramePixels)) {
+    throw FileError(video, fmt::format("its frames are {:.0f} x {:.0f} pixels, over the limit of "
+                                       "{} megapixels jointdq reads from a video",
+                                       width, height, kMaxVideoFramePixels / 1'000'000));
+  }
+  if (frames > static_cast<double>(kMaxVideoFrames)) {
+    throw FileError(video, fmt::format("holds {:.0f} frames or more, over the limit of {} (10 "
+                                       "minutes at 60 fps); film one joint per video, or cut it "
+                                       "with ffmpeg -ss START -t SECONDS",
+                                       frames, kMaxVideoFrames));
+  }
+}
+
+}  // namespace
 
 void VideoKeyframeOptions::Check() const {
   if (max_keyframes < 2) throw InputError("--keyframes must be at least 2");
@@ -50,8 +75,11 @@ std::vector<std::filesystem::path> ExtractVideoKeyframes(const std::filesystem::
   {
     cv::VideoCapture cap(video.string(), cv::CAP_FFMPEG);
     if (!cap.isOpened()) throw FileError(video, "cannot open the video (unknown format?)");
+    CheckVideoLimits(video, cap.get(cv::CAP_PROP_FRAME_WIDTH), cap.get(cv::CAP_PROP_FRAME_HEIGHT),
+                     cap.get(cv::CAP_PROP_FRAME_COUNT));
     cv::Mat frame, small, gray;
     while (cap.read(frame)) {
+      CheckVideoLimits(video, frame.cols, frame.rows, static_cast<double>(sharpness.size() + 1));
       const double f = static_cast<double>(options.analysis_width) / frame.cols;
       cv::resize(frame, small, cv::Size(), f, f, cv::INTER_AREA);
       cv::cvtColor(small, gray, cv::COLOR_BGR2GRAY);

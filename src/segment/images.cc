@@ -7,11 +7,13 @@
 #include <string>
 
 #include "core/error.h"
+#include "io/image_header.h"
 
 namespace jointdq::segment {
 cv::Mat ReadImageBgr(const std::filesystem::path& path) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) throw FileError(path, "no such image");
+  CheckImageSize(path);
   // IMREAD_COLOR applies the EXIF orientation and converts grey to three channels.
   cv::Mat image = cv::imread(path.string(), cv::IMREAD_COLOR);
   if (image.empty())
