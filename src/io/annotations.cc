@@ -6,6 +6,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 
+#include "core/bounded_json.h"
 #include "core/error.h"
 #include "io/image_files.h"
 
@@ -17,11 +18,9 @@ using nlohmann::json;
 json ReadJson(const std::filesystem::path& path) {
   std::ifstream in(path);
   if (!in) throw FileError(path, "cannot open");
-  try {
-    return json::parse(in);
-  } catch (const json::exception& e) {
-    throw FileError(path, std::string("malformed JSON: ") + e.what());
-  }
+  BoundedJson j = ParseBoundedJson(in);
+  if (!j.ok()) throw FileError(path, j.error);
+  return std::move(j.value);
 }
 
 std::filesystem::path FolderOf(const std::filesystem::path& json_path,

@@ -109,6 +109,16 @@ TEST(Annotations, MissingImagesAndEmptyDatasets) {
   EXPECT_THROW((void)ReadAnnotatedImages(dir / "e.json"), InputError);
   WriteText(dir / "broken.json", "{\"images\": [");
   EXPECT_THROW((void)ReadAnnotatedImages(dir / "broken.json"), InputError);
+  // 10^5 levels of nesting: refused while parsing, before a value that deep exists.
+  WriteText(dir / "deep.json", "{\"images\": " + std::string(100000, '[') +
+                                   std::string(100000, ']') + ", \"annotations\": []}");
+  try {
+    (void)ReadAnnotatedImages(dir / "deep.json");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("nested deeper than 64 levels"), std::string::npos)
+        << e.what();
+  }
   EXPECT_THROW((void)ReadAnnotatedImages(dir / "nothing"), InputError);
 }
 

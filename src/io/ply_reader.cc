@@ -345,6 +345,10 @@ class MeshBuilder {
 
   // Reads every instance of `e` (any element: those that are not the mesh's are skipped).
   void ReadElement(const Element& e, Format format, BodyCursor& cursor) {
+    // An element without properties takes no bytes: nothing to read, however many it declares
+    // (found by fuzz/ply_fuzz: 2^64 of them spun here, and a face element so declared reserved
+    // that many triangles).
+    if (e.properties.empty()) return;
     const size_t min_bytes = MinInstanceBytes(e, format);
     if (min_bytes > 0 && e.count > cursor.remaining() / min_bytes) {
       throw FileError(source_, "truncated or malformed: the header declares " +

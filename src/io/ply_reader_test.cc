@@ -215,6 +215,21 @@ TEST(PlyReader, MissingColoursAndFaces) {
   EXPECT_NE(ErrorOf(point_cloud).find("no faces"), std::string::npos);
 }
 
+// Found by fuzz/ply_fuzz: an element with no properties and an enormous count spun for ever, and
+// a face element so declared reserved that many triangles. Such elements take no bytes.
+TEST(PlyReader, ElementsWithoutPropertiesAreSkipped) {
+  for (const char* extra : {"element note 18446744073709551615\n", "element face 4000000000\n"}) {
+    std::string text = kAsciiQuad;
+    text.insert(text.find("end_header"), extra);
+    try {
+      const ColoredMesh m = ParsePly(text, "quad.ply");
+      EXPECT_EQ(m.num_vertices(), 4u) << extra;
+    } catch (const InputError& e) {
+      ADD_FAILURE() << extra << ": " << e.what();
+    }
+  }
+}
+
 // Random corruption of valid files must give an InputError or a valid mesh, never a crash.
 TEST(PlyReader, CorruptedFilesNeverCrash) {
   std::mt19937 rng(7);

@@ -9,6 +9,7 @@
 #include <limits>
 #include <sstream>
 
+#include "core/bounded_json.h"
 #include "core/error.h"
 
 namespace jointdq {
@@ -332,14 +333,11 @@ TfjsModel ReadTfjsModel(const fs::path& path) {
   TfjsModel model;
   model.topology_file = topology_file;
   const std::string text = ReadWholeFile(topology_file, "TF.js model file");
-  json j;
-  try {
-    j = topology_file.extension() == ".js"
-            ? json::parse(ExportedObjectLiteralToJson(text, topology_file))
-            : json::parse(text);
-  } catch (const json::exception& e) {
-    throw FileError(topology_file, std::string("malformed model JSON: ") + e.what());
-  }
+  BoundedJson parsed = ParseBoundedJson(topology_file.extension() == ".js"
+                                            ? ExportedObjectLiteralToJson(text, topology_file)
+                                            : text);
+  if (!parsed.ok()) throw FileError(topology_file, "malformed model JSON (" + parsed.error + ")");
+  json j = std::move(parsed.value);
   try {
     if (!j.is_object() || !j.contains("modelTopology") || !j.contains("weightsManifest")) {
       throw FileError(topology_file, "not a TF.js model (no modelTopology and weightsManifest)");

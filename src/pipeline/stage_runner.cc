@@ -7,6 +7,7 @@
 #include <system_error>
 
 #include "core/atomic_file.h"
+#include "core/bounded_json.h"
 #include "core/file_digest.h"
 #include "reconstruct/frames.h"
 
@@ -42,11 +43,10 @@ StageRunner::StageRunner(fs::path report_dir, bool force, bool quiet, int stages
       total_(stages) {
   std::error_code ec;
   if (!force && fs::exists(path_, ec)) {
-    try {
-      state_ = nlohmann::json::parse(std::ifstream(path_));
-    } catch (const std::exception&) {
-      state_ = nlohmann::json::object();  // unreadable: every stage re-runs
-    }
+    std::ifstream in(path_);
+    BoundedJson parsed = ParseBoundedJson(in);
+    // Unreadable, malformed or absurdly nested: every stage re-runs.
+    state_ = parsed.ok() ? std::move(parsed.value) : nlohmann::json::object();
   }
   if (!state_.is_object()) state_ = nlohmann::json::object();
 }

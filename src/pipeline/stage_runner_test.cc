@@ -86,6 +86,13 @@ TEST_F(StageRunnerTest, AnUnreadableRecordRunsEveryStage) {
   std::ofstream(dir_ / kStateDir / kStagesFile) << "{ not json";
   EXPECT_FALSE(StageRunner(dir_, false, true, 1).RunCached(Stage({{"a", 1}}, out, runs)));
   EXPECT_EQ(runs, 2);
+  // Nested 10^5 deep (copying such a value would overflow the stack): also just re-runs.
+  std::ofstream(dir_ / kStateDir / kStagesFile)
+      << "{\"a\": {\"extra\": " << std::string(100000, '[') << std::string(100000, ']') << "}}";
+  StageRunner deep(dir_, false, true, 1);
+  EXPECT_TRUE(deep.Extra("a").empty());
+  EXPECT_FALSE(deep.RunCached(Stage({{"a", 1}}, out, runs)));
+  EXPECT_EQ(runs, 3);
 }
 
 TEST_F(StageRunnerTest, SecondsOfAStageThatAlwaysRuns) {

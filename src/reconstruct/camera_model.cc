@@ -7,6 +7,7 @@
 #include <sstream>
 #include <vector>
 
+#include "core/bounded_json.h"
 #include "core/error.h"
 
 namespace jointdq::reconstruct {
@@ -71,12 +72,9 @@ CameraIntrinsics ReadIntrinsicsFile(const std::filesystem::path& path) {
   CameraIntrinsics k;
   const auto first = text.find_first_not_of(" \t\r\n");
   if (first != std::string::npos && text[first] == '{') {
-    nlohmann::json j;
-    try {
-      j = nlohmann::json::parse(text);
-    } catch (const nlohmann::json::exception& e) {
-      throw FileError(path, std::string("not valid JSON: ") + e.what());
-    }
+    BoundedJson parsed = ParseBoundedJson(text);
+    if (!parsed.ok()) throw FileError(path, "not valid JSON: " + parsed.error);
+    const nlohmann::json j = std::move(parsed.value);
     const nlohmann::json& o = j.contains("intrinsics") ? j["intrinsics"] : j;
     try {
       k.fx = o.at("fx").get<double>();

@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/atomic_file.h"
+#include "core/bounded_json.h"
 #include "core/error.h"
 #include "reconstruct/reconstruct.h"
 
@@ -149,8 +150,10 @@ nlohmann::json ReconJson(const ReconstructResult& r) {
 nlohmann::json ReadJsonFile(const std::filesystem::path& path, const char* format) {
   std::ifstream in(path);
   if (!in) throw FileError(path, "cannot be read (was the reconstruction finished?)");
-  nlohmann::json j = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
-  if (j.is_discarded() || !j.is_object()) throw FileError(path, "is not valid JSON");
+  BoundedJson parsed = ParseBoundedJson(in);
+  if (!parsed.ok()) throw FileError(path, "is not valid JSON (" + parsed.error + ")");
+  nlohmann::json j = std::move(parsed.value);
+  if (!j.is_object()) throw FileError(path, "is not a JSON object");
   if (j.value("format", "") != format || j.value("version", 0) != 1) {
     throw FileError(path, std::string("is not a version 1 ") + format + " file");
   }

@@ -1,5 +1,6 @@
 #include "segment/model_info.h"
 
+#include "core/bounded_json.h"
 #include "core/error.h"
 
 namespace jointdq::segment {
@@ -64,9 +65,9 @@ ModelInfo ModelInfoFromJson(const nlohmann::json& j, const std::filesystem::path
 }
 
 ModelInfo ModelInfoFromDescription(std::string_view text, const std::filesystem::path& source) {
-  const nlohmann::json j = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
-  if (j.is_discarded()) throw FileError(source, "corrupt model description");
-  return ModelInfoFromJson(j, source);
+  const BoundedJson parsed = ParseBoundedJson(text);
+  if (!parsed.ok()) throw FileError(source, "corrupt model description: " + parsed.error);
+  return ModelInfoFromJson(parsed.value, source);
 }
 
 }  // namespace jointdq::segment

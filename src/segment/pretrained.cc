@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "core/atomic_file.h"
+#include "core/bounded_json.h"
 #include "core/error.h"
 
 namespace jointdq::segment {
@@ -108,7 +109,8 @@ fs::path FindPackageJson(const fs::path& source) {
     if (fs::is_regular_file(dir / "package.json", ec)) {
       try {
         std::ifstream in(dir / "package.json");
-        if (json::parse(in).contains("name")) return dir / "package.json";
+        const BoundedJson p = ParseBoundedJson(in);
+        if (p.ok() && p.value.contains("name")) return dir / "package.json";
       } catch (const json::exception&) {
       }
     }
@@ -148,7 +150,9 @@ json Origin(const TfjsModel& model, const fs::path& source) {
   }
   try {
     std::ifstream in(package);
-    const json p = json::parse(in);
+    BoundedJson parsed = ParseBoundedJson(in);
+    if (!parsed.ok()) throw FileError(package, parsed.error);
+    const json p = std::move(parsed.value);
     origin["package"] = p.value("name", "");
     origin["version"] = p.value("version", "");
     origin["license"] = p.value("license", "");
@@ -266,12 +270,9 @@ json LoadPretrainedEncoder(const fs::path& path, DamageSegmenter& net) {
   if (!archive.try_read(kMetaKey, meta_value) || !meta_value.isString()) {
     throw FileError(path, "not a jointdq encoder file (no jointdq_meta)");
   }
-  json meta;
-  try {
-    meta = json::parse(meta_value.toStringRef());
-  } catch (const json::exception&) {
-    throw FileError(path, "corrupt encoder description");
-  }
+  BoundedJson parsed = ParseBoundedJson(meta_value.toStringRef());
+  if (!parsed.ok()) throw FileError(path, "corrupt encoder description: " + parsed.error);
+  const json meta = std::move(parsed.value);
   if (meta.value("format", "") != kFormat) {
     throw FileError(path, "not a jointdq encoder file (format '" + meta.value("format", "") +
                               "'); a whole model starts training with --init-from");

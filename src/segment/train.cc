@@ -15,6 +15,7 @@
 #include <sstream>
 
 #include "core/atomic_file.h"
+#include "core/bounded_json.h"
 #include "core/error.h"
 #include "core/progress.h"
 #include "metrics/mask_metrics.h"
@@ -275,7 +276,9 @@ TrainStart LoadStartingWeights(const TrainOptions& o, DamageSegmenter& net, Mode
     }
     LoadWeightsInto(checkpoint / "model.pt", net);
     std::ifstream in(checkpoint / "state.json");
-    start.state = json::parse(in);
+    BoundedJson state = ParseBoundedJson(in);
+    if (!state.ok()) throw FileError(checkpoint / "state.json", state.error);
+    start.state = std::move(state.value);
     start.epoch = start.state.at("epochs_done");
     start.best_f1 = start.state.value("best_f1", -1.0);
     start.history = HistoryFromJson(start.state.at("history"));

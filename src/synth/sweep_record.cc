@@ -3,6 +3,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "core/bounded_json.h"
 #include "core/error.h"
 
 namespace jointdq::synth {
@@ -11,8 +12,9 @@ SweepRecord ReadSweepRecord(const std::filesystem::path& dir) {
   const std::filesystem::path path = dir / "scene.json";
   std::ifstream in(path);
   if (!in) throw FileError(path, "cannot be read");
-  const nlohmann::json j = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
-  if (j.is_discarded() || !j.is_object() || j.value("format", "") != "jointdq-synth") {
+  const BoundedJson parsed = ParseBoundedJson(in);
+  const nlohmann::json& j = parsed.value;
+  if (!parsed.ok() || !j.is_object() || j.value("format", "") != "jointdq-synth") {
     throw FileError(path, "is not a jointdq synth scene.json");
   }
   SweepRecord r;
