@@ -4,6 +4,7 @@ set -euo pipefail
 
 packages=(
   build-essential cmake ninja-build pkg-config git clang-format
+  clang libclang-rt-14-dev
   libcli11-dev nlohmann-json3-dev libspdlog-dev libfmt-dev libeigen3-dev
   libopencv-dev libopencv-contrib-dev libtinyobjloader-dev libapriltag-dev libexiv2-dev
   libtorch-dev libceres-dev libgoogle-glog-dev colmap

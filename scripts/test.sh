@@ -4,7 +4,9 @@
 #   1. Release build of the tool, tests and benchmarks; ctest.
 #   2. Tests built with AddressSanitizer + UndefinedBehaviorSanitizer (all stages but the
 #      libtorch segmenter); ctest.
-#   3. clang-format check of every C++ file against .clang-format.
+#   3. The libFuzzer harnesses (fuzz/, clang with the sanitizers), 15 s each after replaying the
+#      inputs that once broke them (bench/fuzz.sh; FUZZ_SECONDS overrides the 15).
+#   4. clang-format check of every C++ file against .clang-format.
 # Idempotent; exits non-zero on the first failure. This is what CI runs (.ci/run).
 #
 #   bash scripts/test.sh          everything, as above
@@ -58,6 +60,9 @@ OPENCV_VIDEOIO_PRIORITY_GSTREAMER=0 OPENCV_VIDEOIO_PRIORITY_GPHOTO2=0 \
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 LSAN_OPTIONS=suppressions=$PWD/scripts/lsan.supp \
   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir build-sanitize -j "$jobs" --output-on-failure
+
+echo "== fuzzing: every parser, ${FUZZ_SECONDS:-15} s each"
+bash bench/fuzz.sh --seconds "${FUZZ_SECONDS:-15}"
 
 echo "== clang-format"
 git ls-files '*.cc' '*.h' | xargs clang-format --dry-run --Werror

@@ -18,7 +18,7 @@ target_link_libraries(jointdq PRIVATE jointdq_quantify jointdq_synth jointdq_rec
 # End-to-end tests: run the real binary on good and bad inputs.
 jointdq_add_test(cli_test
   SLOW "CliTest.Train*:CliTest.FineTuning*:CliTest.ImportWeights*:CliTest.SegmentationBadInputs:CliTest.Reconstruct*"
-  SOURCES cli_test.cc LIBS jointdq_testing)
+  SOURCES cli_test.cc LIBS jointdq_testing jointdq_core)
 if(JOINTDQ_BUILD_TESTS)
   target_compile_definitions(cli_test PRIVATE JOINTDQ_EXE="$<TARGET_FILE:jointdq>"
                              $<$<BOOL:${JOINTDQ_SEGMENT}>:JOINTDQ_HAVE_SEGMENT=1>)

@@ -1,5 +1,6 @@
 // End-to-end tests of the jointdq binary: exit codes, messages, and files written or not.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <array>
 #include <cstdio>
@@ -13,6 +14,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "core/folder_lock.h"
 #include "io/ply_writer.h"
 #include "testing/analytic_meshes.h"
 #include "testing/run_command.h"
@@ -387,6 +389,25 @@ TEST_F(CliTest, SegmentationBadInputs) {
                  P("none.pt"));
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("none.pt: no such model file"), std::string::npos) << r.output;
+}
+
+// Two runs into one report folder: the second refuses at once (here the first is this test,
+// holding the folder's lock) and touches nothing in the folder.
+TEST_F(CliTest, ASecondRunIntoABusyReportFolderRefuses) {
+  MakeTinyDataset(dir_ / "data", 2);
+  fs::create_directories(dir_ / "report" / ".jointdq");
+  const jointdq::FolderLock first = jointdq::FolderLock::Acquire(
+      dir_ / "report" / ".jointdq" / "lock", dir_ / "report", "report folder");
+  WriteText("report/.jointdq/stages.json", "{}");
+  const RunResult r = RunJointdq("run " + P("data/images") + " --out " + P("report") + " -q");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("another jointdq (process " + std::to_string(::getpid()) +
+                          ") is writing this report folder"),
+            std::string::npos)
+      << r.output;
+  std::ifstream in(dir_ / "report" / ".jointdq" / "stages.json");
+  EXPECT_EQ(std::string(std::istreambuf_iterator<char>(in), {}), "{}");
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir_ / "report"), fs::directory_iterator()), 1);
 }
 
 #endif  // JOINTDQ_HAVE_SEGMENT

@@ -333,9 +333,8 @@ TfjsModel ReadTfjsModel(const fs::path& path) {
   TfjsModel model;
   model.topology_file = topology_file;
   const std::string text = ReadWholeFile(topology_file, "TF.js model file");
-  BoundedJson parsed = ParseBoundedJson(topology_file.extension() == ".js"
-                                            ? ExportedObjectLiteralToJson(text, topology_file)
-                                            : text);
+  BoundedJson parsed = ParseBoundedJson(
+      topology_file.extension() == ".js" ? ExportedObjectLiteralToJson(text, topology_file) : text);
   if (!parsed.ok()) throw FileError(topology_file, "malformed model JSON (" + parsed.error + ")");
   json j = std::move(parsed.value);
   try {

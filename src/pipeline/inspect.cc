@@ -15,6 +15,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/folder_lock.h"
 #include "history/history.h"
 #include "io/mesh_io.h"
 #include "pipeline/joint_window.h"
@@ -384,6 +385,9 @@ InspectResult RunInspection(const InspectOptions& o) {
   std::error_code dir_ec;
   const bool new_dir = !fs::exists(dir, dir_ec);
   PrepareReportDir(dir, o.input);
+  // One run per report folder at a time; taken before anything is written or cleaned up, so a
+  // refused second run touches nothing of the first's.
+  const FolderLock lock = FolderLock::Acquire(dir / kStateDir / "lock", dir, "report folder");
   StageRunner stages(dir, o.force, o.quiet, 5);
   RemoveNewDirIfNothingDone cleanup{dir, stages.stages_file(), new_dir};
 
