@@ -38,5 +38,21 @@ TEST(BoundedJson, MalformedTextIsAnErrorNotAnException) {
   }
 }
 
+TEST(BoundedJson, IntegersAreCheckedNotConverted) {
+  const nlohmann::json j = nlohmann::json::parse(
+      R"({"w": 1920, "big": 1e74, "half": 2.5, "neg": -3, "huge": 18446744073709551615, "s": "7"})");
+  EXPECT_EQ(JsonInteger(j.at("w")), 1920);
+  EXPECT_EQ(JsonInteger(j, "missing", 4), 4);
+  EXPECT_EQ(JsonInteger<long long>(j.at("neg")), -3);
+  // Found by fuzz/model_info_fuzz: get<int>() on 1e74 is undefined behaviour.
+  for (const char* key : {"big", "half", "huge", "s"}) {
+    EXPECT_THROW((void)JsonInteger(j.at(key)), nlohmann::json::type_error) << key;
+  }
+  EXPECT_THROW((void)JsonInteger<std::uint32_t>(j.at("neg")), nlohmann::json::type_error);
+  EXPECT_EQ(JsonStringOr(j, "s", "x"), "7");
+  EXPECT_EQ(JsonStringOr(j, "w", "x"), "x");  // not a string
+  EXPECT_EQ(JsonStringOr(nlohmann::json::array(), "s", "x"), "x");
+}
+
 }  // namespace
 }  // namespace jointdq

@@ -139,14 +139,14 @@ std::vector<AnnotatedImage> ReadCocoAnnotations(const std::filesystem::path& pat
     for (const json& im : root["images"]) {
       AnnotatedImage a;
       a.image = folder / im.at("file_name").get<std::string>();
-      a.expected_width = im.value("width", 0);
-      a.expected_height = im.value("height", 0);
+      a.expected_width = JsonInteger(im, "width", 0);
+      a.expected_height = JsonInteger(im, "height", 0);
       RequireImage(a, path);
-      index_of_id[im.at("id").get<long long>()] = images.size();
+      index_of_id[JsonInteger<long long>(im.at("id"))] = images.size();
       images.push_back(std::move(a));
     }
     for (const json& ann : root["annotations"]) {
-      const long long id = ann.at("image_id").get<long long>();
+      const long long id = JsonInteger<long long>(ann.at("image_id"));
       auto it = index_of_id.find(id);
       if (it == index_of_id.end()) {
         throw FileError(path, "an annotation refers to image id " + std::to_string(id) +
@@ -164,8 +164,8 @@ std::vector<AnnotatedImage> ReadCocoAnnotations(const std::filesystem::path& pat
         }
       } else if (seg.is_object()) {
         RunLengthMask rle;
-        rle.height = seg.at("size").at(0).get<int>();
-        rle.width = seg.at("size").at(1).get<int>();
+        rle.height = JsonInteger(seg.at("size").at(0));
+        rle.width = JsonInteger(seg.at("size").at(1));
         const json& counts = seg.at("counts");
         if (counts.is_string()) {
           try {
@@ -174,7 +174,7 @@ std::vector<AnnotatedImage> ReadCocoAnnotations(const std::filesystem::path& pat
             throw FileError(path, e.what());
           }
         } else {
-          rle.counts = counts.get<std::vector<std::uint32_t>>();
+          for (const json& c : counts) rle.counts.push_back(JsonInteger<std::uint32_t>(c));
         }
         a.rles.push_back(std::move(rle));
       }

@@ -35,6 +35,9 @@ class Texture {
 
   Rgb8 Sample(double u, double v) const {
     const int w = bgr_.cols, h = bgr_.rows;
+    // A texture coordinate of nan or inf (found by fuzz/obj_fuzz) samples the corner texel.
+    if (!std::isfinite(u)) u = 0;
+    if (!std::isfinite(v)) v = 0;
     u -= std::floor(u);
     v -= std::floor(v);
     const double x = u * w - 0.5;

@@ -75,6 +75,20 @@ TEST(ObjReader, TextureSampledAtEachCornerUv) {
   }
 }
 
+// Found by fuzz/obj_fuzz: a texture coordinate of nan was cast to int (undefined behaviour).
+TEST(ObjReader, NonFiniteTextureCoordinatesSampleTheCorner) {
+  auto dir = FreshDir("nanuv");
+  ASSERT_TRUE(
+      cv::imwrite((dir / "tex.png").string(), cv::Mat(4, 4, CV_8UC3, cv::Scalar(0, 0, 255))));
+  WriteText(dir / "m.mtl", "newmtl c\nmap_Kd tex.png\n");
+  WriteText(dir / "m.obj",
+            "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt nan nan\nvt inf -inf\nvt 0.5 0.5\n"
+            "usemtl c\nf 1/1 2/2 3/3\n");
+  const ColoredMesh m = ReadObj(dir / "m.obj");
+  ASSERT_EQ(m.num_triangles(), 1u);
+  for (std::uint32_t v : m.triangles[0]) EXPECT_EQ(m.colors[v], (Rgb8{255, 0, 0}));
+}
+
 TEST(ObjReader, MissingTextureNamesTheTexture) {
   auto dir = FreshDir("notex");
   WriteText(dir / "m.mtl", "newmtl c\nmap_Kd missing.png\n");

@@ -83,8 +83,8 @@ CameraIntrinsics ReadIntrinsicsFile(const std::filesystem::path& path) {
       k.cy = o.at("cy").get<double>();
       k.k1 = o.value("k1", 0.0);
       k.k2 = o.value("k2", 0.0);
-      k.width = o.value("width", 0);
-      k.height = o.value("height", 0);
+      k.width = JsonInteger(o, "width", 0);
+      k.height = JsonInteger(o, "height", 0);
     } catch (const nlohmann::json::exception&) {
       throw FileError(path, "intrinsics need numbers fx, fy, cx and cy");
     }

@@ -42,8 +42,8 @@ nlohmann::json IntrinsicsJson(const CameraIntrinsics& k) {
 
 CameraIntrinsics IntrinsicsFromJson(const nlohmann::json& j) {
   CameraIntrinsics k;
-  k.width = j.at("width").get<int>();
-  k.height = j.at("height").get<int>();
+  k.width = JsonInteger(j.at("width"));
+  k.height = JsonInteger(j.at("height"));
   k.fx = j.at("fx").get<double>();
   k.fy = j.at("fy").get<double>();
   k.cx = j.at("cx").get<double>();
@@ -90,19 +90,19 @@ nlohmann::json DenseJson(const DenseSummary& d, const ReconstructResult& r) {
 DenseSummary DenseFromJson(const nlohmann::json& j) {
   DenseSummary d;
   d.cell = j.at("cell").get<double>();
-  d.grid_width = j.at("grid").at(0).get<int>();
-  d.grid_height = j.at("grid").at(1).get<int>();
+  d.grid_width = JsonInteger(j.at("grid").at(0));
+  d.grid_height = JsonInteger(j.at("grid").at(1));
   d.x0 = j.at("origin_xy").at(0).get<double>();
   d.y0 = j.at("origin_xy").at(1).get<double>();
   d.z_min = j.at("z_range").at(0).get<double>();
   d.z_max = j.at("z_range").at(1).get<double>();
   d.z_step = j.at("z_step").get<double>();
-  d.window = j.at("ncc_window").get<int>();
-  d.groove_window = j.at("groove_ncc_window").get<int>();
-  d.valid_cells = j.at("valid_cells").get<int>();
-  d.filled_cells = j.at("filled_cells").get<int>();
-  d.sweep_views = j.at("sweep_views").get<int>();
-  d.color_views = j.at("color_views").get<int>();
+  d.window = JsonInteger(j.at("ncc_window"));
+  d.groove_window = JsonInteger(j.at("groove_ncc_window"));
+  d.valid_cells = JsonInteger(j.at("valid_cells"));
+  d.filled_cells = JsonInteger(j.at("filled_cells"));
+  d.sweep_views = JsonInteger(j.at("sweep_views"));
+  d.color_views = JsonInteger(j.at("color_views"));
   d.colors = j.at("colors").get<std::string>();
   d.damage = j.at("damage").get<std::string>();
   return d;
@@ -154,7 +154,7 @@ nlohmann::json ReadJsonFile(const std::filesystem::path& path, const char* forma
   if (!parsed.ok()) throw FileError(path, "is not valid JSON (" + parsed.error + ")");
   nlohmann::json j = std::move(parsed.value);
   if (!j.is_object()) throw FileError(path, "is not a JSON object");
-  if (j.value("format", "") != format || j.value("version", 0) != 1) {
+  if (JsonStringOr(j, "format", "") != format || !(j.contains("version") && j["version"] == 1)) {
     throw FileError(path, std::string("is not a version 1 ") + format + " file");
   }
   return j;
@@ -163,10 +163,10 @@ nlohmann::json ReadJsonFile(const std::filesystem::path& path, const char* forma
 void FillFromRecon(const nlohmann::json& j, ReconstructResult& r) {
   r.input = j.at("input").get<std::string>();
   r.sfm_backend = ParseSfmBackend(j.at("sfm").get<std::string>());
-  r.frames_in = j.at("frames_in").get<int>();
-  r.frames_registered = j.at("frames_registered").get<int>();
-  r.points = j.at("points").get<int>();
-  r.observations = j.at("observations").get<int>();
+  r.frames_in = JsonInteger(j.at("frames_in"));
+  r.frames_registered = JsonInteger(j.at("frames_registered"));
+  r.points = JsonInteger(j.at("points"));
+  r.observations = JsonInteger(j.at("observations"));
   r.mean_reprojection_px = j.at("mean_reprojection_error_px").get<double>();
   r.intrinsics = IntrinsicsFromJson(j.at("intrinsics"));
   r.intrinsics_source = j.at("intrinsics_source").get<std::string>();
@@ -176,8 +176,8 @@ void FillFromRecon(const nlohmann::json& j, ReconstructResult& r) {
   r.scale_relative_uncertainty = scale.at("relative_uncertainty").get<double>();
   for (const nlohmann::json& m : j.at("markers")) {
     ReconstructedMarker marker;
-    marker.id = m.at("id").get<int>();
-    marker.views = m.at("views").get<int>();
+    marker.id = JsonInteger(m.at("id"));
+    marker.views = JsonInteger(m.at("views"));
     const nlohmann::json& corners = m.at("corners_world");
     if (corners.size() != 4) throw std::runtime_error("a marker without 4 corners");
     for (int c = 0; c < 4; ++c) {
@@ -188,22 +188,22 @@ void FillFromRecon(const nlohmann::json& j, ReconstructResult& r) {
     r.markers.push_back(marker);
   }
   const nlohmann::json& align = j.at("alignment");
-  r.plane_inliers = align.at("plane_inliers").get<int>();
+  r.plane_inliers = JsonInteger(align.at("plane_inliers"));
   r.plane_rms = align.at("plane_rms").get<double>();
   r.joint_direction = align.at("joint_direction").get<std::string>();
   r.groove_width_mm = align.at("groove_width_mm").get<double>();
   if (j.contains("dense")) {
     r.dense = DenseFromJson(j["dense"]);
-    r.mesh_vertices = j["dense"].at("vertices").get<int>();
-    r.mesh_faces = j["dense"].at("faces").get<int>();
+    r.mesh_vertices = JsonInteger(j["dense"].at("vertices"));
+    r.mesh_faces = JsonInteger(j["dense"].at("faces"));
   }
   const nlohmann::json& height = j.at("camera_height");
   r.camera_height_median = height.at("median").get<double>();
   r.camera_height_min = height.at("min").get<double>();
   r.camera_height_max = height.at("max").get<double>();
-  r.starting_pair_i = j.at("starting_pair").at(0).get<int>();
-  r.starting_pair_j = j.at("starting_pair").at(1).get<int>();
-  r.bundle_adjustments = j.at("bundle_adjustments").get<int>();
+  r.starting_pair_i = JsonInteger(j.at("starting_pair").at(0));
+  r.starting_pair_j = JsonInteger(j.at("starting_pair").at(1));
+  r.bundle_adjustments = JsonInteger(j.at("bundle_adjustments"));
   r.warnings = j.at("warnings").get<std::vector<std::string>>();
   r.seconds = j.at("seconds").get<std::map<std::string, double>>();
 }

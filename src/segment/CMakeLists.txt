@@ -4,6 +4,7 @@
 # without libtorch too, so the fuzzers (fuzz/) reach its parser.
 add_library(jointdq_model_info model_info.cc)
 target_link_libraries(jointdq_model_info PUBLIC jointdq_core nlohmann_json::nlohmann_json)
+jointdq_add_test(model_info_test SOURCES model_info_test.cc LIBS jointdq_model_info)
 
 if(NOT JOINTDQ_SEGMENT)
   return()

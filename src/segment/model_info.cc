@@ -36,14 +36,14 @@ nlohmann::json ToJson(const ModelInfo& info) {
 ModelInfo ModelInfoFromJson(const nlohmann::json& j, const std::filesystem::path& source) {
   ModelInfo info;
   try {
-    if (j.value("format", "") != kFormat) {
-      throw FileError(source, "unsupported model format '" + j.value("format", "") + "'");
+    if (JsonStringOr(j, "format", "") != kFormat) {
+      throw FileError(source, "unsupported model format '" + JsonStringOr(j, "format", "") + "'");
     }
     info.network.encoder = j.at("encoder").get<std::string>();
-    info.network.base_width = j.at("base_width").get<int>();
-    info.network.fpn_channels = j.at("fpn_channels").get<int>();
-    info.network.head_stride = j.value("head_stride", 4);  // files before the refine decoder
-    info.working_size = j.at("working_size").get<int>();
+    info.network.base_width = JsonInteger(j.at("base_width"));
+    info.network.fpn_channels = JsonInteger(j.at("fpn_channels"));
+    info.network.head_stride = JsonInteger(j, "head_stride", 4);  // files before the refine decoder
+    info.working_size = JsonInteger(j.at("working_size"));
     info.probability_threshold = j.value("probability_threshold", 0.5);
     info.training = j.value("training", nlohmann::json::object());
     info.pretrained = j.value("pretrained", nlohmann::json());

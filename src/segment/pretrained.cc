@@ -273,8 +273,9 @@ json LoadPretrainedEncoder(const fs::path& path, DamageSegmenter& net) {
   BoundedJson parsed = ParseBoundedJson(meta_value.toStringRef());
   if (!parsed.ok()) throw FileError(path, "corrupt encoder description: " + parsed.error);
   const json meta = std::move(parsed.value);
-  if (meta.value("format", "") != kFormat) {
-    throw FileError(path, "not a jointdq encoder file (format '" + meta.value("format", "") +
+  if (JsonStringOr(meta, "format", "") != kFormat) {
+    throw FileError(path, "not a jointdq encoder file (format '" +
+                              JsonStringOr(meta, "format", "") +
                               "'); a whole model starts training with --init-from");
   }
   if (meta.value("encoder", "") != net->config().encoder) {

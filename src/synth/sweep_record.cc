@@ -14,17 +14,17 @@ SweepRecord ReadSweepRecord(const std::filesystem::path& dir) {
   if (!in) throw FileError(path, "cannot be read");
   const BoundedJson parsed = ParseBoundedJson(in);
   const nlohmann::json& j = parsed.value;
-  if (!parsed.ok() || !j.is_object() || j.value("format", "") != "jointdq-synth") {
+  if (!parsed.ok() || !j.is_object() || JsonStringOr(j, "format", "") != "jointdq-synth") {
     throw FileError(path, "is not a jointdq synth scene.json");
   }
   SweepRecord r;
   try {
-    r.seed = j.at("seed").get<std::uint64_t>();
+    r.seed = JsonInteger<std::uint64_t>(j.at("seed"));
     r.surface = j.at("surface").get<std::string>();
     r.frames = static_cast<int>(j.at("frames").size());
     r.has_video = j.contains("video");
     for (const auto& m : j.value("markers", nlohmann::json::array())) {
-      r.marker_size_mm[m.at("id").get<int>()] = m.at("size_mm").get<double>();
+      r.marker_size_mm[JsonInteger(m.at("id"))] = m.at("size_mm").get<double>();
     }
     r.truth_jdi_percent = j.at("ground_truth").at("jdi_percent").get<double>();
     r.truth_damage_area_mm2 = j.at("ground_truth").at("damage_area_mm2").get<double>();
