@@ -230,6 +230,19 @@ TEST(PlyReader, ElementsWithoutPropertiesAreSkipped) {
   }
 }
 
+// A header declaring 2^31 vertices on a file of a few hundred bytes is refused before anything
+// that size is allocated (docs/reliability.md, "Resource limits").
+TEST(PlyReader, AbsurdCountsAreRefusedBeforeAllocation) {
+  std::string text = kAsciiQuad;
+  text.replace(text.find("element vertex 4"), 16, "element vertex 2147483648");
+  EXPECT_NE(ErrorOf(text).find("declares 2147483648 vertex entries but the file is too short"),
+            std::string::npos)
+      << ErrorOf(text);
+  std::string binary = BinaryQuad(false);
+  binary.replace(binary.find("element face 1"), 14, "element face 4294967295");
+  EXPECT_NE(ErrorOf(binary).find("too short"), std::string::npos) << ErrorOf(binary);
+}
+
 // Random corruption of valid files must give an InputError or a valid mesh, never a crash.
 TEST(PlyReader, CorruptedFilesNeverCrash) {
   std::mt19937 rng(7);
