@@ -11,8 +11,11 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <iterator>
 #include <optional>
+#include <random>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -493,6 +496,70 @@ TEST_F(HistoryTest, CrashWithAHalfWrittenDatabaseFileIsRolledBack) {
   EXPECT_DOUBLE_EQ(j1[2].jdi_percent, 3.4);
   db.Record(MakeInspection("J1", "2025-03-01", 3.0, ReportDir("e")));
   EXPECT_EQ(db.InspectionCount(), 5);
+}
+
+// 100 writers killed with SIGKILL at random moments, each while recording inspections as fast as
+// it can: after every kill the database passes SQLite's own integrity check, and every
+// inspection whose Record had returned (the writer reports it through a pipe) is there.
+TEST_F(HistoryTest, HundredKilledWritersLoseNoReportedInspection) {
+  { HistoryDb db = HistoryDb::Open(db_, true); }
+  std::mt19937 rng(33);
+  std::vector<std::set<std::string>> reported(100);
+  for (int k = 0; k < 100; ++k) {
+    int pipe_fd[2];
+    ASSERT_EQ(pipe(pipe_fd), 0);
+    const pid_t pid = fork();
+    ASSERT_GE(pid, 0);
+    if (pid == 0) {
+      close(pipe_fd[0]);
+      try {
+        HistoryDb db = HistoryDb::Open(db_, false);
+        for (int i = 0;; ++i) {
+          const std::string dir = "/reports/k" + std::to_string(k) + "/" + std::to_string(i);
+          db.Record(MakeInspection("K" + std::to_string(k), "2025-05-01", 1.5, dir));
+          const std::string line = dir + "\n";
+          if (write(pipe_fd[1], line.data(), line.size()) < 0) _exit(4);
+        }
+      } catch (...) {
+        _exit(2);
+      }
+    }
+    close(pipe_fd[1]);
+    usleep(static_cast<useconds_t>(2000 + rng() % 40000));
+    kill(pid, SIGKILL);
+    EXPECT_EQ(WaitForSignal(pid), SIGKILL) << "writer " << k << " ended before it was killed";
+    std::string text;
+    char buf[4096];
+    for (ssize_t n; (n = read(pipe_fd[0], buf, sizeof buf)) > 0;) text.append(buf, n);
+    close(pipe_fd[0]);
+    for (size_t a = 0, b; (b = text.find('\n', a)) != std::string::npos; a = b + 1) {
+      reported[k].insert(text.substr(a, b - a));
+    }
+
+    // Read-write, as the next jointdq would open it: a hot journal left by the kill is rolled
+    // back first.
+    sqlite3* h = nullptr;
+    ASSERT_EQ(sqlite3_open_v2(db_.c_str(), &h, SQLITE_OPEN_READWRITE, nullptr), SQLITE_OK);
+    sqlite3_stmt* st = nullptr;
+    ASSERT_EQ(sqlite3_prepare_v2(h, "PRAGMA integrity_check", -1, &st, nullptr), SQLITE_OK);
+    ASSERT_EQ(sqlite3_step(st), SQLITE_ROW);
+    EXPECT_STREQ(reinterpret_cast<const char*>(sqlite3_column_text(st, 0)), "ok") << "kill " << k;
+    sqlite3_finalize(st);
+    sqlite3_close(h);
+  }
+  const HistoryDb db = HistoryDb::OpenReadOnly(db_);
+  size_t total_reported = 0;
+  for (int k = 0; k < 100; ++k) {
+    std::set<std::string> stored;
+    for (const Inspection& in : db.ForJoint("K" + std::to_string(k))) stored.insert(in.report_dir);
+    for (const std::string& dir : reported[k]) EXPECT_TRUE(stored.count(dir)) << dir << " lost";
+    // At most the one inspection committed between Record's return and the report was unreported.
+    EXPECT_LE(stored.size(), reported[k].size() + 1) << "writer " << k;
+    total_reported += reported[k].size();
+  }
+  EXPECT_GT(total_reported, 100u) << "the writers were killed before they wrote anything";
+  std::cout << "[ killed 100 writers; " << total_reported << " inspections reported written, "
+            << db.InspectionCount() << " stored ]\n";
 }
 
 }  // namespace
