@@ -398,7 +398,9 @@ TfjsModel ReadTfjsModel(const fs::path& path) {
             t.values[k] = Dequantised(p + k * width, stored, scale, min);
           }
         } else if (stored == "float32") {
-          std::memcpy(t.values.data(), p, static_cast<size_t>(need));
+          // (need == 0 for an empty tensor, whose data pointers may be null: found by
+          // fuzz/tfjs_model_fuzz.)
+          if (need > 0) std::memcpy(t.values.data(), p, static_cast<size_t>(need));
         } else if (stored == "int32") {
           for (size_t k = 0; k < t.values.size(); ++k) {
             std::int32_t v;

@@ -91,6 +91,17 @@ void ExpectThreeTensors(const TfjsModel& m) {
   EXPECT_EQ(m.Find("nothing"), nullptr);
 }
 
+// Found by fuzz/tfjs_model_fuzz: a tensor with a zero in its shape copied from a null pointer.
+TEST(TfjsModel, AnEmptyTensorIsReadAsEmpty) {
+  const fs::path dir = FreshDir("empty_tensor");
+  Write(dir / "model.json",
+        R"({"modelTopology": {}, "weightsManifest": [{"paths": ["group1-shard1of1.bin"],
+            "weights": [{"name": "none", "shape": [0, 2], "dtype": "float32"}]}]})");
+  Write(dir / "group1-shard1of1.bin", "");
+  const TfjsModel m = ReadTfjsModel(dir);
+  EXPECT_TRUE(m.At("none").values.empty());
+}
+
 TEST(TfjsModel, ReadsJsonAndBinaryShardsWithEveryQuantisation) {
   const fs::path dir = JsonModel("json", ShardBytes());
   const TfjsModel m = ReadTfjsModel(dir);

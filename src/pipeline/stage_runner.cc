@@ -49,6 +49,15 @@ StageRunner::StageRunner(fs::path report_dir, bool force, bool quiet, int stages
     state_ = parsed.ok() ? std::move(parsed.value) : nlohmann::json::object();
   }
   if (!state_.is_object()) state_ = nlohmann::json::object();
+  // A record is {"key", "seconds", "extra"}; any other shape (found by fuzz/stage_record_fuzz:
+  // "seconds" holding an object threw past the runner) is forgotten, so that stage re-runs.
+  for (auto it = state_.begin(); it != state_.end();) {
+    const nlohmann::json& r = *it;
+    const bool well_formed = r.is_object() && r.contains("key") && r.contains("seconds") &&
+                             r["seconds"].is_number() &&
+                             r.value("extra", nlohmann::json::object()).is_object();
+    it = well_formed ? std::next(it) : state_.erase(it);
+  }
 }
 
 bool StageRunner::RunCached(const CachedStage& stage) {

@@ -93,6 +93,15 @@ TEST_F(StageRunnerTest, AnUnreadableRecordRunsEveryStage) {
   EXPECT_TRUE(deep.Extra("a").empty());
   EXPECT_FALSE(deep.RunCached(Stage({{"a", 1}}, out, runs)));
   EXPECT_EQ(runs, 3);
+  // Records of another shape (found by fuzz/stage_record_fuzz): forgotten, the stage re-runs.
+  for (const char* record : {R"({"a": 5})", R"({"a": {"key": {"a": 1}, "seconds": {"x": 1}}})",
+                             R"({"a": {"key": {"a": 1}, "seconds": 2, "extra": [1]}})"}) {
+    std::ofstream(dir_ / kStateDir / kStagesFile) << record;
+    StageRunner odd(dir_, false, true, 1);
+    EXPECT_EQ(odd.Seconds("a"), 0.0) << record;
+    EXPECT_TRUE(odd.Extra("a").empty()) << record;
+    EXPECT_FALSE(odd.RunCached(Stage({{"a", 1}}, out, runs))) << record;
+  }
 }
 
 TEST_F(StageRunnerTest, SecondsOfAStageThatAlwaysRuns) {
