@@ -4,24 +4,28 @@
 # executions, seconds, crashes, hangs, leaks, out-of-memory, peak RSS and corpus size.
 #
 #   bash bench/fuzz.sh                      # every harness, 10^6 executions each
-#   bash bench/fuzz.sh --seconds 20         # every harness for 20 s each (what CI runs)
+#   bash bench/fuzz.sh --seconds 20         # every harness for 20 s each
+#   bash bench/fuzz.sh --runs 20000 --seed 1   # what CI runs: the same inputs on every machine
 #   bash bench/fuzz.sh --runs 100000 ply_fuzz manifest_fuzz
 #
 # Each harness starts from the committed seeds (fuzz/corpus/NAME) and first replays the inputs
 # that once broke it (fuzz/regressions/NAME, every one fixed since); the corpus it grows and any
 # new finding (crash-*, leak-*, timeout-*, oom-*: the input that does it) go to
-# out/fuzz/NAME/. A hang is an input that takes over 10 s; out-of-memory is over 2 GB of RSS.
+# out/fuzz/NAME/ (FUZZ_WORK overrides out/fuzz). A hang is an input that takes over 10 s;
+# out-of-memory is over 2 GB of RSS.
 # The build is build-fuzz (configured here with clang++ when missing; JOINTDQ_FUZZ=ON,
 # JOINTDQ_SEGMENT=OFF). Exits non-zero when any harness had a finding.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 limit=(-runs=1000000)
+seed=()
 harnesses=()
 while (($#)); do
   case "$1" in
     --runs) limit=(-runs="$2"); shift 2 ;;
     --seconds) limit=(-max_total_time="$2"); shift 2 ;;
-    -h | --help) sed -n '2,15p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    --seed) seed=(-seed="$2"); shift 2 ;;
+    -h | --help) sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     -*) echo "fuzz.sh: unknown option $1 (see --help)" >&2; exit 2 ;;
     *) harnesses+=("$1"); shift ;;
   esac
@@ -59,7 +63,7 @@ failed=0
 rows=()
 for h in "${harnesses[@]}"; do
   name=${h%_fuzz}
-  work=out/fuzz/$h
+  work=${FUZZ_WORK:-out/fuzz}/$h
   mkdir -p "$work/corpus"
   rm -f "$work"/crash-* "$work"/leak-* "$work"/timeout-* "$work"/oom-*
   log=$work/log.txt
@@ -73,7 +77,7 @@ for h in "${harnesses[@]}"; do
   dict=$(dict_of "$h")
   start=$(date +%s.%N)
   if [ "$status" = ok ]; then
-    "$build/fuzz/$h" "${limit[@]}" -timeout=10 -rss_limit_mb=2048 -max_len=65536 \
+    "$build/fuzz/$h" "${limit[@]}" "${seed[@]}" -timeout=10 -rss_limit_mb=2048 -max_len=65536 \
       ${dict:+-dict=$dict} -artifact_prefix="$work/" -print_final_stats=1 \
       "$work/corpus" "fuzz/corpus/$name" >>"$log" 2>&1 || status=finding
   fi

@@ -4,8 +4,9 @@
 #   1. Release build of the tool, tests and benchmarks; ctest.
 #   2. Tests built with AddressSanitizer + UndefinedBehaviorSanitizer (all stages but the
 #      libtorch segmenter); ctest.
-#   3. The libFuzzer harnesses (fuzz/, clang with the sanitizers), 15 s each after replaying the
-#      inputs that once broke them (bench/fuzz.sh; FUZZ_SECONDS overrides the 15).
+#   3. The libFuzzer harnesses (fuzz/, clang with the sanitizers): the inputs that once broke
+#      them, then 20000 fuzzed inputs each from a fixed seed, so every machine runs the same
+#      inputs (bench/fuzz.sh; FUZZ_RUNS overrides the 20000).
 #   4. clang-format check of every C++ file against .clang-format.
 # Idempotent; exits non-zero on the first failure. This is what CI runs (.ci/run).
 #
@@ -61,8 +62,8 @@ OPENCV_VIDEOIO_PRIORITY_GSTREAMER=0 OPENCV_VIDEOIO_PRIORITY_GPHOTO2=0 \
   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir build-sanitize -j "$jobs" --output-on-failure
 
-echo "== fuzzing: every parser, ${FUZZ_SECONDS:-15} s each"
-bash bench/fuzz.sh --seconds "${FUZZ_SECONDS:-15}"
+echo "== fuzzing: every parser, ${FUZZ_RUNS:-20000} inputs each"
+FUZZ_WORK=out/fuzz-ci bash bench/fuzz.sh --runs "${FUZZ_RUNS:-20000}" --seed 1
 
 echo "== clang-format"
 git ls-files '*.cc' '*.h' | xargs clang-format --dry-run --Werror
