@@ -369,7 +369,7 @@ TfjsModel ReadTfjsModel(const fs::path& path) {
         t.name = entry.at("name").get<std::string>();
         std::uint64_t count = 1;
         for (const json& d : entry.at("shape")) {
-          const std::int64_t v = d.get<std::int64_t>();
+          const std::int64_t v = JsonInteger<std::int64_t>(d);  // 2^70 is a float: checked
           if (v < 0) throw FileError(topology_file, "weight '" + t.name + "' has a negative size");
           t.shape.push_back(v);
           if (v > 0 && count > kMaxTensorElements / static_cast<std::uint64_t>(v)) {

@@ -100,6 +100,11 @@ TEST(TfjsModel, AnEmptyTensorIsReadAsEmpty) {
   Write(dir / "group1-shard1of1.bin", "");
   const TfjsModel m = ReadTfjsModel(dir);
   EXPECT_TRUE(m.At("none").values.empty());
+  // A size beyond 64 bits (a JSON float to nlohmann; converting it was undefined behaviour).
+  Write(dir / "model.json",
+        R"({"modelTopology": {}, "weightsManifest": [{"paths": ["group1-shard1of1.bin"],
+            "weights": [{"name": "w", "shape": [218446744073709551616], "dtype": "float32"}]}]})");
+  EXPECT_THROW((void)ReadTfjsModel(dir), InputError);
 }
 
 TEST(TfjsModel, ReadsJsonAndBinaryShardsWithEveryQuantisation) {

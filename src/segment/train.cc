@@ -279,7 +279,7 @@ TrainStart LoadStartingWeights(const TrainOptions& o, DamageSegmenter& net, Mode
     BoundedJson state = ParseBoundedJson(in);
     if (!state.ok()) throw FileError(checkpoint / "state.json", state.error);
     start.state = std::move(state.value);
-    start.epoch = start.state.at("epochs_done");
+    start.epoch = JsonInteger(start.state.at("epochs_done"));
     start.best_f1 = start.state.value("best_f1", -1.0);
     start.history = HistoryFromJson(start.state.at("history"));
     info.pretrained = ReadModelInfo(checkpoint / "model.pt").pretrained;
