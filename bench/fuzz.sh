@@ -39,7 +39,7 @@ done
 build=${BUILD:-build-fuzz}
 if [ ! -f "$build/CMakeCache.txt" ]; then
   cmake -S . -B "$build" -G Ninja -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
-    -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only" \
+    -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only -DNDEBUG" \
     -DJOINTDQ_FUZZ=ON -DJOINTDQ_SEGMENT=OFF \
     -DJOINTDQ_BUILD_TESTS=OFF -DJOINTDQ_BUILD_BENCH=OFF >/dev/null
 fi
