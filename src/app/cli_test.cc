@@ -379,6 +379,19 @@ TEST_F(CliTest, SegmentationBadInputs) {
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("f1.png: cannot decode"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(dir_ / "seg_corrupt"));
+  // So is a picture whose header claims 100000 x 100000 pixels (IHDR bytes 16-23).
+  fs::create_directories(dir_ / "huge");
+  std::string png;
+  {
+    std::ifstream in(dir_ / "corrupt" / "images" / "f0.png", std::ios::binary);
+    png.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  png.replace(16, 8, std::string("\x00\x01\x86\xA0\x00\x01\x86\xA0", 8));
+  WriteText("huge/f0.png", png);
+  r = RunJointdq("segment " + P("huge") + " --out " + P("seg_huge"));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("over the limit of 250 megapixels"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir_ / "seg_huge"));
   // A model file that is not a model, and a missing one.
   WriteText("bad.pt", "garbage");
   r = RunJointdq("segment " + P("corrupt/images/f0.png") + " --out " + P("seg") + " --model " +

@@ -10,6 +10,7 @@
 #include "core/error.h"
 #include "core/progress.h"
 #include "io/image_files.h"
+#include "io/image_header.h"
 #include "segment/images.h"
 #include "segment/model_file.h"
 #include "segment/predictor.h"
@@ -83,6 +84,7 @@ SegmentSummary SegmentImages(const std::vector<fs::path>& images, const SegmentO
     if (!cv::haveImageReader(p.string())) {
       throw FileError(p, "cannot decode the image (corrupt or unsupported format)");
     }
+    CheckImageSize(p);  // over the pixel limit: refused before any output folder exists
   }
   SetThreads(o.threads);
   if (!model.net) model = LoadModel(o.model.empty() ? DefaultModelPath() : o.model);
