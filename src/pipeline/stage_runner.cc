@@ -55,7 +55,7 @@ StageRunner::StageRunner(fs::path report_dir, bool force, bool quiet, int stages
     const nlohmann::json& r = *it;
     const bool well_formed = r.is_object() && r.contains("key") && r.contains("seconds") &&
                              r["seconds"].is_number() &&
-                             r.value("extra", nlohmann::json::object()).is_object();
+                             (!r.contains("extra") || r["extra"].is_object());
     it = well_formed ? std::next(it) : state_.erase(it);
   }
 }
