@@ -55,7 +55,9 @@ endif()
 # jointdq_add_test(NAME [SLOW FILTER] SOURCES... LIBS ...): a GoogleTest executable beside the
 # code it tests. Its tests carry the ctest label `fast` (unit tests: `scripts/test.sh --fast`),
 # except those matching the GoogleTest filter FILTER (`*`: all of them), labelled `slow`:
-# end-to-end runs, training, the browser. CI runs both.
+# end-to-end runs, training, the browser. CI runs both; `ctest -j` starts the slow ones first
+# (COST), so on a fresh clone, with no timings from an earlier run, the longest tests do not
+# start last and run alone.
 function(jointdq_add_test name)
   cmake_parse_arguments(ARG "" "SLOW" "SOURCES;LIBS" ${ARGN})
   if(NOT JOINTDQ_BUILD_TESTS)
@@ -70,7 +72,7 @@ function(jointdq_add_test name)
     return()
   endif()
   gtest_discover_tests(${name} ${discover} TEST_FILTER "${ARG_SLOW}"
-                       PROPERTIES ${environment} LABELS slow)
+                       PROPERTIES ${environment} LABELS slow COST 100)
   if(NOT ARG_SLOW STREQUAL "*")
     gtest_discover_tests(${name} ${discover} TEST_FILTER "-${ARG_SLOW}"
                          PROPERTIES ${environment} LABELS fast)

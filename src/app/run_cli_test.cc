@@ -166,8 +166,10 @@ TEST_F(RunCliTest, ReportReuseHistoryAndManifest) {
   // Without a scale there is no JDI: a clear error and no report.
   r = Jointdq("run " + video + " --out " + P("unscaled") + " -q");
   EXPECT_EQ(r.exit_code, 1) << r.output;
-  EXPECT_NE(r.output.find("no metric scale"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(video + ": no metric scale"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(dir_ / "unscaled" / "report.json"));
+  // Refused once the cameras were solved, before the dense surface was built.
+  EXPECT_FALSE(fs::exists(dir_ / "unscaled" / "reconstruction" / "mesh.ply"));
 }
 
 TEST_F(RunCliTest, BadInputIsRefusedWithoutTouchingFiles) {

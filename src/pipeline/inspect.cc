@@ -248,13 +248,11 @@ Prepared RunCachedStages(const InspectOptions& o, const fs::path& model,
          ro.probability_dir = dir / "probability";
          ro.threads = o.threads;
          ro.quiet = o.quiet;
-         ran = reconstruct::RunReconstruct(ro);
-         if (!ran->Metric()) {
-           throw InputError(
-               o.input.string() +
-               ": no metric scale (no AprilTag markers of a known size were seen and no "
-               "--assume-length-mm was given), so no JDI in mm2 can be measured; print markers "
-               "beside the joint and give --marker-mm, or give --assume-length-mm");
+         ro.require_metric = true;  // no JDI without mm: refused before the dense surface
+         try {
+           ran = reconstruct::RunReconstruct(ro);
+         } catch (const reconstruct::NoMetricScale& e) {
+           throw InputError(o.input.string() + ": " + e.what());
          }
          if (ran->mesh_faces == 0) {
            throw InputError(o.input.string() + ": the reconstruction produced no surface mesh");

@@ -390,6 +390,12 @@ SlabAlignment AlignModel(const ReconstructOptions& options, ScaledModel& model,
     result.scale_source = "assumed-length";
     result.scale_relative_uncertainty = 0.05;  // the observed length is a rough measure
   }
+  if (model.mm_per_unit == 0 && options.require_metric) {
+    throw NoMetricScale(
+        "no metric scale (no AprilTag markers of a known size were seen and no "
+        "--assume-length-mm was given), so no JDI in mm2 can be measured; print markers beside "
+        "the joint and give --marker-mm, or give --assume-length-mm");
+  }
   if (model.mm_per_unit == 0) {
     result.scale_source = "none";
     Warn(result,

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "core/error.h"
 #include "reconstruct/alignment.h"
 #include "reconstruct/camera_model.h"
 #include "reconstruct/dense.h"
@@ -55,11 +56,21 @@ struct ReconstructOptions {
   // From higher up each spall is fewer pixels and the damage beside the sawcut groove is lost
   // (docs/validation.md, "The camera's height": joints filmed from 330-470 mm against 0.6-0.8 m).
   double max_camera_height_mm = 550;
+  // true: no metric scale is refused (NoMetricScale) as soon as the cameras are solved, before
+  // the dense surface is built; false: the outputs are written in arbitrary units, with a warning.
+  bool require_metric = false;
   int threads = 2;
   bool quiet = false;  // no progress display
 
   // Throws InputError naming the offending option.
   void Check() const;
+};
+
+// Thrown by RunReconstruct when ReconstructOptions::require_metric is set and neither markers
+// of a known size nor an assumed length gave the model a scale in mm.
+class NoMetricScale : public InputError {
+ public:
+  using InputError::InputError;
 };
 
 // A scale marker's black square, triangulated, in the aligned world (mm when metric).

@@ -273,6 +273,17 @@ TEST(Reconstruct, WithoutScaleSaysWhyAndIsNotMm) {
   const nlohmann::json recon = nlohmann::json::parse(std::ifstream(o.out_dir / "recon.json"));
   EXPECT_EQ(recon["units"], "arbitrary");
 
+  // Required (jointdq run): refused once the cameras are solved, with the dense surface asked
+  // for but not built, and nothing written.
+  o.require_metric = true;
+  o.dense = true;
+  o.out_dir = TempDir("required");
+  EXPECT_THROW(RunReconstruct(o), NoMetricScale);
+  EXPECT_FALSE(fs::exists(o.out_dir / "mesh.ply"));
+  EXPECT_FALSE(fs::exists(o.out_dir / "recon.json"));
+  o.require_metric = false;
+  o.dense = false;
+
   // --assume-length-mm: the observed joint length becomes L, outputs in mm.
   o.assume_length_mm = 500;
   o.out_dir = TempDir("assumed");
