@@ -171,6 +171,7 @@ struct RemoveNewDirIfNothingDone {
 // Stages 1-3 (frames, segment, reconstruct), reused when finished with the same inputs.
 struct Prepared {
   std::vector<fs::path> frames;
+  reconstruct::OrientedFrames oriented;  // the frames and how each was oriented
   reconstruct::ReconstructResult recon;
 };
 
@@ -194,10 +195,18 @@ Prepared RunCachedStages(const InspectOptions& o, const fs::path& model,
                             return StageOutcome{fmt::format("{} keyframes", p.frames.size())};
                           }});
     if (reused) p.frames = reconstruct::ListImages(frames_dir);
+    p.oriented = reconstruct::VideoOrientedFrames(o.input, p.frames);
   } else {
+    // Photos held either way up: every frame brought to one orientation (turned copies in
+    // dir/frames when any must be), and segmented and reconstructed in it.
     stages.RunAlways("frames", [&] {
-      p.frames = reconstruct::ListImages(frames_dir);
-      return fmt::format("{} frames", p.frames.size());
+      p.oriented = reconstruct::OrientFrames(reconstruct::ListImages(frames_dir), dir / "frames",
+                                             o.threads);
+      p.frames = p.oriented.frames;
+      int turned = 0;
+      for (const auto& f : p.oriented.orientation) turned += f.rewritten ? 1 : 0;
+      return turned == 0 ? fmt::format("{} frames", p.frames.size())
+                         : fmt::format("{} frames, turned to one orientation", p.frames.size());
     });
   }
   if (p.frames.size() < 3) {
@@ -239,6 +248,7 @@ Prepared RunCachedStages(const InspectOptions& o, const fs::path& model,
       {"reconstruct", key, {recon_dir}, {recon_dir / "mesh.ply"}, [&] {
          reconstruct::ReconstructOptions ro;
          ro.input = frames_dir;
+         ro.oriented_frames = p.oriented;
          ro.out_dir = recon_dir;
          ro.marker_mm = o.marker_mm;
          ro.marker_mm_by_id = o.marker_mm_by_id;

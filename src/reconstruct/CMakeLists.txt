@@ -12,6 +12,7 @@ add_library(jointdq_reconstruct
   frames.cc
   geometry.cc
   markers.cc
+  orientation.cc
   dense.cc
   exif.cc
   height_map.cc
@@ -29,7 +30,7 @@ target_link_libraries(jointdq_reconstruct
           fmt::fmt)
 
 jointdq_add_test(reconstruct_test SLOW "Reconstruct.*"
-  SOURCES colmap_sfm_test.cc exif_test.cc frames_test.cc geometry_test.cc joint_line_test.cc sfm_test.cc
+  SOURCES colmap_sfm_test.cc exif_test.cc frames_test.cc geometry_test.cc joint_line_test.cc orientation_test.cc sfm_test.cc
           reconstruct_files_test.cc
           reconstruct_test.cc
   LIBS jointdq_reconstruct jointdq_synth jointdq_metrics jointdq_quantify opencv_core

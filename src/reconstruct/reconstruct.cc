@@ -83,15 +83,25 @@ struct RemoveOnFailure {
 // The input frames and, matched to them by stem, the colour-masked frames and probability maps.
 struct FrameSet {
   std::vector<fs::path> frames, colors, probability;
+  std::vector<FrameOrientation> orientation;  // parallel to frames
+  PixelTurn sensor_turn;                      // from the camera's stored pixels to the frames
 };
 
 FrameSet ListFrames(const ReconstructOptions& options) {
   FrameSet set;
-  if (fs::is_directory(options.input)) {
-    set.frames = ListImages(options.input);
+  OrientedFrames oriented;
+  if (options.oriented_frames) {
+    oriented = *options.oriented_frames;
+  } else if (fs::is_directory(options.input)) {
+    oriented = OrientFrames(ListImages(options.input), options.out_dir / "frames", options.threads);
   } else {
-    set.frames = ExtractVideoKeyframes(options.input, options.out_dir / "frames", options.video);
+    oriented = VideoOrientedFrames(
+        options.input,
+        ExtractVideoKeyframes(options.input, options.out_dir / "frames", options.video));
   }
+  set.frames = std::move(oriented.frames);
+  set.orientation = std::move(oriented.orientation);
+  set.sensor_turn = oriented.sensor_turn;
   const int n = static_cast<int>(set.frames.size());
   if (n < options.min_frames) {
     throw FileError(options.input, fmt::format("{} frame{}, at least {} needed", n,
@@ -189,13 +199,26 @@ Detections DetectInFrames(const ReconstructOptions& options, const Plan& plan,
 
 // Intrinsics at full resolution: given (rescaled to the frames' size), from EXIF, or guessed.
 CameraIntrinsics StartingIntrinsics(const ReconstructOptions& options, const fs::path& first,
-                                    cv::Size size, ReconstructResult& result) {
+                                    cv::Size size, const PixelTurn& sensor_turn,
+                                    ReconstructResult& result) {
   result.intrinsics_source = options.intrinsics ? "given" : "guessed";
   std::optional<ExifFocal> exif;
   if (!options.intrinsics) exif = FocalFromExif(first, size.width, size.height);
   CameraIntrinsics k = options.intrinsics.value_or(exif ? exif->intrinsics
                                                         : GuessIntrinsics(size.width, size.height));
   if (exif) result.intrinsics_source = "exif: " + exif->source;
+  const bool transposed = k.width > 0 && k.height > 0 && k.width != k.height &&
+                          (k.width > k.height) != (size.width > size.height);
+  if (transposed) {
+    // Given for the camera's pictures the other way up: those it stores, turned as the frames.
+    if (!sensor_turn.SwapsSides()) {
+      throw InputError(fmt::format(
+          "--intrinsics: they are for {}x{} pictures, the frames are {}x{} and were not turned: "
+          "give the intrinsics of the frames as they are",
+          k.width, k.height, size.width, size.height));
+    }
+    k = TurnedIntrinsics(k, sensor_turn);
+  }
   if (k.width == 0 || k.height == 0) {
     k.width = size.width;
     k.height = size.height;
@@ -567,7 +590,12 @@ ReconstructResult RunReconstruct(const ReconstructOptions& options) {
   const Plan plan = MakePlan(options, n);
   const Detections detections = DetectInFrames(options, plan, set.frames);
   result.seconds["features"] = Since(t0);
-  const CameraIntrinsics k = StartingIntrinsics(options, set.frames[0], detections.size, result);
+  // EXIF is read from the input picture (a turned copy has none).
+  const fs::path& first = !set.orientation.empty() && set.orientation[0].rewritten
+                              ? set.orientation[0].source
+                              : set.frames[0];
+  const CameraIntrinsics k =
+      StartingIntrinsics(options, first, detections.size, set.sensor_turn, result);
 
   t0 = Clock::now();
   std::vector<PairMatches> pairs;
@@ -606,6 +634,7 @@ ReconstructResult RunReconstruct(const ReconstructOptions& options) {
   const Reconstruction& rec = model.rec;
   result.intrinsics = rec.intrinsics;
   result.frames = set.frames;
+  result.orientation = set.orientation;
   result.cam_from_world = rec.cam_from_world;
   result.mean_reprojection_px = rec.MeanReprojectionError(&result.observations);
   result.points = rec.NumPoints();

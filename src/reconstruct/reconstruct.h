@@ -15,6 +15,7 @@
 #include "reconstruct/camera_model.h"
 #include "reconstruct/dense.h"
 #include "reconstruct/features.h"
+#include "reconstruct/orientation.h"
 #include "reconstruct/frames.h"
 #include "reconstruct/sfm.h"
 
@@ -29,7 +30,11 @@ enum class SfmBackend { kBuiltin, kColmap };
 [[nodiscard]] SfmBackend ParseSfmBackend(const std::string& name);
 
 struct ReconstructOptions {
-  std::filesystem::path input;                 // a folder of images (used as given) or a video file
+  std::filesystem::path input;                 // a folder of images or a video file
+  // The frames already listed and oriented by the caller (jointdq run: the frames it segmented),
+  // read as listed with their orientation recorded as given; none: listed from `input` and
+  // oriented here (OrientFrames: frames held either way up, turned into out_dir/frames).
+  std::optional<OrientedFrames> oriented_frames;
   std::filesystem::path out_dir;               // created if missing
   std::optional<CameraIntrinsics> intrinsics;  // none: guessed, focal and k1, k2 refined
   bool refine_given_intrinsics = false;        // also refine focal and k1, k2 of given intrinsics
@@ -124,6 +129,8 @@ struct ReconstructResult {
   // only the registered frames are listed.
   std::vector<std::filesystem::path> frames;
   std::vector<std::optional<Pose>> cam_from_world;
+  // How each frame was oriented (parallel to `frames`; empty when not recorded).
+  std::vector<FrameOrientation> orientation;
   int starting_pair_i = -1, starting_pair_j = -1;  // the built-in SfM's two-view start
   int bundle_adjustments = 0;
   std::vector<std::string> warnings;

@@ -53,6 +53,33 @@ CameraIntrinsics IntrinsicsFromJson(const nlohmann::json& j) {
   return k;
 }
 
+nlohmann::json OrientationJson(const FrameOrientation& o) {
+  nlohmann::json j = {{"source", o.source.string()},
+                      {"stored_size", {o.stored_width, o.stored_height}},
+                      {"exif_orientation", o.exif_orientation},
+                      {"turned_cw_deg", o.turn.cw_degrees},
+                      {"mirrored", o.turn.mirrored},
+                      {"rewritten", o.rewritten}};
+  if (o.video_rotation_deg != 0) j["video_rotation_deg"] = o.video_rotation_deg;
+  return j;
+}
+
+FrameOrientation OrientationFromJson(const nlohmann::json& j) {
+  FrameOrientation o;
+  o.source = j.at("source").get<std::string>();
+  o.stored_width = JsonInteger(j.at("stored_size").at(0));
+  o.stored_height = JsonInteger(j.at("stored_size").at(1));
+  o.exif_orientation = JsonInteger(j.at("exif_orientation"));
+  o.turn.cw_degrees = JsonInteger(j.at("turned_cw_deg"));
+  if (o.turn.cw_degrees % 90 != 0 || o.turn.cw_degrees < 0 || o.turn.cw_degrees >= 360) {
+    throw std::runtime_error("turned_cw_deg is not 0, 90, 180 or 270");
+  }
+  o.turn.mirrored = j.at("mirrored").get<bool>();
+  o.rewritten = j.at("rewritten").get<bool>();
+  o.video_rotation_deg = j.contains("video_rotation_deg") ? JsonInteger(j["video_rotation_deg"]) : 0;
+  return o;
+}
+
 nlohmann::json CamerasJson(const ReconstructResult& r) {
   nlohmann::json cams;
   cams["format"] = "jointdq-cameras";
@@ -62,8 +89,10 @@ nlohmann::json CamerasJson(const ReconstructResult& r) {
   cams["frames"] = nlohmann::json::array();
   for (size_t f = 0; f < r.frames.size() && f < r.cam_from_world.size(); ++f) {
     if (!r.cam_from_world[f]) continue;
-    cams["frames"].push_back(
-        {{"image", r.frames[f].string()}, {"cam_from_world", Matrix4Json(*r.cam_from_world[f])}});
+    nlohmann::json frame = {{"image", r.frames[f].string()},
+                            {"cam_from_world", Matrix4Json(*r.cam_from_world[f])}};
+    if (f < r.orientation.size()) frame["orientation"] = OrientationJson(r.orientation[f]);
+    cams["frames"].push_back(std::move(frame));
   }
   return cams;
 }
@@ -245,6 +274,10 @@ ReconstructResult ReadReconstructResult(const std::filesystem::path& dir) {
     for (const nlohmann::json& f : cams.at("frames")) {
       r.frames.emplace_back(f.at("image").get<std::string>());
       r.cam_from_world.emplace_back(PoseFromJson(f.at("cam_from_world")));
+      if (f.contains("orientation")) r.orientation.push_back(OrientationFromJson(f["orientation"]));
+    }
+    if (!r.orientation.empty() && r.orientation.size() != r.frames.size()) {
+      throw std::runtime_error("some frames have an orientation record and some none");
     }
   } catch (const std::exception& e) {
     throw FileError(cams_path, std::string("is incomplete: ") + e.what());

@@ -1,0 +1,94 @@
+// Frames held either way up: one camera, one orientation.
+//
+// A phone stores a photo's pixels as its sensor saw them and says in the EXIF Orientation tag
+// (1-8) how to turn them for display; a portrait video likewise carries a rotation. Structure
+// from motion needs every frame of one camera in one orientation, so that one focal length and
+// one distortion serve them all. OrientFrames brings the frames of a folder to the orientation
+// most of them are displayed in (docs/reconstruct.md, "Frames held either way up"):
+//   - frames whose stored pixels have the camera's size are turned as the most common EXIF
+//     orientation among them says: the same turn of the same sensor for every frame, so a photo
+//     taken with the phone held the other way comes out turned, as the sensor saw it;
+//   - frames stored at the transposed size (pixels already turned by software) are first turned
+//     back by their own EXIF orientation, then as the others.
+// Every later step (segmentation, structure from motion, the dense surface, the report's
+// pictures) reads the oriented frames, so damage lands where it was seen.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "reconstruct/camera_model.h"
+
+namespace cv {
+class Mat;
+}
+
+namespace jointdq::reconstruct {
+
+// A turn of a picture's pixels: mirrored left-right first (when `mirrored`), then turned
+// clockwise by `cw_degrees` (0, 90, 180 or 270).
+struct PixelTurn {
+  int cw_degrees = 0;
+  bool mirrored = false;
+
+  [[nodiscard]] bool Identity() const { return cw_degrees == 0 && !mirrored; }
+  [[nodiscard]] bool SwapsSides() const { return cw_degrees == 90 || cw_degrees == 270; }
+  friend bool operator==(const PixelTurn& a, const PixelTurn& b) {
+    return a.cw_degrees == b.cw_degrees && a.mirrored == b.mirrored;
+  }
+  friend bool operator!=(const PixelTurn& a, const PixelTurn& b) { return !(a == b); }
+};
+
+// The turn that shows stored pixels upright for EXIF Orientation 1-8 (TIFF 6.0 / EXIF 2.3).
+// Throws std::invalid_argument for any other value.
+[[nodiscard]] PixelTurn TurnForExifOrientation(int orientation);
+
+// `first`, then `then`.
+[[nodiscard]] PixelTurn ThenTurn(const PixelTurn& first, const PixelTurn& then);
+
+// `image` turned (a new matrix; the input is not changed).
+[[nodiscard]] cv::Mat ApplyTurn(const cv::Mat& image, const PixelTurn& turn);
+
+// The EXIF Orientation tag of an image file: 1-8, or 0 when it has none or no readable EXIF.
+// Throws InputError naming the file for a value outside 1-8.
+[[nodiscard]] int ReadExifOrientation(const std::filesystem::path& image);
+
+// How one frame was brought to the orientation jointdq works in.
+struct FrameOrientation {
+  std::filesystem::path source;  // the input picture (or video)
+  int stored_width = 0, stored_height = 0;  // its pixels as stored
+  int exif_orientation = 0;                 // 1-8; 0: none (videos: none)
+  int video_rotation_deg = 0;               // a video's rotation metadata (clockwise)
+  PixelTurn turn;          // applied to the stored pixels to give the frame jointdq works on
+  bool rewritten = false;  // written turned to the frames folder instead of being read in place
+};
+
+struct OrientedFrames {
+  std::vector<std::filesystem::path> frames;  // what the later steps read, in input order
+  std::vector<FrameOrientation> orientation;  // one per frame
+  // The turn from the camera's pixels as it stores them (its sensor) to the frames: given
+  // intrinsics of the transposed size are turned by it (TurnedIntrinsics).
+  PixelTurn sensor_turn;
+};
+
+// The intrinsics of `k`'s camera for its pictures turned by `turn` (fx and fy swapped by a
+// quarter turn, the principal point moved with the pixels; k1, k2 are radial and unchanged).
+// Needs k.width and k.height.
+[[nodiscard]] CameraIntrinsics TurnedIntrinsics(const CameraIntrinsics& k, const PixelTurn& turn);
+
+// Plans the orientation of `images` (a folder's pictures, in name order) and, when any frame
+// must be turned otherwise than a reader honouring EXIF would show it, writes every frame
+// turned to `out_dir`/<stem>.png (created if missing; each file atomically) and returns those.
+// Otherwise the frames are the input files, read in place. Throws InputError naming the file
+// for an EXIF orientation outside 1-8, for a frame stored at a size that is neither the
+// camera's nor its transpose, and for a transposed frame no EXIF orientation says how to turn.
+[[nodiscard]] OrientedFrames OrientFrames(const std::vector<std::filesystem::path>& images,
+                                          const std::filesystem::path& out_dir, int threads = 2);
+
+// The records of a video's keyframes `frames` (written by ExtractVideoKeyframes): the video's
+// decoder already turned every frame upright by its rotation metadata, the same for all.
+[[nodiscard]] OrientedFrames VideoOrientedFrames(const std::filesystem::path& video,
+                                                 std::vector<std::filesystem::path> frames);
+
+}  // namespace jointdq::reconstruct

@@ -1,0 +1,208 @@
+#include "reconstruct/orientation.h"
+
+#include <gtest/gtest.h>
+
+#include <exiv2/exiv2.hpp>
+#include <cmath>
+#include <filesystem>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <string>
+#include <vector>
+
+#include "core/error.h"
+
+namespace jointdq::reconstruct {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A 4 x 3 picture whose every pixel differs, so any turn or mirror shows.
+cv::Mat Asymmetric(int w = 4, int h = 3) {
+  cv::Mat m(h, w, CV_8UC3);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) m.at<cv::Vec3b>(y, x) = cv::Vec3b(x * 20, y * 40, x + y * w);
+  }
+  return m;
+}
+
+std::string Name(int i) { return "p" + std::to_string(i); }
+
+bool Same(const cv::Mat& a, const cv::Mat& b) {
+  return a.size() == b.size() && cv::norm(a, b, cv::NORM_INF) == 0;
+}
+
+TEST(Orientation, ExifTurnsShowStoredPixelsUpright) {
+  const cv::Mat s = Asymmetric();
+  // Where the stored top-left pixel is shown for each orientation (EXIF 2.3, Orientation tag):
+  // 1 top-left, 2 top-right, 3 bottom-right, 4 bottom-left, 5 top-left (transposed), 6
+  // top-right, 7 bottom-right, 8 bottom-left.
+  const cv::Vec3b corner = s.at<cv::Vec3b>(0, 0);
+  for (int o = 1; o <= 8; ++o) {
+    const PixelTurn t = TurnForExifOrientation(o);
+    const cv::Mat d = ApplyTurn(s, t);
+    EXPECT_EQ(d.cols, o >= 5 ? 3 : 4) << o;
+    EXPECT_EQ(t.SwapsSides(), o >= 5) << o;
+    const int right = d.cols - 1, bottom = d.rows - 1;
+    const cv::Point expected[] = {{0, 0},          {right, 0}, {right, bottom}, {0, bottom},
+                                  {0, 0},          {right, 0}, {right, bottom}, {0, bottom}};
+    EXPECT_EQ(d.at<cv::Vec3b>(expected[o - 1]), corner) << "orientation " << o;
+  }
+  EXPECT_THROW((void)TurnForExifOrientation(0), std::invalid_argument);
+  EXPECT_THROW((void)TurnForExifOrientation(9), std::invalid_argument);
+}
+
+TEST(Orientation, ComposedTurnsEqualTurnsAppliedInTurn) {
+  const cv::Mat s = Asymmetric();
+  for (int a = 1; a <= 8; ++a) {
+    for (int b = 1; b <= 8; ++b) {
+      const PixelTurn ta = TurnForExifOrientation(a), tb = TurnForExifOrientation(b);
+      EXPECT_TRUE(Same(ApplyTurn(s, ThenTurn(ta, tb)), ApplyTurn(ApplyTurn(s, ta), tb)))
+          << a << " then " << b;
+    }
+  }
+}
+
+// A point seen by the camera lands, in the turned picture, where the turned intrinsics put it.
+TEST(Orientation, TurnedIntrinsicsFollowThePixels) {
+  const CameraIntrinsics k{40, 30, 50, 52, 21.5, 13.0, 0.01, -0.002};
+  const Eigen::Vector3d p(0.3, -0.2, 1.0);
+  const Eigen::Vector2d uv = k.Project(p);
+  for (int o = 1; o <= 8; ++o) {
+    const PixelTurn t = TurnForExifOrientation(o);
+    const CameraIntrinsics kt = TurnedIntrinsics(k, t);
+    EXPECT_EQ(kt.width, t.SwapsSides() ? 30 : 40) << o;
+    // Where pixel uv goes: turn a picture with one marked pixel.
+    cv::Mat marked = cv::Mat::zeros(30, 40, CV_8UC1);
+    marked.at<uint8_t>(static_cast<int>(std::lround(uv.y())),
+                       static_cast<int>(std::lround(uv.x()))) = 255;
+    cv::Point at;
+    cv::minMaxLoc(ApplyTurn(marked, t), nullptr, nullptr, nullptr, &at);
+    // The turned camera projects the point, seen from a camera turned (or mirrored) as the
+    // picture, to that pixel.
+    Eigen::Vector3d q = p;
+    if (t.mirrored) q.x() = -q.x();
+    for (int r = 0; r < t.cw_degrees / 90; ++r) q = Eigen::Vector3d(-q.y(), q.x(), q.z());
+    const Eigen::Vector2d uvt = kt.Project(q);
+    EXPECT_NEAR(uvt.x(), at.x, 0.5 + 1e-9) << o;  // within the marked pixel
+    EXPECT_NEAR(uvt.y(), at.y, 0.5 + 1e-9) << o;
+  }
+}
+
+class OrientFramesTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("jointdq_orientation_" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_ / "in");
+  }
+  void TearDown() override {
+    if (!HasFailure()) fs::remove_all(dir_);
+  }
+  // A JPEG of `pixels` with EXIF Orientation `orientation` (0: none) and FocalLength `focal`.
+  fs::path Photo(const std::string& name, const cv::Mat& pixels, int orientation,
+                 double focal = 4.0) {
+    const fs::path p = dir_ / "in" / (name + ".jpg");
+    cv::imwrite(p.string(), pixels, {cv::IMWRITE_JPEG_QUALITY, 100});
+    auto file = Exiv2::ImageFactory::open(p.string());
+    file->readMetadata();
+    Exiv2::ExifData exif;
+    exif["Exif.Image.Make"] = "Test";
+    exif["Exif.Image.Model"] = "Phone";
+    exif["Exif.Photo.FocalLength"] = Exiv2::URational(static_cast<int>(focal * 10), 10);
+    if (orientation != 0) exif["Exif.Image.Orientation"] = static_cast<uint16_t>(orientation);
+    file->setExifData(exif);
+    file->writeMetadata();
+    return p;
+  }
+  static cv::Mat Stored(const fs::path& p) {
+    return cv::imread(p.string(), cv::IMREAD_COLOR | cv::IMREAD_IGNORE_ORIENTATION);
+  }
+  static cv::Mat Read(const fs::path& p) { return cv::imread(p.string(), cv::IMREAD_COLOR); }
+  fs::path dir_;
+};
+
+// As a phone stores them: the sensor's pixels, held upright (6) for most, sideways (1) for two.
+TEST_F(OrientFramesTest, PhoneHeldEitherWayGivesOneCameraTurnedAsMostFrames) {
+  const cv::Mat sensor = Asymmetric(40, 30);
+  std::vector<fs::path> in;
+  for (int i = 0; i < 6; ++i) in.push_back(Photo(Name(i), sensor, i % 3 ? 6 : 1));
+  // As read with EXIF applied they differ in size: what the reconstruction used to refuse.
+  EXPECT_NE(Read(in[0]).size(), Read(in[1]).size());
+
+  const OrientedFrames o = OrientFrames(in, dir_ / "frames");
+  ASSERT_EQ(o.frames.size(), 6u);
+  for (int i = 0; i < 6; ++i) {
+    EXPECT_EQ(o.frames[i], dir_ / "frames" / (Name(i) + ".png"));
+    EXPECT_TRUE(o.orientation[i].rewritten);
+    EXPECT_EQ(o.orientation[i].source, in[i]);
+    EXPECT_EQ(o.orientation[i].exif_orientation, i % 3 ? 6 : 1);
+    EXPECT_EQ(o.orientation[i].stored_width, 40);
+    // The same turn of the same sensor for every frame: upright as the four, and the two held
+    // sideways come out turned like them.
+    EXPECT_EQ(o.orientation[i].turn, (PixelTurn{90, false})) << i;
+    EXPECT_TRUE(Same(Read(o.frames[i]), ApplyTurn(Stored(in[i]), {90, false}))) << i;
+  }
+}
+
+TEST_F(OrientFramesTest, MostFramesAsStoredKeepsTheSensorOrientation) {
+  const cv::Mat sensor = Asymmetric(40, 30);
+  std::vector<fs::path> in;
+  for (int i = 0; i < 6; ++i) in.push_back(Photo(Name(i), sensor, i % 3 ? 1 : 8));
+  const OrientedFrames o = OrientFrames(in, dir_ / "frames");
+  for (int i = 0; i < 6; ++i) {
+    EXPECT_TRUE(o.orientation[i].turn.Identity()) << i;
+    EXPECT_TRUE(Same(Read(o.frames[i]), Stored(in[i]))) << i;
+  }
+}
+
+// Pixels turned by software, with the tag that shows them as the others: read in place.
+TEST_F(OrientFramesTest, TurnedPixelsWithTheirTagAreReadInPlace) {
+  const cv::Mat sensor = Asymmetric(40, 30);
+  std::vector<fs::path> in;
+  cv::Mat turned;
+  cv::rotate(sensor, turned, cv::ROTATE_90_COUNTERCLOCKWISE);  // shown upright by tag 6
+  for (int i = 0; i < 6; ++i) {
+    in.push_back(i % 3 == 0 ? Photo(Name(i), turned, 6)
+                            : Photo(Name(i), sensor, 0));
+  }
+  const OrientedFrames o = OrientFrames(in, dir_ / "frames");
+  EXPECT_EQ(o.frames, in);
+  EXPECT_FALSE(fs::exists(dir_ / "frames"));
+  for (int i = 0; i < 6; ++i) {
+    EXPECT_FALSE(o.orientation[i].rewritten);
+    EXPECT_EQ(Read(o.frames[i]).size(), cv::Size(40, 30)) << i;
+    EXPECT_EQ(o.orientation[i].turn, i % 3 == 0 ? (PixelTurn{90, false}) : PixelTurn{}) << i;
+  }
+}
+
+TEST_F(OrientFramesTest, FramesThatCannotBeOrientedAreRefusedByName) {
+  const cv::Mat sensor = Asymmetric(40, 30);
+  cv::Mat turned;
+  cv::rotate(sensor, turned, cv::ROTATE_90_CLOCKWISE);
+  const fs::path a = Photo("a", sensor, 1), b = Photo("b", sensor, 1);
+  auto expect_refused = [&](const fs::path& bad, const std::string& words) {
+    try {
+      (void)OrientFrames({a, b, bad}, dir_ / "frames");
+      ADD_FAILURE() << bad << " was accepted";
+    } catch (const InputError& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find(bad.filename().string()), std::string::npos) << m;
+      EXPECT_NE(m.find(words), std::string::npos) << m;
+      EXPECT_EQ(m.find('\n'), std::string::npos) << m;
+    }
+    EXPECT_FALSE(fs::exists(dir_ / "frames"));
+  };
+  expect_refused(Photo("no_tag", turned, 1), "no EXIF orientation says which way");
+  expect_refused(Photo("untagged", turned, 0), "no EXIF orientation says which way");
+  expect_refused(Photo("nine", sensor, 9), "EXIF orientation 9 is not one of 1-8");
+  expect_refused(Photo("other", Asymmetric(50, 30), 1), "one camera at one size");
+  expect_refused(Photo("zoomed", sensor, 1, 6.0), "focal length 6");
+  EXPECT_EQ(ReadExifOrientation(Photo("none", sensor, 0)), 0);
+  EXPECT_EQ(ReadExifOrientation(Photo("eight", sensor, 8)), 8);
+}
+
+}  // namespace
+}  // namespace jointdq::reconstruct
