@@ -3,9 +3,13 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
+#include <exiv2/exiv2.hpp>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -170,6 +174,61 @@ TEST_F(RunCliTest, ReportReuseHistoryAndManifest) {
   EXPECT_FALSE(fs::exists(dir_ / "unscaled" / "report.json"));
   // Refused once the cameras were solved, before the dense surface was built.
   EXPECT_FALSE(fs::exists(dir_ / "unscaled" / "reconstruction" / "mesh.ply"));
+}
+
+// Phone photos held either way up: two thirds upright (EXIF orientation 6), a third sideways
+// (1), the sensor's pixels stored alike. They are one camera, used as the sensor stored them,
+// and give the JDI of the same photos all held one way.
+TEST_F(RunCliTest, PhotosHeldEitherWayUpGiveTheSameJdi) {
+  const CommandResult r = Jointdq("synth --out " + P("joint") +
+                                  " --seed 11 --surface parking --frames 16 --width 960 "
+                                  "--height 540 --markers -q --threads 2");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json scene = ReadJson(dir_ / "joint" / "scene.json");
+  std::string sizes;
+  for (const auto& m : scene["markers"]) {
+    sizes += " --marker-size " + std::to_string(m["id"].get<int>()) + ":" +
+             std::to_string(m["size_mm"].get<double>());
+  }
+  for (const std::string held : {"plain", "phone"}) {
+    fs::create_directories(dir_ / held);
+    for (const auto& f : scene["frames"]) {
+      const fs::path image = dir_ / "joint" / f["image"].get<std::string>();
+      const fs::path jpg = dir_ / held / (image.stem().string() + ".jpg");
+      cv::imwrite(jpg.string(), cv::imread(image.string()), {cv::IMWRITE_JPEG_QUALITY, 95});
+      if (held == "plain") continue;
+      auto file = Exiv2::ImageFactory::open(jpg.string());
+      file->readMetadata();
+      Exiv2::ExifData exif;
+      exif["Exif.Image.Orientation"] =
+          static_cast<uint16_t>(std::stoi(image.stem().string()) % 3 ? 6 : 1);
+      file->setExifData(exif);
+      file->writeMetadata();
+    }
+  }
+  double jdi[2] = {0, 0};
+  for (int i = 0; i < 2; ++i) {
+    const std::string held = i == 0 ? "plain" : "phone";
+    const CommandResult run =
+        Jointdq("run " + P(held) + " --out " + P(held + "_report") + sizes + " -q");
+    ASSERT_EQ(run.exit_code, 0) << run.output;
+    jdi[i] = ReadJson(dir_ / (held + "_report") / "report.json")["jdi_percent"].get<double>();
+  }
+  std::printf("JDI: held one way %.3f %%, either way up %.3f %%\n", jdi[0], jdi[1]);
+  EXPECT_NEAR(jdi[1], jdi[0], 0.05);
+  // Held either way, the frames were written as the sensor stored them into the report's
+  // frames folder (a viewer would turn two thirds of them), and what was seen in them (the
+  // colour-masked frames) is in the same orientation.
+  const fs::path report = dir_ / "phone_report";
+  EXPECT_EQ(cv::imread((report / "frames" / "0001.png").string()).size(), cv::Size(960, 540));
+  EXPECT_EQ(cv::imread((report / "colored" / "0001.png").string()).size(), cv::Size(960, 540));
+  const nlohmann::json cams = ReadJson(report / "reconstruction" / "cameras.json");
+  EXPECT_EQ(cams["intrinsics"]["width"], 960);
+  for (const auto& f : cams["frames"]) {
+    EXPECT_EQ(f["orientation"]["turned_cw_deg"], 0) << f;
+    EXPECT_TRUE(f["orientation"]["rewritten"].get<bool>()) << f;
+  }
+  EXPECT_EQ(cams["frames"][1]["orientation"]["exif_orientation"], 6);
 }
 
 TEST_F(RunCliTest, BadInputIsRefusedWithoutTouchingFiles) {

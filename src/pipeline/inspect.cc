@@ -200,8 +200,8 @@ Prepared RunCachedStages(const InspectOptions& o, const fs::path& model,
     // Photos held either way up: every frame brought to one orientation (turned copies in
     // dir/frames when any must be), and segmented and reconstructed in it.
     stages.RunAlways("frames", [&] {
-      p.oriented = reconstruct::OrientFrames(reconstruct::ListImages(frames_dir), dir / "frames",
-                                             o.threads);
+      p.oriented =
+          reconstruct::OrientFrames(reconstruct::ListImages(frames_dir), dir / "frames", o.threads);
       p.frames = p.oriented.frames;
       int turned = 0;
       for (const auto& f : p.oriented.orientation) turned += f.rewritten ? 1 : 0;
@@ -221,6 +221,9 @@ Prepared RunCachedStages(const InspectOptions& o, const fs::path& model,
   key["predict"] = {{"working_size", o.predict.working_size},
                     {"flip_average", o.predict.flip_average}};
   if (!o.predict.also_sizes.empty()) key["predict"]["also_sizes"] = o.predict.also_sizes;
+  if (const PixelTurn t = p.oriented.sensor_turn; !t.Identity()) {
+    key["predict"]["model_turn"] = {{"cw_degrees", t.cw_degrees}, {"mirrored", t.mirrored}};
+  }
   stages.RunCached({"segment", key, {dir / "masks", dir / "colored", dir / "probability"}, {}, [&] {
                       segment::SegmentOptions so;
                       so.model = model;
@@ -228,6 +231,8 @@ Prepared RunCachedStages(const InspectOptions& o, const fs::path& model,
                       so.threads = o.threads;
                       so.quiet = o.quiet;
                       so.predict = o.predict;
+                      // The model sees every frame as the camera stored it.
+                      so.model_turn = p.oriented.sensor_turn.Inverse();
                       const segment::SegmentSummary s =
                           segment::SegmentImages(p.frames, so, std::move(loaded_model));
                       return StageOutcome{fmt::format("{:.2f} s per frame", s.seconds_per_image),

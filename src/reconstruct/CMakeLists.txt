@@ -33,5 +33,5 @@ jointdq_add_test(reconstruct_test SLOW "Reconstruct.*"
   SOURCES colmap_sfm_test.cc exif_test.cc frames_test.cc geometry_test.cc joint_line_test.cc orientation_test.cc sfm_test.cc
           reconstruct_files_test.cc
           reconstruct_test.cc
-  LIBS jointdq_reconstruct jointdq_synth jointdq_metrics jointdq_quantify opencv_core
-       opencv_imgcodecs PkgConfig::EXIV2 nlohmann_json::nlohmann_json)
+  LIBS jointdq_reconstruct jointdq_synth jointdq_metrics jointdq_quantify opencv_core opencv_imgproc
+       opencv_imgcodecs PkgConfig::EXIV2 nlohmann_json::nlohmann_json fmt::fmt)

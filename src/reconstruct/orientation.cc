@@ -7,10 +7,10 @@
 #include <exiv2/exiv2.hpp>
 #include <fstream>
 #include <map>
-#include <optional>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
+#include <optional>
 #include <set>
 #include <stdexcept>
 
@@ -22,52 +22,14 @@ namespace jointdq::reconstruct {
 
 namespace fs = std::filesystem;
 
-PixelTurn TurnForExifOrientation(int orientation) {
-  switch (orientation) {
-    case 1: return {0, false};
-    case 2: return {0, true};     // mirrored left-right
-    case 3: return {180, false};  // upside down
-    case 4: return {180, true};   // mirrored top-bottom
-    case 5: return {270, true};   // transposed
-    case 6: return {90, false};   // the phone held upright (home button below)
-    case 7: return {90, true};    // transversed
-    case 8: return {270, false};  // the phone held upright, home button above
-    default: throw std::invalid_argument(fmt::format("EXIF orientation {}", orientation));
-  }
-}
-
-PixelTurn ThenTurn(const PixelTurn& first, const PixelTurn& then) {
-  // A turn is R^r M^m (mirror, then rotate). Moving `then`'s mirror past `first`'s rotation
-  // reverses that rotation: M R^r = R^-r M.
-  const int carried = then.mirrored ? (360 - first.cw_degrees) % 360 : first.cw_degrees;
-  return {(then.cw_degrees + carried) % 360, first.mirrored != then.mirrored};
-}
-
-cv::Mat ApplyTurn(const cv::Mat& image, const PixelTurn& turn) {
-  cv::Mat out;  // not `= image`: flip would then write into the caller's pixels
-  if (turn.mirrored) {
-    cv::flip(image, out, 1);
-  } else {
-    out = image;
-  }
-  cv::Mat turned;
-  switch (turn.cw_degrees) {
-    case 0: return turn.mirrored ? out : image.clone();
-    case 90: cv::rotate(out, turned, cv::ROTATE_90_CLOCKWISE); break;
-    case 180: cv::rotate(out, turned, cv::ROTATE_180); break;
-    case 270: cv::rotate(out, turned, cv::ROTATE_90_COUNTERCLOCKWISE); break;
-    default: throw std::invalid_argument(fmt::format("a turn of {} degrees", turn.cw_degrees));
-  }
-  return turned;
-}
-
 CameraIntrinsics TurnedIntrinsics(const CameraIntrinsics& k, const PixelTurn& turn) {
   CameraIntrinsics t = k;
   const double w = k.width, h = k.height;
   if (turn.mirrored) t.cx = w - 1 - t.cx;  // x -> w - 1 - x
   const double cx = t.cx, cy = t.cy;
   switch (turn.cw_degrees) {
-    case 0: break;
+    case 0:
+      break;
     case 90:  // (x, y) -> (h - 1 - y, x)
       t = {k.height, k.width, k.fy, k.fx, h - 1 - cy, cx, k.k1, k.k2};
       break;
@@ -78,7 +40,8 @@ CameraIntrinsics TurnedIntrinsics(const CameraIntrinsics& k, const PixelTurn& tu
     case 270:  // (x, y) -> (y, w - 1 - x)
       t = {k.height, k.width, k.fy, k.fx, cy, w - 1 - cx, k.k1, k.k2};
       break;
-    default: throw std::invalid_argument(fmt::format("a turn of {} degrees", turn.cw_degrees));
+    default:
+      throw std::invalid_argument(fmt::format("a turn of {} degrees", turn.cw_degrees));
   }
   return t;
 }
@@ -176,8 +139,8 @@ OrientedFrames OrientFrames(const std::vector<fs::path>& images, const fs::path&
   std::vector<PictureFacts> facts(n);
   for (int i = 0; i < n; ++i) facts[i] = ReadFacts(images[i]);
 
-  // The camera: the most common stored size and, among the frames stored at it, the most
-  // common orientation and focal length.
+  // The camera: the most common stored size and, among the frames stored at it, their
+  // orientation (when they all share one) and the most common focal length.
   std::vector<std::pair<int, int>> sizes;
   for (const PictureFacts& f : facts) sizes.emplace_back(f.width, f.height);
   const auto [w, h] = MostCommon(sizes);
@@ -185,12 +148,18 @@ OrientedFrames OrientFrames(const std::vector<fs::path>& images, const fs::path&
   std::vector<std::string> focals;
   for (const PictureFacts& f : facts) {
     if (f.width != w || f.height != h) continue;
-    orientations.push_back(f.orientation);
+    orientations.push_back(std::max(1, f.orientation));
     focals.push_back(f.focal);
   }
-  const int reference_orientation = MostCommon(orientations);
+  const bool one_orientation = std::all_of(orientations.begin(), orientations.end(),
+                                           [&](int o) { return o == orientations.front(); });
   const std::string focal = MostCommon(focals);
-  const PixelTurn reference = TurnForExifOrientation(std::max(1, reference_orientation));
+  // All held one way: shown as their tag says. Held either way: the sensor's own orientation,
+  // the pixels as stored, so that every frame is the same picture of the sensor whichever way
+  // the phone was held (turned as the majority instead, the frames would be the same camera
+  // too, but each step would see different pixels than for the same photos held one way).
+  const PixelTurn reference =
+      one_orientation ? TurnForExifOrientation(orientations.front()) : PixelTurn{};
 
   out.sensor_turn = reference;
   bool in_place = true;
@@ -280,9 +249,9 @@ OrientedFrames VideoOrientedFrames(const fs::path& video, std::vector<fs::path> 
   {
     cv::VideoCapture cap(video.string(), cv::CAP_FFMPEG);
     if (cap.isOpened()) {
-      rotation = ((static_cast<int>(std::lround(cap.get(cv::CAP_PROP_ORIENTATION_META))) % 360) +
-                  360) %
-                 360;
+      rotation =
+          ((static_cast<int>(std::lround(cap.get(cv::CAP_PROP_ORIENTATION_META))) % 360) + 360) %
+          360;
       if (rotation % 90 != 0) rotation = 0;
     }
   }

@@ -3,11 +3,12 @@
 // A phone stores a photo's pixels as its sensor saw them and says in the EXIF Orientation tag
 // (1-8) how to turn them for display; a portrait video likewise carries a rotation. Structure
 // from motion needs every frame of one camera in one orientation, so that one focal length and
-// one distortion serve them all. OrientFrames brings the frames of a folder to the orientation
-// most of them are displayed in (docs/reconstruct.md, "Frames held either way up"):
-//   - frames whose stored pixels have the camera's size are turned as the most common EXIF
-//     orientation among them says: the same turn of the same sensor for every frame, so a photo
-//     taken with the phone held the other way comes out turned, as the sensor saw it;
+// one distortion serve them all. OrientFrames brings the frames of a folder to one orientation
+// (docs/reconstruct.md, "Frames held either way up"):
+//   - frames whose stored pixels have the camera's size are, when they all carry one EXIF
+//     orientation, turned as it says (shown as a viewer shows them); when they carry several
+//     (the phone held either way), they are all used as stored: the sensor's own orientation,
+//     the same picture of the sensor whichever way the phone was held;
 //   - frames stored at the transposed size (pixels already turned by software) are first turned
 //     back by their own EXIF orientation, then as the others.
 // Every later step (segmentation, structure from motion, the dense surface, the report's
@@ -18,37 +19,10 @@
 #include <string>
 #include <vector>
 
+#include "io/pixel_turn.h"
 #include "reconstruct/camera_model.h"
 
-namespace cv {
-class Mat;
-}
-
 namespace jointdq::reconstruct {
-
-// A turn of a picture's pixels: mirrored left-right first (when `mirrored`), then turned
-// clockwise by `cw_degrees` (0, 90, 180 or 270).
-struct PixelTurn {
-  int cw_degrees = 0;
-  bool mirrored = false;
-
-  [[nodiscard]] bool Identity() const { return cw_degrees == 0 && !mirrored; }
-  [[nodiscard]] bool SwapsSides() const { return cw_degrees == 90 || cw_degrees == 270; }
-  friend bool operator==(const PixelTurn& a, const PixelTurn& b) {
-    return a.cw_degrees == b.cw_degrees && a.mirrored == b.mirrored;
-  }
-  friend bool operator!=(const PixelTurn& a, const PixelTurn& b) { return !(a == b); }
-};
-
-// The turn that shows stored pixels upright for EXIF Orientation 1-8 (TIFF 6.0 / EXIF 2.3).
-// Throws std::invalid_argument for any other value.
-[[nodiscard]] PixelTurn TurnForExifOrientation(int orientation);
-
-// `first`, then `then`.
-[[nodiscard]] PixelTurn ThenTurn(const PixelTurn& first, const PixelTurn& then);
-
-// `image` turned (a new matrix; the input is not changed).
-[[nodiscard]] cv::Mat ApplyTurn(const cv::Mat& image, const PixelTurn& turn);
 
 // The EXIF Orientation tag of an image file: 1-8, or 0 when it has none or no readable EXIF.
 // Throws InputError naming the file for a value outside 1-8.
@@ -56,7 +30,7 @@ struct PixelTurn {
 
 // How one frame was brought to the orientation jointdq works in.
 struct FrameOrientation {
-  std::filesystem::path source;  // the input picture (or video)
+  std::filesystem::path source;             // the input picture (or video)
   int stored_width = 0, stored_height = 0;  // its pixels as stored
   int exif_orientation = 0;                 // 1-8; 0: none (videos: none)
   int video_rotation_deg = 0;               // a video's rotation metadata (clockwise)

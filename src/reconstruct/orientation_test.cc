@@ -1,9 +1,10 @@
 #include "reconstruct/orientation.h"
 
+#include <fmt/core.h>
 #include <gtest/gtest.h>
 
-#include <exiv2/exiv2.hpp>
 #include <cmath>
+#include <exiv2/exiv2.hpp>
 #include <filesystem>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -26,41 +27,10 @@ cv::Mat Asymmetric(int w = 4, int h = 3) {
   return m;
 }
 
-std::string Name(int i) { return "p" + std::to_string(i); }
+std::string Name(int i) { return fmt::format("p{}", i); }
 
 bool Same(const cv::Mat& a, const cv::Mat& b) {
   return a.size() == b.size() && cv::norm(a, b, cv::NORM_INF) == 0;
-}
-
-TEST(Orientation, ExifTurnsShowStoredPixelsUpright) {
-  const cv::Mat s = Asymmetric();
-  // Where the stored top-left pixel is shown for each orientation (EXIF 2.3, Orientation tag):
-  // 1 top-left, 2 top-right, 3 bottom-right, 4 bottom-left, 5 top-left (transposed), 6
-  // top-right, 7 bottom-right, 8 bottom-left.
-  const cv::Vec3b corner = s.at<cv::Vec3b>(0, 0);
-  for (int o = 1; o <= 8; ++o) {
-    const PixelTurn t = TurnForExifOrientation(o);
-    const cv::Mat d = ApplyTurn(s, t);
-    EXPECT_EQ(d.cols, o >= 5 ? 3 : 4) << o;
-    EXPECT_EQ(t.SwapsSides(), o >= 5) << o;
-    const int right = d.cols - 1, bottom = d.rows - 1;
-    const cv::Point expected[] = {{0, 0},          {right, 0}, {right, bottom}, {0, bottom},
-                                  {0, 0},          {right, 0}, {right, bottom}, {0, bottom}};
-    EXPECT_EQ(d.at<cv::Vec3b>(expected[o - 1]), corner) << "orientation " << o;
-  }
-  EXPECT_THROW((void)TurnForExifOrientation(0), std::invalid_argument);
-  EXPECT_THROW((void)TurnForExifOrientation(9), std::invalid_argument);
-}
-
-TEST(Orientation, ComposedTurnsEqualTurnsAppliedInTurn) {
-  const cv::Mat s = Asymmetric();
-  for (int a = 1; a <= 8; ++a) {
-    for (int b = 1; b <= 8; ++b) {
-      const PixelTurn ta = TurnForExifOrientation(a), tb = TurnForExifOrientation(b);
-      EXPECT_TRUE(Same(ApplyTurn(s, ThenTurn(ta, tb)), ApplyTurn(ApplyTurn(s, ta), tb)))
-          << a << " then " << b;
-    }
-  }
 }
 
 // A point seen by the camera lands, in the turned picture, where the turned intrinsics put it.
@@ -92,9 +62,8 @@ TEST(Orientation, TurnedIntrinsicsFollowThePixels) {
 class OrientFramesTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("jointdq_orientation_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    dir_ = fs::temp_directory_path() / "jointdq_orientation_test";
+    dir_ /= ::testing::UnitTest::GetInstance()->current_test_info()->name();
     fs::remove_all(dir_);
     fs::create_directories(dir_ / "in");
   }
@@ -125,7 +94,7 @@ class OrientFramesTest : public ::testing::Test {
 };
 
 // As a phone stores them: the sensor's pixels, held upright (6) for most, sideways (1) for two.
-TEST_F(OrientFramesTest, PhoneHeldEitherWayGivesOneCameraTurnedAsMostFrames) {
+TEST_F(OrientFramesTest, PhoneHeldEitherWayGivesOneCameraAsTheSensorStoresIt) {
   const cv::Mat sensor = Asymmetric(40, 30);
   std::vector<fs::path> in;
   for (int i = 0; i < 6; ++i) in.push_back(Photo(Name(i), sensor, i % 3 ? 6 : 1));
@@ -140,21 +109,25 @@ TEST_F(OrientFramesTest, PhoneHeldEitherWayGivesOneCameraTurnedAsMostFrames) {
     EXPECT_EQ(o.orientation[i].source, in[i]);
     EXPECT_EQ(o.orientation[i].exif_orientation, i % 3 ? 6 : 1);
     EXPECT_EQ(o.orientation[i].stored_width, 40);
-    // The same turn of the same sensor for every frame: upright as the four, and the two held
-    // sideways come out turned like them.
-    EXPECT_EQ(o.orientation[i].turn, (PixelTurn{90, false})) << i;
-    EXPECT_TRUE(Same(Read(o.frames[i]), ApplyTurn(Stored(in[i]), {90, false}))) << i;
-  }
-}
-
-TEST_F(OrientFramesTest, MostFramesAsStoredKeepsTheSensorOrientation) {
-  const cv::Mat sensor = Asymmetric(40, 30);
-  std::vector<fs::path> in;
-  for (int i = 0; i < 6; ++i) in.push_back(Photo(Name(i), sensor, i % 3 ? 1 : 8));
-  const OrientedFrames o = OrientFrames(in, dir_ / "frames");
-  for (int i = 0; i < 6; ++i) {
+    // Every frame the same picture of the sensor: the pixels as stored, whichever way up.
     EXPECT_TRUE(o.orientation[i].turn.Identity()) << i;
     EXPECT_TRUE(Same(Read(o.frames[i]), Stored(in[i]))) << i;
+  }
+  EXPECT_TRUE(o.sensor_turn.Identity());
+}
+
+// All held one way: shown as their tag says, read in place.
+TEST_F(OrientFramesTest, AllHeldOneWayAreShownAsTheirTagSays) {
+  const cv::Mat sensor = Asymmetric(40, 30);
+  std::vector<fs::path> in;
+  for (int i = 0; i < 4; ++i) in.push_back(Photo(Name(i), sensor, 6));
+  const OrientedFrames o = OrientFrames(in, dir_ / "frames");
+  EXPECT_EQ(o.frames, in);
+  EXPECT_FALSE(fs::exists(dir_ / "frames"));
+  EXPECT_EQ(o.sensor_turn, (PixelTurn{90, false}));
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_EQ(o.orientation[i].turn, (PixelTurn{90, false}));
+    EXPECT_EQ(Read(o.frames[i]).size(), cv::Size(30, 40));
   }
 }
 
@@ -165,8 +138,7 @@ TEST_F(OrientFramesTest, TurnedPixelsWithTheirTagAreReadInPlace) {
   cv::Mat turned;
   cv::rotate(sensor, turned, cv::ROTATE_90_COUNTERCLOCKWISE);  // shown upright by tag 6
   for (int i = 0; i < 6; ++i) {
-    in.push_back(i % 3 == 0 ? Photo(Name(i), turned, 6)
-                            : Photo(Name(i), sensor, 0));
+    in.push_back(i % 3 == 0 ? Photo(Name(i), turned, 6) : Photo(Name(i), sensor, 0));
   }
   const OrientedFrames o = OrientFrames(in, dir_ / "frames");
   EXPECT_EQ(o.frames, in);

@@ -15,8 +15,8 @@
 #include "reconstruct/camera_model.h"
 #include "reconstruct/dense.h"
 #include "reconstruct/features.h"
-#include "reconstruct/orientation.h"
 #include "reconstruct/frames.h"
+#include "reconstruct/orientation.h"
 #include "reconstruct/sfm.h"
 
 namespace jointdq::reconstruct {
@@ -30,7 +30,7 @@ enum class SfmBackend { kBuiltin, kColmap };
 [[nodiscard]] SfmBackend ParseSfmBackend(const std::string& name);
 
 struct ReconstructOptions {
-  std::filesystem::path input;                 // a folder of images or a video file
+  std::filesystem::path input;  // a folder of images or a video file
   // The frames already listed and oriented by the caller (jointdq run: the frames it segmented),
   // read as listed with their orientation recorded as given; none: listed from `input` and
   // oriented here (OrientFrames: frames held either way up, turned into out_dir/frames).

@@ -76,7 +76,8 @@ FrameOrientation OrientationFromJson(const nlohmann::json& j) {
   }
   o.turn.mirrored = j.at("mirrored").get<bool>();
   o.rewritten = j.at("rewritten").get<bool>();
-  o.video_rotation_deg = j.contains("video_rotation_deg") ? JsonInteger(j["video_rotation_deg"]) : 0;
+  o.video_rotation_deg =
+      j.contains("video_rotation_deg") ? JsonInteger(j["video_rotation_deg"]) : 0;
   return o;
 }
 

@@ -9,10 +9,14 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <exiv2/exiv2.hpp>
 #include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <tuple>
 
 #include "core/error.h"
 #include "io/ply_reader.h"
@@ -226,6 +230,137 @@ std::string FileBytes(const fs::path& p) {
 
 // The same frames give the same model, cameras and mesh, byte for byte, on two threads: a
 // re-inspection of one video must not change the JDI.
+// The camera-centre error of a run against the truth: RMS after a similarity, and |scale - 1|.
+struct CameraError {
+  int registered = 0;
+  double rms_mm = 0, scale_error = 0;
+};
+
+CameraError CameraErrorOf(const ReconstructResult& r, const nlohmann::json& scene) {
+  std::vector<Eigen::Vector3d> got, truth;
+  for (size_t f = 0; f < r.frames.size(); ++f) {
+    if (!r.cam_from_world[f]) continue;
+    got.push_back(CameraCenter(*r.cam_from_world[f]));
+    truth.push_back(CameraCenter(PoseFromJson(scene["frames"][f]["cam_from_world"])));
+  }
+  CameraError e;
+  e.registered = static_cast<int>(got.size());
+  if (got.size() < 3) return e;
+  const Similarity3 s = EstimateSimilarity(got, truth);
+  double ss = 0;
+  for (size_t i = 0; i < got.size(); ++i) ss += (s.Apply(got[i]) - truth[i]).squaredNorm();
+  e.rms_mm = std::sqrt(ss / got.size());
+  e.scale_error = std::abs(s.scale - 1.0);
+  return e;
+}
+
+// A phone's photos: the frames as JPEGs with EXIF Orientation `orientation(i)` (0: none) and,
+// where `turn_pixels(i)`, their pixels stored turned a quarter counter-clockwise (so that tag 6
+// shows them as the others).
+fs::path PhonePhotos(const std::string& name, const std::function<int(int)>& orientation,
+                     const std::function<bool(int)>& turn_pixels) {
+  const fs::path dir = TempDir(name);
+  fs::create_directories(dir);
+  int i = 0;
+  for (const auto& e : fs::directory_iterator(SynthDir() / "images")) (void)e, ++i;
+  for (int f = 0; f < i; ++f) {
+    cv::Mat image = cv::imread((SynthDir() / "images" / fmt::format("{:04d}.png", f)).string());
+    if (turn_pixels(f)) cv::rotate(image, image, cv::ROTATE_90_COUNTERCLOCKWISE);
+    const fs::path p = dir / fmt::format("{:04d}.jpg", f);
+    cv::imwrite(p.string(), image, {cv::IMWRITE_JPEG_QUALITY, 95});
+    if (orientation(f) == 0) continue;
+    auto file = Exiv2::ImageFactory::open(p.string());
+    file->readMetadata();
+    Exiv2::ExifData exif;
+    exif["Exif.Image.Orientation"] = static_cast<uint16_t>(orientation(f));
+    file->setExifData(exif);
+    file->writeMetadata();
+  }
+  return dir;
+}
+
+// Frames held either way up (issue: mixed EXIF orientations) reconstruct as one camera, as
+// well as the same frames all held one way: within 10 % of its camera-position RMS and scale
+// error (each at least 0.05 mm and 0.1 %, the run-to-run noise of different pixels).
+TEST(Reconstruct, FramesHeldEitherWayUpAreOneCamera) {
+  const nlohmann::json scene = nlohmann::json::parse(std::ifstream(SynthDir() / "scene.json"));
+  auto run = [&](const fs::path& input, const std::string& name) {
+    ReconstructOptions o;
+    o.input = input;
+    o.out_dir = TempDir(name + "_out");
+    o.intrinsics = ReadIntrinsicsFile(SynthDir() / "scene.json");  // for 960x540 pictures
+    for (const auto& m : scene["markers"]) {
+      o.marker_mm_by_id[m["id"].get<int>()] = m["size_mm"].get<double>();
+    }
+    o.quiet = true;
+    o.exhaustive_up_to = 0;
+    o.dense = false;
+    const ReconstructResult r = RunReconstruct(o);
+    EXPECT_EQ(r.orientation.size(), r.frames.size()) << name;
+    return std::make_pair(r, CameraErrorOf(r, scene));
+  };
+  const auto [plain, plain_error] =
+      run(PhonePhotos(
+              "held_plain", [](int) { return 0; }, [](int) { return false; }),
+          "plain");
+  ASSERT_GE(plain_error.registered, 9);
+  // Held upright (6) for two thirds, sideways (1) for one: the sensor's pixels are stored
+  // alike, and used as stored.
+  const auto [phone, phone_error] =
+      run(PhonePhotos(
+              "held_phone", [](int f) { return f % 3 == 0 ? 1 : 6; }, [](int) { return false; }),
+          "phone");
+  // A third stored turned by software, with the tag that shows them upright.
+  const auto [turned, turned_error] =
+      run(PhonePhotos(
+              "held_turned", [](int f) { return f % 3 == 0 ? 6 : 0; },
+              [](int f) { return f % 3 == 0; }),
+          "turned");
+  // All held upright (6): shown upright, read in place, and the 960x540 intrinsics turned
+  // with them.
+  const auto [upright, upright_error] =
+      run(PhonePhotos(
+              "held_upright", [](int) { return 6; }, [](int) { return false; }),
+          "upright");
+  std::printf(
+      "camera RMS / scale error: plain %.3f mm / %.4f %%, phone %.3f mm / %.4f %%, "
+      "turned %.3f mm / %.4f %%, upright %.3f mm / %.4f %%\n",
+      plain_error.rms_mm, 100 * plain_error.scale_error, phone_error.rms_mm,
+      100 * phone_error.scale_error, turned_error.rms_mm, 100 * turned_error.scale_error,
+      upright_error.rms_mm, 100 * upright_error.scale_error);
+  EXPECT_EQ(upright.intrinsics.width, 540);
+  EXPECT_NEAR(upright.intrinsics.cx, 539 - plain.intrinsics.cy, 3.0);
+  for (const FrameOrientation& f : upright.orientation) {
+    EXPECT_FALSE(f.rewritten);
+    EXPECT_EQ(f.turn, (PixelTurn{90, false}));
+  }
+  for (const auto& [name, r, e] :
+       {std::tuple{"phone", &phone, &phone_error}, std::tuple{"turned", &turned, &turned_error},
+        std::tuple{"upright", &upright, &upright_error}}) {
+    EXPECT_EQ(e->registered, plain_error.registered) << name;
+    EXPECT_LE(e->rms_mm, std::max(1.1 * plain_error.rms_mm, plain_error.rms_mm + 0.05)) << name;
+    EXPECT_LE(e->scale_error,
+              std::max(1.1 * plain_error.scale_error, plain_error.scale_error + 0.001))
+        << name;
+  }
+  // The phone's frames were all written as stored into its frames folder (a reader honouring
+  // EXIF would turn two thirds); the turned ones were read in place.
+  EXPECT_EQ(phone.intrinsics.width, 960);
+  for (const FrameOrientation& f : phone.orientation) {
+    EXPECT_TRUE(f.rewritten);
+    EXPECT_TRUE(f.turn.Identity());
+  }
+  for (const FrameOrientation& f : turned.orientation) EXPECT_FALSE(f.rewritten);
+  EXPECT_EQ(turned.intrinsics.width, 960);
+  // cameras.json records each frame's orientation, and reads back.
+  const ReconstructResult back =
+      ReadReconstructResult(fs::temp_directory_path() / "jointdq_reconstruct_test_phone_out");
+  ASSERT_EQ(back.orientation.size(), back.frames.size());
+  EXPECT_EQ(back.orientation[1].exif_orientation, 6);
+  EXPECT_EQ(back.orientation[0].exif_orientation, 1);
+  EXPECT_TRUE(back.orientation[0].turn.Identity());
+}
+
 TEST(Reconstruct, ReRunIsRepeatable) {
   const nlohmann::json scene = nlohmann::json::parse(std::ifstream(SynthDir() / "scene.json"));
   ReconstructOptions o;

@@ -3,9 +3,12 @@
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
+#include <filesystem>
 #include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include "core/error.h"
+#include "segment/segment_images.h"
 
 namespace jointdq::segment {
 namespace {
@@ -46,6 +49,44 @@ TEST(Predictor, FlipAverageIsTheMeanOfThePictureAndItsMirror) {
 
   // Padded widths keep the picture's size.
   EXPECT_EQ(predictor.Predict(NoiseImage(100, 60)).size(), cv::Size(100, 60));
+}
+
+// model_turn: the model sees the picture turned and its result is turned back, so segmenting a
+// picture with a turn gives what segmenting the turned picture gives, turned back.
+TEST(Predictor, SegmentingWithAModelTurnIsSegmentingTheTurnedPicture) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / "jointdq_predictor_model_turn";
+  fs::remove_all(dir);
+  fs::create_directories(dir / "as_is");
+  fs::create_directories(dir / "turned");
+  const cv::Mat img = NoiseImage(128, 64);
+  const PixelTurn turn{90, false};
+  cv::imwrite((dir / "as_is" / "f.png").string(), img);
+  cv::imwrite((dir / "turned" / "f.png").string(), ApplyTurn(img, turn));
+  torch::manual_seed(3);
+  NetworkConfig config;
+  config.base_width = 8;
+  config.fpn_channels = 16;
+  ModelInfo info;
+  info.network = config;
+  info.working_size = 128;
+  LoadedModel model{DamageSegmenter(config), info};
+  auto segment = [&](const std::string& in, const PixelTurn& t) {
+    SegmentOptions o;
+    o.out_dir = dir / ("out_" + in + std::to_string(t.cw_degrees));
+    o.quiet = true;
+    o.threads = 1;
+    o.model_turn = t;
+    (void)SegmentImages({dir / in / "f.png"}, o, model);
+    return cv::imread((o.out_dir / "probability" / "f.png").string(), cv::IMREAD_GRAYSCALE);
+  };
+  const cv::Mat with_turn = segment("as_is", turn);
+  const cv::Mat plain = segment("as_is", PixelTurn{});
+  const cv::Mat of_turned = segment("turned", PixelTurn{});
+  ASSERT_EQ(with_turn.size(), img.size());  // the outputs keep the picture's orientation
+  ASSERT_GT(cv::norm(plain, with_turn, cv::NORM_INF), 0);  // the test can tell them apart
+  EXPECT_EQ(cv::norm(with_turn, ApplyTurn(of_turned, turn.Inverse()), cv::NORM_INF), 0);
+  fs::remove_all(dir);
 }
 
 TEST(Predictor, WorkingSizeOverridesTheModels) {

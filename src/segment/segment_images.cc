@@ -111,7 +111,15 @@ SegmentSummary SegmentImages(const std::vector<fs::path>& images, const SegmentO
       batch.push_back(std::move(next));
       ++end;
     }
-    const std::vector<cv::Mat> probability = predictor.Predict(batch);
+    std::vector<cv::Mat> probability;
+    if (o.model_turn.Identity()) {
+      probability = predictor.Predict(batch);
+    } else {
+      std::vector<cv::Mat> turned;
+      for (const cv::Mat& image : batch) turned.push_back(ApplyTurn(image, o.model_turn));
+      probability = predictor.Predict(turned);
+      for (cv::Mat& p : probability) p = ApplyTurn(p, o.model_turn.Inverse());
+    }
     for (size_t k = 0; k < batch.size(); ++k) {
       const std::string stem = images[start + k].stem().string();
       cv::Mat mask = probability[k] >= threshold;

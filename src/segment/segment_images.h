@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "io/pixel_turn.h"
 #include "segment/model_file.h"
 #include "segment/predict_options.h"
 
@@ -19,6 +20,10 @@ struct SegmentOptions {
   double threshold = -1;   // probability threshold; < 0: the model's own (0.5)
   PredictOptions predict;  // working size and mirrored averaging
   bool probability_16bit = false;
+  // Each image is turned by this for the model, and what the model finds is turned back, so
+  // the outputs keep the image's orientation. jointdq run segments frames turned back to how
+  // the camera stored them, so that photos held either way up are seen alike.
+  PixelTurn model_turn;
   bool quiet = false;  // no progress display
   void Check() const;
 };
