@@ -2,7 +2,10 @@
 // joint video, the report folder, stage reuse, the history, batch manifests and bad input.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <exiv2/exiv2.hpp>
 #include <filesystem>
@@ -12,6 +15,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "testing/run_command.h"
@@ -42,12 +46,14 @@ class RunCliTest : public ::testing::Test {
   }
   std::string P(const std::string& name) const { return (dir_ / name).string(); }
 
-  // A 16-frame 960x540 video of a synthetic joint with markers; returns the --marker-size
-  // arguments for its markers.
-  std::string RenderJoint(const std::string& name) const {
-    const CommandResult r = Jointdq("synth --out " + P(name) +
-                                    " --seed 11 --surface parking --frames 16 --width 960 "
-                                    "--height 540 --markers --video -q --threads 2");
+  // A video of a synthetic joint with markers (16 frames 960x540 unless asked otherwise);
+  // returns the --marker-size arguments for its markers.
+  std::string RenderJoint(const std::string& name, const std::string& size =
+                                                       "--frames 16 "
+                                                       "--width 960 "
+                                                       "--height 540") const {
+    const CommandResult r = Jointdq("synth --out " + P(name) + " --seed 11 --surface parking " +
+                                    size + " --markers --video -q --threads 2");
     EXPECT_EQ(r.exit_code, 0) << r.output;
     const nlohmann::json scene = ReadJson(dir_ / name / "scene.json");
     std::string sizes;
@@ -181,8 +187,8 @@ TEST_F(RunCliTest, ReportReuseHistoryAndManifest) {
 // and give the JDI of the same photos all held one way.
 TEST_F(RunCliTest, PhotosHeldEitherWayUpGiveTheSameJdi) {
   const CommandResult r = Jointdq("synth --out " + P("joint") +
-                                  " --seed 11 --surface parking --frames 16 --width 960 "
-                                  "--height 540 --markers -q --threads 2");
+                                  " --seed 11 --surface parking --frames 10 --width 640 "
+                                  "--height 360 --markers -q --threads 2");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const nlohmann::json scene = ReadJson(dir_ / "joint" / "scene.json");
   std::string sizes;
@@ -220,15 +226,114 @@ TEST_F(RunCliTest, PhotosHeldEitherWayUpGiveTheSameJdi) {
   // frames folder (a viewer would turn two thirds of them), and what was seen in them (the
   // colour-masked frames) is in the same orientation.
   const fs::path report = dir_ / "phone_report";
-  EXPECT_EQ(cv::imread((report / "frames" / "0001.png").string()).size(), cv::Size(960, 540));
-  EXPECT_EQ(cv::imread((report / "colored" / "0001.png").string()).size(), cv::Size(960, 540));
+  EXPECT_EQ(cv::imread((report / "frames" / "0001.png").string()).size(), cv::Size(640, 360));
+  EXPECT_EQ(cv::imread((report / "colored" / "0001.png").string()).size(), cv::Size(640, 360));
   const nlohmann::json cams = ReadJson(report / "reconstruction" / "cameras.json");
-  EXPECT_EQ(cams["intrinsics"]["width"], 960);
+  EXPECT_EQ(cams["intrinsics"]["width"], 640);
   for (const auto& f : cams["frames"]) {
     EXPECT_EQ(f["orientation"]["turned_cw_deg"], 0) << f;
     EXPECT_TRUE(f["orientation"]["rewritten"].get<bool>()) << f;
   }
   EXPECT_EQ(cams["frames"][1]["orientation"]["exif_orientation"], 6);
+}
+
+// Files left under `dir` (regular files, at any depth).
+std::vector<fs::path> FilesUnder(const fs::path& dir) {
+  std::vector<fs::path> out;
+  std::error_code ec;
+  for (auto it = fs::recursive_directory_iterator(dir, ec); !ec && it != fs::end(it);
+       it.increment(ec)) {
+    if (it->is_regular_file()) out.push_back(it->path());
+  }
+  return out;
+}
+
+// A full disk, a read-only folder and a report folder removed during the run: each a one-line
+// error and exit 1, no half-written file, and once there is room again the re-run finishes from
+// the stages that had finished. The disks are small tmpfs mounts (root only, as in CI).
+TEST_F(RunCliTest, FullDiskReadOnlyAndRemovedFolders) {
+  if (::geteuid() != 0) GTEST_SKIP() << "mounting a tmpfs needs root";
+  const std::string sizes = RenderJoint("joint", "--frames 10 --width 640 --height 360");
+  const std::string video = P("joint/video.mp4");
+  auto mount = [&](const std::string& name, const std::string& options) {
+    fs::create_directories(dir_ / name);
+    const CommandResult m =
+        jointdq::testing::RunCommand("mount -t tmpfs -o " + options + " tmpfs " + P(name));
+    return m.exit_code == 0;
+  };
+  struct Unmount {
+    std::vector<std::string> points;
+    ~Unmount() {
+      for (const std::string& p : points) (void)jointdq::testing::RunCommand("umount " + p);
+    }
+  } unmount;
+  auto expect_one_line_error = [](const CommandResult& r, const std::string& words) {
+    EXPECT_EQ(r.exit_code, 1) << r.output;
+    EXPECT_NE(r.output.find(words), std::string::npos) << r.output;
+    std::istringstream lines(r.output);
+    int errors = 0;
+    for (std::string line; std::getline(lines, line);)
+      errors += line.rfind("jointdq: error", 0) == 0;
+    EXPECT_EQ(errors, 1) << r.output;
+  };
+  auto expect_no_partial_files = [](const fs::path& dir) {
+    for (const fs::path& f : FilesUnder(dir)) {
+      EXPECT_EQ(f.string().find(".tmp"), std::string::npos) << f;
+      EXPECT_NE(f.filename(), "report.json") << f;
+    }
+  };
+
+  // 2 MB: full while the keyframes (3.9 MB) are written.
+  ASSERT_TRUE(mount("tiny", "size=2m"));
+  unmount.points.push_back(P("tiny"));
+  CommandResult r = Jointdq("run " + video + " --out " + P("tiny/report") + sizes + " -q");
+  expect_one_line_error(r, "the disk is full");
+  expect_no_partial_files(dir_ / "tiny");
+
+  // 6 MB: the keyframes fit, the colour-masked frames (3.9 MB more) do not. Then room again: the
+  // re-run reuses the keyframes and finishes.
+  ASSERT_TRUE(mount("small", "size=6m"));
+  unmount.points.push_back(P("small"));
+  r = Jointdq("run " + video + " --out " + P("small/report") + sizes + " -q");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("disk is full"), std::string::npos) << r.output;
+  expect_no_partial_files(dir_ / "small");
+  EXPECT_TRUE(fs::exists(dir_ / "small" / "report" / "frames" / "0009.png"));
+  ASSERT_EQ(jointdq::testing::RunCommand("mount -o remount,size=400m " + P("small")).exit_code, 0);
+  r = Jointdq("run " + video + " --out " + P("small/report") + sizes);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("reused       frames"), std::string::npos) << r.output;
+  EXPECT_TRUE(fs::exists(dir_ / "small" / "report" / "report.json"));
+
+  // A read-only file system.
+  ASSERT_TRUE(mount("readonly", "ro,size=1m"));
+  unmount.points.push_back(P("readonly"));
+  r = Jointdq("run " + video + " --out " + P("readonly/report") + sizes + " -q");
+  expect_one_line_error(r, "Read-only file system");
+  EXPECT_TRUE(FilesUnder(dir_ / "readonly").empty());
+
+  // The report folder removed while the frames are segmented (the run in the background: its
+  // output to a file, so that RunCommand does not wait for it).
+  const fs::path removed = dir_ / "removed";
+  const std::string log = P("removed.log");
+  ASSERT_EQ(jointdq::testing::RunCommand("(" + std::string(JOINTDQ_EXE) + " run " + video +
+                                         " --out " + removed.string() + sizes + " -q > " + log +
+                                         " 2>&1; echo \"rc=$?\" >> " + log + ") > /dev/null 2>&1 &")
+                .exit_code,
+            0);
+  for (int i = 0; i < 600 && !fs::exists(removed / "masks"); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  fs::remove_all(removed);
+  std::string text;
+  for (int i = 0; i < 1200 && text.find("rc=") == std::string::npos; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    std::ifstream in(log);
+    text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  EXPECT_NE(text.find("rc=1"), std::string::npos) << text;
+  EXPECT_NE(text.find("does not exist"), std::string::npos) << text;
+  EXPECT_FALSE(fs::exists(removed / "report.json"));
 }
 
 TEST_F(RunCliTest, BadInputIsRefusedWithoutTouchingFiles) {

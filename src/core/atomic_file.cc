@@ -1,5 +1,6 @@
 #include "core/atomic_file.h"
 
+#include <sys/statvfs.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -23,6 +24,26 @@ std::filesystem::path TemporaryPathBeside(const std::filesystem::path& path) {
 
 }  // namespace
 
+std::string WriteFailureCause(const std::filesystem::path& path) {
+  const std::filesystem::path parent =
+      path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
+  std::error_code ec;
+  if (!std::filesystem::is_directory(parent, ec)) {
+    return "its folder '" + parent.string() + "' no longer exists (removed during the run?)";
+  }
+  struct statvfs fs {};
+  if (::statvfs(parent.c_str(), &fs) == 0) {
+    if ((fs.f_flag & ST_RDONLY) != 0) return "the folder is on a read-only file system";
+    const unsigned long long free_bytes =
+        static_cast<unsigned long long>(fs.f_bavail) * static_cast<unsigned long long>(fs.f_frsize);
+    if (free_bytes < (4ull << 20)) {
+      return "the disk is full (" + std::to_string(free_bytes / 1024) + " kB free)";
+    }
+  }
+  if (::access(parent.c_str(), W_OK) != 0) return "the folder is not writable";
+  return "";
+}
+
 void WriteFileAtomically(const std::filesystem::path& path,
                          const std::function<void(std::ostream&)>& write) {
   if (path.empty()) throw InputError("output path is empty");
@@ -39,10 +60,17 @@ void WriteFileAtomically(const std::filesystem::path& path,
   try {
     {
       std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-      if (!out) throw FileError(path, std::string("cannot write: ") + std::strerror(errno));
+      if (!out) {
+        const std::string reason = std::strerror(errno);
+        const std::string cause = WriteFailureCause(path);
+        throw FileError(path, "cannot write: " + (cause.empty() ? reason : cause));
+      }
       write(out);
       out.flush();
-      if (!out) throw FileError(path, "cannot write: the write failed (disk full?)");
+      if (!out) {
+        const std::string cause = WriteFailureCause(path);
+        throw FileError(path, "cannot write: " + (cause.empty() ? "the write failed" : cause));
+      }
     }
     std::filesystem::rename(tmp, path, ec);
     if (ec) throw FileError(path, "cannot write: " + ec.message());

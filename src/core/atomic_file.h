@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <functional>
 #include <ostream>
+#include <string>
 #include <string_view>
 
 namespace jointdq {
@@ -19,5 +20,9 @@ void WriteFileAtomically(const std::filesystem::path& path,
 
 // Convenience for text outputs (JSON, CSV, HTML).
 void WriteTextFileAtomically(const std::filesystem::path& path, std::string_view text);
+
+// Why writing `path` may have failed, for the message: "its folder ... no longer exists", "the
+// folder is read-only", "the disk is full (N kB free)", or "" when none of these shows.
+[[nodiscard]] std::string WriteFailureCause(const std::filesystem::path& path);
 
 }  // namespace jointdq

@@ -6,6 +6,7 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "core/atomic_file.h"
 #include "core/error.h"
 #include "io/image_files.h"
 #include "io/image_header.h"
@@ -105,7 +106,12 @@ std::vector<std::filesystem::path> ExtractVideoKeyframes(const std::filesystem::
   for (int i = 0; i < n && next < chosen.size() && cap.read(frame); ++i) {
     if (i != chosen[next]) continue;
     const std::filesystem::path p = out_dir / fmt::format("{:04d}.png", next);
-    if (!cv::imwrite(p.string(), frame)) throw FileError(p, "cannot write the keyframe");
+    if (!cv::imwrite(p.string(), frame)) {
+      const std::string cause = WriteFailureCause(p);
+      std::error_code ec;
+      std::filesystem::remove(p, ec);  // no half-written keyframe
+      throw FileError(p, "cannot write the keyframe" + (cause.empty() ? "" : ": " + cause));
+    }
     paths.push_back(p);
     ++next;
   }

@@ -14,6 +14,7 @@
 #include <set>
 #include <stdexcept>
 
+#include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/parallel.h"
 #include "io/image_header.h"
@@ -232,8 +233,9 @@ OrientedFrames OrientFrames(const std::vector<fs::path>& images, const fs::path&
     const fs::path dest = out_dir / (images[i].stem().string() + ".png");
     const fs::path tmp = out_dir / (images[i].stem().string() + ".tmp.png");
     if (!cv::imwrite(tmp.string(), frame)) {
+      const std::string cause = WriteFailureCause(tmp);
       fs::remove(tmp, ec);
-      throw FileError(dest, "cannot write the turned frame (disk full or not writable?)");
+      throw FileError(dest, "cannot write the turned frame" + (cause.empty() ? "" : ": " + cause));
     }
     fs::rename(tmp, dest, ec);
     if (ec) throw FileError(dest, "cannot write the turned frame: " + ec.message());
