@@ -300,10 +300,40 @@ TEST_F(RunCliTest, FullDiskReadOnlyAndRemovedFolders) {
   expect_no_partial_files(dir_ / "small");
   EXPECT_TRUE(fs::exists(dir_ / "small" / "report" / "frames" / "0009.png"));
   ASSERT_EQ(jointdq::testing::RunCommand("mount -o remount,size=400m " + P("small")).exit_code, 0);
-  r = Jointdq("run " + video + " --out " + P("small/report") + sizes);
+  // The re-run records the inspection under a hostile joint id and site: HTML, quotes, a
+  // path, a newline, a site of 10 kB. The history keeps them as given, and nothing is written
+  // outside the report folder and the database.
+  const std::string id = "<script>alert(1)</script>'\"../../escaped/J 1";
+  const std::string site = "Main St\n<img src=x onerror=alert(2)>" + std::string(10000, 's');
+  const std::string db = P("small/history.sqlite");
+  auto quoted = [](const std::string& v) {
+    std::string q = "'";
+    for (char c : v) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+    return q + "'";
+  };
+  // A joint id of 10 kB is refused up front.
+  r = Jointdq("run " + video + " --out " + P("small/report") + sizes + " --joint-id " +
+              std::string(10000, 'j') + " --db " + db);
+  expect_one_line_error(r, "joint id is longer than 200 characters");
+  EXPECT_FALSE(fs::exists(db));
+  std::vector<fs::path> before;
+  for (const auto& e : fs::recursive_directory_iterator(dir_)) before.push_back(e.path());
+  r = Jointdq("run " + video + " --out " + P("small/report") + sizes + " --joint-id " + quoted(id) +
+              " --site " + quoted(site) + " --date 2026-05-01 --db " + db);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("reused       frames"), std::string::npos) << r.output;
   EXPECT_TRUE(fs::exists(dir_ / "small" / "report" / "report.json"));
+  const nlohmann::json joint = ReadJson(dir_ / "small" / "report" / "report.json")["joint"];
+  EXPECT_EQ(joint["id"], id);
+  EXPECT_EQ(joint["site"], site);
+  for (const auto& e : fs::recursive_directory_iterator(dir_)) {
+    if (std::find(before.begin(), before.end(), e.path()) != before.end()) continue;
+    const std::string p = e.path().string();
+    EXPECT_TRUE(p.rfind(P("small/report"), 0) == 0 || p.rfind(db, 0) == 0) << p;
+  }
+  r = Jointdq("history " + quoted(id) + " --no-plot --db " + db);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("2026-05-01"), std::string::npos) << r.output;
 
   // A read-only file system.
   ASSERT_TRUE(mount("readonly", "ro,size=1m"));

@@ -124,5 +124,36 @@ TEST(ReportBrowser, CorruptedMeshReportsAnError) {
   EXPECT_EQ(Count(dom, "data-chart=\"ok\""), 1);
 }
 
+// Joint ids, sites and dates are whatever the user typed: HTML, script, quotes, newlines, a
+// path, an HTML comment that would change how the page's own scripts are parsed, 10 kB of
+// text. The page shows them as text, no script of theirs runs, and the page's own scripts
+// still do.
+TEST(ReportBrowser, HostileStringsShowAsText) {
+  if (!HaveChromium()) GTEST_SKIP() << "chromium is not installed (scripts/install-deps.sh)";
+  json report = Report();
+  const std::string id =
+      "<script>document.body.setAttribute('data-pwned','id')</script>\"'../../etc/passwd";
+  const std::string site =
+      "\"><img src=x onerror=\"document.body.setAttribute('data-pwned','site')\">\nline 2";
+  const std::string date = "<!--<script>2026-01-01</title><svg onload=alert(1)>";
+  report["joint"] = {{"id", id}, {"site", site}, {"date", date}};
+  report["warnings"] = {
+      "</script><script>document.body.setAttribute('data-pwned','warning')"
+      "</script>" +
+      std::string(10000, 'x')};
+  const std::string dom = DumpDom("hostile", RenderReportHtml(report, Assets()));
+  EXPECT_EQ(BodyAttribute(dom, "data-pwned"), "(missing)");
+  EXPECT_EQ(dom.find("<img src=\"x\""), std::string::npos);
+  EXPECT_EQ(dom.find("<svg"), std::string::npos);
+  // Shown as text (Chromium writes text nodes back escaped).
+  EXPECT_NE(dom.find("&lt;script&gt;document.body.setAttribute('data-pwned','id')"),
+            std::string::npos);
+  EXPECT_NE(dom.find("&lt;!--&lt;script&gt;2026-01-01"), std::string::npos);
+  EXPECT_NE(dom.find(std::string(10000, 'x')), std::string::npos);
+  // The page's own scripts ran to the end.
+  EXPECT_EQ(BodyAttribute(dom, "data-viewer"), "ok");
+  EXPECT_EQ(BodyAttribute(dom, "data-charts"), "ok");
+}
+
 }  // namespace
 }  // namespace jointdq::report
