@@ -10,7 +10,7 @@
 # rate (timestamps jittered, passed through); an AAC audio track; and all of these at once. It
 # prints, per variant: exit code, frames registered, the keyframes' size, the rotation jointdq
 # recorded, JDI, |JDI - plain JDI|, the true JDI, and seconds. JOINTDQ (build/src/app/jointdq),
-# FRAMES (32), WIDTH x HEIGHT (960 x 540), SEED (11).
+# FRAMES (32), WIDTH x HEIGHT (960 x 540), SEED (11), VARIANTS (all of them, plain first).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 jointdq=${JOINTDQ:-build/src/app/jointdq}
@@ -46,14 +46,18 @@ ff -i "$src" -vf "setpts='(N+0.4*eq(mod(N,3),1))/(30*TB)'" -fps_mode passthrough
   -crf 18 "$v/vfr.mp4"
 ff -i "$src" -f lavfi -i "sine=frequency=440:sample_rate=48000" -shortest -c:v copy -c:a aac \
   "$v/audio.mp4"
+# All at once; the rotation is written by a second, copying pass (an encoding pass drops it).
 ff -i "$src" -f lavfi -i "sine=frequency=440:sample_rate=48000" -shortest \
   -vf "scale=3840:2160:flags=bicubic,fps=60,setpts='(N+0.4*eq(mod(N,3),1))/(60*TB)'" \
   -fps_mode passthrough -c:v libx265 -x265-params log-level=error -crf 20 -tag:v hvc1 \
-  -metadata:s:v:0 rotate=90 -c:a aac "$v/all.mp4"
+  -c:a aac "$v/all-unrotated.mp4"
+ff -i "$v/all-unrotated.mp4" -c copy -metadata:s:v:0 rotate=90 "$v/all.mp4"
+rm -f "$v/all-unrotated.mp4"
 
 printf '%-9s %3s %10s %11s %8s %8s %7s %6s\n' variant rc registered keyframes rotation JDI dJDI time
 plain_jdi=""
-for name in plain portrait hevc 4k60 vfr audio all; do
+read -r -a variants <<<"${VARIANTS:-plain portrait hevc 4k60 vfr audio all}"
+for name in "${variants[@]}"; do
   report=$out/report-$name
   rm -rf "$report"
   t0=$(date +%s.%N)
@@ -70,7 +74,7 @@ for name in plain portrait hevc 4k60 vfr audio all; do
       console.log(r.frames_registered + "/" + r.frames_used, k.width + "x" + k.height,
                   o.video_rotation_deg || 0, r.jdi_percent.toFixed(3));
     ' "$PWD/$report")
-    [ -n "$plain_jdi" ] || plain_jdi=$jdi
+    [ -n "$plain_jdi" ] || plain_jdi=$jdi  # the first variant's (plain unless VARIANTS says)
     d=$(node -e "console.log(Math.abs($jdi - $plain_jdi).toFixed(3))")
   else
     reg="-" size="-" rot="-" jdi="-" d="-"
