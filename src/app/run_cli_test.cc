@@ -366,6 +366,58 @@ TEST_F(RunCliTest, FullDiskReadOnlyAndRemovedFolders) {
   EXPECT_FALSE(fs::exists(removed / "report.json"));
 }
 
+// Videos as phones record them, made by ffmpeg from a synthetic joint: portrait (rotation
+// metadata), HEVC, 4K at 60 fps, variable frame rate, an audio track, and all at once. Each is
+// decoded upright and reconstructed (the cameras and the scale; bench/phone_videos.sh takes
+// each through the whole of jointdq run).
+TEST_F(RunCliTest, PhoneVideosAreDecodedUprightAndReconstructed) {
+  if (jointdq::testing::RunCommand("command -v ffmpeg").exit_code != 0) {
+    GTEST_SKIP() << "ffmpeg is not installed (scripts/install-deps.sh)";
+  }
+  const std::string sizes = RenderJoint("joint", "--frames 10 --width 640 --height 360");
+  const std::string src = P("joint/video.mp4");
+  const std::string ff = "ffmpeg -loglevel error -y -i " + src + " ";
+  const std::string sine = "-f lavfi -i sine=frequency=440:sample_rate=48000 -shortest ";
+  const std::string vfr = "setpts='(N+0.4*eq(mod(N,3),1))/(30*TB)'";
+  struct Variant {
+    std::string name, make;
+    int width, height, rotation;
+  };
+  const std::vector<Variant> variants = {
+      {"portrait", ff + "-c copy -metadata:s:v:0 rotate=90 " + P("portrait.mp4"), 360, 640, 90},
+      {"hevc",
+       ff + "-c:v libx265 -x265-params log-level=error -crf 18 -tag:v hvc1 " + P("hevc.mp4"), 640,
+       360, 0},
+      {"4k60", ff + "-vf scale=3840:2160,fps=60 -c:v libx264 -crf 20 " + P("4k60.mp4"), 3840, 2160,
+       0},
+      {"vfr", ff + "-vf \"" + vfr + "\" -fps_mode passthrough -c:v libx264 -crf 18 " + P("vfr.mp4"),
+       640, 360, 0},
+      {"audio", ff + sine + "-c:v copy -c:a aac " + P("audio.mp4"), 640, 360, 0},
+      {"all",
+       ff + sine + "-vf \"scale=1920:1080,fps=60," + vfr +
+           "\" -fps_mode passthrough -c:v libx265 -x265-params log-level=error -crf 20 -tag:v "
+           "hvc1 -c:a aac " +
+           P("all-unrotated.mp4") + " && ffmpeg -loglevel error -y -i " + P("all-unrotated.mp4") +
+           " -c copy -metadata:s:v:0 rotate=90 " + P("all.mp4"),
+       1080, 1920, 90}};
+  for (const Variant& v : variants) {
+    const CommandResult made = jointdq::testing::RunCommand(v.make);
+    ASSERT_EQ(made.exit_code, 0) << v.name << ": " << made.output;
+    const fs::path out = dir_ / ("recon-" + v.name);
+    const CommandResult r = Jointdq("reconstruct " + P(v.name + ".mp4") + " --out " + out.string() +
+                                    sizes + " --keyframes 8 --no-dense -q");
+    ASSERT_EQ(r.exit_code, 0) << v.name << ": " << r.output;
+    const nlohmann::json recon = ReadJson(out / "recon.json");
+    EXPECT_GE(recon["frames_registered"].get<int>(), 7) << v.name;
+    EXPECT_EQ(recon["scale"]["source"], "markers") << v.name;
+    const nlohmann::json cams = ReadJson(out / "cameras.json");
+    EXPECT_EQ(cams["intrinsics"]["width"], v.width) << v.name;
+    EXPECT_EQ(cams["intrinsics"]["height"], v.height) << v.name;
+    const int rotation = cams["frames"][0]["orientation"].value("video_rotation_deg", 0);
+    EXPECT_EQ(rotation, v.rotation) << v.name;
+  }
+}
+
 TEST_F(RunCliTest, BadInputIsRefusedWithoutTouchingFiles) {
   auto expect_error = [&](const std::string& args, const std::string& part) {
     const CommandResult r = Jointdq(args);
