@@ -15,7 +15,7 @@ namespace {
 
 // An untrained small segmenter: its output is not mirror-symmetric, so a misaligned mirrored
 // pass shows.
-DamagePredictor SmallPredictor(int working_size) {
+LoadedModel SmallModel(int working_size) {
   torch::manual_seed(3);
   NetworkConfig config;
   config.base_width = 8;
@@ -23,7 +23,12 @@ DamagePredictor SmallPredictor(int working_size) {
   ModelInfo info;
   info.network = config;
   info.working_size = working_size;
-  return DamagePredictor(DamageSegmenter(config), info, torch::kCPU);
+  return {DamageSegmenter(config), info};
+}
+
+DamagePredictor SmallPredictor(int working_size) {
+  const LoadedModel m = SmallModel(working_size);
+  return DamagePredictor(m.net, m.info, torch::kCPU);
 }
 
 cv::Mat NoiseImage(int width, int height) {
@@ -63,14 +68,7 @@ TEST(Predictor, SegmentingWithAModelTurnIsSegmentingTheTurnedPicture) {
   const PixelTurn turn{90, false};
   cv::imwrite((dir / "as_is" / "f.png").string(), img);
   cv::imwrite((dir / "turned" / "f.png").string(), ApplyTurn(img, turn));
-  torch::manual_seed(3);
-  NetworkConfig config;
-  config.base_width = 8;
-  config.fpn_channels = 16;
-  ModelInfo info;
-  info.network = config;
-  info.working_size = 128;
-  LoadedModel model{DamageSegmenter(config), info};
+  const LoadedModel model = SmallModel(128);
   auto segment = [&](const std::string& in, const PixelTurn& t) {
     SegmentOptions o;
     o.out_dir = dir / ("out_" + in + std::to_string(t.cw_degrees));
