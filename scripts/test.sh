@@ -51,9 +51,11 @@ ctest --test-dir build -j "$jobs" --output-on-failure
 
 echo "== AddressSanitizer + UndefinedBehaviorSanitizer build and tests"
 # Everything but the libtorch segmentation stage (libtorch itself is not sanitizer-built; its
-# code is covered by the release tests above). One test is left to the release run: the dense
-# surface of Reconstruct.SyntheticJointIsMetricAndAligned took 12 minutes under the sanitizers;
-# the same steps run sanitized in CliTest.ReconstructWritesAMeshThatQuantifies.
+# code is covered by the release tests above). Two tests are left to the release run: the dense
+# surface of Reconstruct.SyntheticJointIsMetricAndAligned took 12 minutes under the sanitizers
+# (the same steps run sanitized in CliTest.ReconstructWritesAMeshThatQuantifies), and
+# Reconstruct.FramesHeldEitherWayUpAreOneCamera four reconstructions (its orientation code runs
+# sanitized in OrientFramesTest.*).
 cmake -S . -B build-sanitize -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DJOINTDQ_SANITIZE=ON \
   -DJOINTDQ_SEGMENT=OFF -DJOINTDQ_BUILD_TESTS=ON -DJOINTDQ_BUILD_BENCH=OFF >/dev/null
 cmake --build build-sanitize -j "$jobs"
@@ -63,7 +65,7 @@ OPENCV_VIDEOIO_PRIORITY_GSTREAMER=0 OPENCV_VIDEOIO_PRIORITY_GPHOTO2=0 \
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 LSAN_OPTIONS=suppressions=$PWD/scripts/lsan.supp \
   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir build-sanitize -j "$jobs" --output-on-failure \
-  -E '^Reconstruct\.SyntheticJointIsMetricAndAligned$'
+  -E '^Reconstruct\.(SyntheticJointIsMetricAndAligned|FramesHeldEitherWayUpAreOneCamera)$'
 
 echo "== fuzzing: every parser, ${FUZZ_RUNS:-20000} inputs each"
 FUZZ_WORK=out/fuzz-ci bash bench/fuzz.sh --runs "${FUZZ_RUNS:-20000}" --seed 1

@@ -367,9 +367,9 @@ TEST_F(RunCliTest, FullDiskReadOnlyAndRemovedFolders) {
 }
 
 // Videos as phones record them, made by ffmpeg from a synthetic joint: portrait (rotation
-// metadata), HEVC, 4K at 60 fps, variable frame rate, an audio track, and all at once. Each is
-// decoded upright and reconstructed (the cameras and the scale; bench/phone_videos.sh takes
-// each through the whole of jointdq run).
+// metadata), HEVC, variable frame rate, an audio track, and all at once at 1080p and 60 fps.
+// Each is decoded upright and reconstructed (the cameras and the scale; bench/phone_videos.sh
+// takes each, and a 4K one, through the whole of jointdq run).
 TEST_F(RunCliTest, PhoneVideosAreDecodedUprightAndReconstructed) {
   if (jointdq::testing::RunCommand("command -v ffmpeg").exit_code != 0) {
     GTEST_SKIP() << "ffmpeg is not installed (scripts/install-deps.sh)";
@@ -388,8 +388,6 @@ TEST_F(RunCliTest, PhoneVideosAreDecodedUprightAndReconstructed) {
       {"hevc",
        ff + "-c:v libx265 -x265-params log-level=error -crf 18 -tag:v hvc1 " + P("hevc.mp4"), 640,
        360, 0},
-      {"4k60", ff + "-vf scale=3840:2160,fps=60 -c:v libx264 -crf 20 " + P("4k60.mp4"), 3840, 2160,
-       0},
       {"vfr", ff + "-vf \"" + vfr + "\" -fps_mode passthrough -c:v libx264 -crf 18 " + P("vfr.mp4"),
        640, 360, 0},
       {"audio", ff + sine + "-c:v copy -c:a aac " + P("audio.mp4"), 640, 360, 0},
