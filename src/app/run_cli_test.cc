@@ -284,7 +284,8 @@ TEST_F(RunCliTest, FullDiskReadOnlyAndRemovedFolders) {
   };
 
   // 2 MB: full while the keyframes (3.9 MB) are written.
-  ASSERT_TRUE(mount("tiny", "size=2m"));
+  // Root without the right to mount (a restricted container) cannot make the disks.
+  if (!mount("tiny", "size=2m")) GTEST_SKIP() << "cannot mount a tmpfs here";
   unmount.points.push_back(P("tiny"));
   CommandResult r = Jointdq("run " + video + " --out " + P("tiny/report") + sizes + " -q");
   expect_one_line_error(r, "the disk is full");
