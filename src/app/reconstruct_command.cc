@@ -73,8 +73,9 @@ void AddReconstructCommand(CLI::App& app) {
       "plane sweep. Writes mesh.ply (vertex colours, and `damage` with --probability),\n"
       "cameras.json, sparse.ply and recon.json.");
   cmd->add_option("INPUT", o.input,
-                  "A video (keyframes are chosen by sharpness) or a folder of images (used as "
-                  "given, in name order)")
+                  "A video (keyframes are chosen by sharpness; a portrait video is turned "
+                  "upright) or a folder of images in name order (photos of one camera held "
+                  "either way up are brought to one orientation from their EXIF tags)")
       ->required();
   cmd->add_option("--out", o.out_dir, "Output folder (created if missing)")->required();
   cmd->add_option("--marker-mm", o.marker_mm,

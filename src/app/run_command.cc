@@ -142,7 +142,9 @@ void AddRunCommand(CLI::App& app) {
       "report.html, mesh.glb, mesh_damage.ply, top_view.png, colour-masked frames).\n"
       "Finished stages are reused when the same REPORT_DIR is run again (--force re-runs).\n"
       "With --joint-id the inspection is added to the joint's history (`jointdq history`).");
-  cmd->add_option("INPUT", o.input, "Video of the joint, or a folder of its frames");
+  cmd->add_option("INPUT", o.input,
+                  "Video of the joint, or a folder of its frames or photos (held either way up: "
+                  "brought to one orientation from their EXIF tags)");
   cmd->add_option("-o,--out", o.report_dir, "Report folder (new, empty, or an earlier report)");
   cmd->add_option("--manifest", args->manifest,
                   "CSV with one joint per line (columns input, report_dir, and optionally "
