@@ -46,14 +46,8 @@ struct SweepView {
 
 SweepView LoadSweepView(const std::filesystem::path& path, const CameraIntrinsics& full,
                         const Pose& pose, int max_size) {
-  // Decoded in colour, then made grey, as every other step reads the frames: a JPEG decoded
-  // straight to grey gives slightly other values than the same picture as PNG, and the sweep
-  // would then differ between a photo read in place and its copy (turned frames;
-  // docs/reconstruct.md, "Frames held either way up").
-  const cv::Mat bgr = cv::imread(path.string(), cv::IMREAD_COLOR);
-  if (bgr.empty()) throw FileError(path, "cannot read the image");
-  cv::Mat img;
-  cv::cvtColor(bgr, img, cv::COLOR_BGR2GRAY);
+  const cv::Mat img = cv::imread(path.string(), cv::IMREAD_GRAYSCALE);
+  if (img.empty()) throw FileError(path, "cannot read the image");
   if (img.cols != full.width || img.rows != full.height) {
     throw FileError(path, "has another size than the reconstruction's frames");
   }
