@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <exiv2/exiv2.hpp>
 #include <fstream>
 #include <map>
@@ -229,16 +230,15 @@ OrientedFrames OrientFrames(const std::vector<fs::path>& images, const fs::path&
     if (stored.empty()) {
       throw FileError(images[i], "cannot decode the image (corrupt or unsupported format)");
     }
-    const cv::Mat frame = ApplyTurn(stored, out.orientation[i].turn);
-    const fs::path dest = out_dir / (images[i].stem().string() + ".png");
-    const fs::path tmp = out_dir / (images[i].stem().string() + ".tmp.png");
-    if (!cv::imwrite(tmp.string(), frame)) {
-      const std::string cause = WriteFailureCause(tmp);
-      fs::remove(tmp, ec);
-      throw FileError(dest, "cannot write the turned frame" + (cause.empty() ? "" : ": " + cause));
+    std::vector<std::uint8_t> png;
+    if (!cv::imencode(".png", ApplyTurn(stored, out.orientation[i].turn), png)) {
+      throw FileError(images[i], "cannot encode the turned frame");
     }
-    fs::rename(tmp, dest, ec);
-    if (ec) throw FileError(dest, "cannot write the turned frame: " + ec.message());
+    const fs::path dest = out_dir / (images[i].stem().string() + ".png");
+    WriteFileAtomically(dest, [&](std::ostream& file) {
+      file.write(reinterpret_cast<const char*>(png.data()),
+                 static_cast<std::streamsize>(png.size()));
+    });
     out.frames[i] = dest;
     out.orientation[i].rewritten = true;
   });
