@@ -32,6 +32,7 @@
 #include <opencv2/imgproc.hpp>
 #include <string>
 
+#include "core/camera_json.h"
 #include "core/error.h"
 #include "io/ply_reader.h"
 #include "io/ply_writer.h"
@@ -44,17 +45,10 @@
 #include "reconstruct/reconstruct.h"
 
 namespace fs = std::filesystem;
+using namespace jointdq;
 using namespace jointdq::reconstruct;
 
 namespace {
-
-Pose PoseFromJson(const nlohmann::json& rows) {
-  Pose p;
-  for (int r = 0; r < 4; ++r) {
-    for (int c = 0; c < 4; ++c) p.matrix()(r, c) = rows[r][c].get<double>();
-  }
-  return p;
-}
 
 void ParseCommon(int argc, char** argv, int first, ReconstructOptions& o) {
   for (int a = first; a + 1 < argc; a += 2) {

@@ -14,16 +14,16 @@
 #include <opencv2/aruco.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "core/camera_json.h"
 #include "io/mesh_io.h"
 #include "synth/camera.h"
 #include "synth/mask_eval.h"
-#include "synth/scene_json.h"
 
 namespace fs = std::filesystem;
-using jointdq::synth::Intrinsics;
-using jointdq::synth::IntrinsicsFromJson;
-using jointdq::synth::Pose;
-using jointdq::synth::PoseFromJson;
+using jointdq::CameraIntrinsics;
+using jointdq::IntrinsicsFromJson;
+using jointdq::Pose;
+using jointdq::PoseFromJson;
 
 namespace {}  // namespace
 
@@ -35,7 +35,7 @@ int main(int argc, char** argv) {
   const fs::path dir = argv[1];
   std::ifstream in(dir / "scene.json");
   const nlohmann::json scene = nlohmann::json::parse(in);
-  const Intrinsics k = IntrinsicsFromJson(scene["intrinsics"]);
+  const CameraIntrinsics k = IntrinsicsFromJson(scene["intrinsics"]);
   bool ok = true;
 
   if (scene.contains("ground_truth")) {

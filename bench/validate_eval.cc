@@ -58,6 +58,7 @@
 
 #include <Eigen/Geometry>
 
+#include "core/camera_json.h"
 #include "io/ply_reader.h"
 #include "metrics/surface_distance.h"
 #include "quantify/quantify.h"
@@ -65,6 +66,7 @@
 
 namespace fs = std::filesystem;
 using jointdq::ColoredMesh;
+using namespace jointdq;
 using namespace jointdq::reconstruct;
 
 namespace {
@@ -81,14 +83,6 @@ nlohmann::json ReadJson(const fs::path& path) {
   } catch (const nlohmann::json::exception& e) {
     throw std::runtime_error(path.string() + ": not valid JSON (" + e.what() + ")");
   }
-}
-
-Pose PoseFromJson(const nlohmann::json& rows) {
-  Pose p;
-  for (int r = 0; r < 4; ++r) {
-    for (int c = 0; c < 4; ++c) p.matrix()(r, c) = rows[r][c].get<double>();
-  }
-  return p;
 }
 
 // Cameras (centre + a point 100 mm along the optical axis) of the report onto the truth's.

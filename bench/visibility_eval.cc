@@ -213,7 +213,7 @@ int main(int argc, char** argv) {
         tally.Add(f);
         // The ground pixel at the picture's centre: distance along the optical axis to the slab
         // over the focal length.
-        const synth::Pose world_from_cam = s.cam_from_world.inverse();
+        const Pose world_from_cam = s.cam_from_world.inverse();
         const Eigen::Vector3d axis = world_from_cam.linear().col(2);
         const double ground_px_mm = -world_from_cam.translation().z() / axis.z() / s.intrinsics.fx;
         if (f.scored) by_ground_px.push_back({ground_px_mm, f.recall, f.visible_share});

@@ -19,8 +19,8 @@ reconstruct::ReconstructedMarker Marker(double cx, double cy, double half) {
 }
 
 // cam_from_world of a camera at (x, y, z) looking straight down (R = diag(1, -1, -1)).
-reconstruct::Pose DownCamera(double x, double y, double z) {
-  reconstruct::Pose p = reconstruct::Pose::Identity();
+Pose DownCamera(double x, double y, double z) {
+  Pose p = Pose::Identity();
   p.linear() = Eigen::Vector3d(1, -1, -1).asDiagonal();
   p.translation() = Eigen::Vector3d(-x, y, z);
   return p;

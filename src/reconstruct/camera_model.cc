@@ -12,47 +12,6 @@
 
 namespace jointdq::reconstruct {
 
-Eigen::Vector2d CameraIntrinsics::Project(const Eigen::Vector3d& p_cam) const {
-  const double x = p_cam.x() / p_cam.z(), y = p_cam.y() / p_cam.z();
-  const double r2 = x * x + y * y;
-  const double d = 1 + k1 * r2 + k2 * r2 * r2;
-  return {fx * x * d + cx, fy * y * d + cy};
-}
-
-Eigen::Vector2d CameraIntrinsics::Unproject(const Eigen::Vector2d& uv) const {
-  const double xd = (uv.x() - cx) / fx, yd = (uv.y() - cy) / fy;
-  double x = xd, y = yd;
-  if (k1 == 0 && k2 == 0) return {x, y};
-  for (int it = 0; it < 20; ++it) {
-    const double r2 = x * x + y * y;
-    const double d = 1 + k1 * r2 + k2 * r2 * r2;
-    x = xd / d;
-    y = yd / d;
-  }
-  return {x, y};
-}
-
-Eigen::Vector2d CameraIntrinsics::Undistort(const Eigen::Vector2d& uv) const {
-  const Eigen::Vector2d n = Unproject(uv);
-  return {fx * n.x() + cx, fy * n.y() + cy};
-}
-
-CameraIntrinsics CameraIntrinsics::Scaled(double factor) const {
-  CameraIntrinsics s = *this;
-  s.width = static_cast<int>(std::lround(width * factor));
-  s.height = static_cast<int>(std::lround(height * factor));
-  s.fx = fx * factor;
-  s.fy = fy * factor;
-  s.cx = (cx + 0.5) * factor - 0.5;
-  s.cy = (cy + 0.5) * factor - 0.5;
-  return s;
-}
-
-bool CameraIntrinsics::Valid() const {
-  return width > 0 && height > 0 && std::isfinite(fx) && std::isfinite(fy) && fx > 0 && fy > 0 &&
-         std::isfinite(cx) && std::isfinite(cy) && std::isfinite(k1) && std::isfinite(k2);
-}
-
 CameraIntrinsics GuessIntrinsics(int width, int height) {
   CameraIntrinsics k;
   k.width = width;

@@ -22,10 +22,6 @@ Eigen::Vector3d TriangulateDlt(const std::vector<Pose>& cam_from_world,
   return x.head<3>() / x(3);
 }
 
-Eigen::Vector3d CameraCenter(const Pose& cam_from_world) {
-  return -cam_from_world.linear().transpose() * cam_from_world.translation();
-}
-
 double MaxTriangulationAngle(const std::vector<Eigen::Vector3d>& centers,
                              const Eigen::Vector3d& point) {
   double best = 0;

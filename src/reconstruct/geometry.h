@@ -6,16 +6,14 @@
 #include <Eigen/Geometry>
 #include <vector>
 
-namespace jointdq::reconstruct {
+#include "core/camera.h"
 
-using Pose = Eigen::Isometry3d;  // cam_from_world
+namespace jointdq::reconstruct {
 
 // Linear (DLT) triangulation from normalised image coordinates (x/z, y/z) seen by cameras
 // `cam_from_world`. Needs at least two views.
 [[nodiscard]] Eigen::Vector3d TriangulateDlt(const std::vector<Pose>& cam_from_world,
                                              const std::vector<Eigen::Vector2d>& normalised);
-
-[[nodiscard]] Eigen::Vector3d CameraCenter(const Pose& cam_from_world);
 
 // Largest angle (radians) between rays from the camera centres to `point`.
 [[nodiscard]] double MaxTriangulationAngle(const std::vector<Eigen::Vector3d>& centers,

@@ -1,4 +1,4 @@
-// Invariants of the camera model and the multi-view geometry on synthetic data.
+// Invariants of the multi-view geometry on synthetic data.
 #include "reconstruct/geometry.h"
 
 #include <gtest/gtest.h>
@@ -26,27 +26,6 @@ Pose LookDown(const Eigen::Vector3d& center, double yaw) {
   p.linear() = r_wc.transpose();
   p.translation() = -r_wc.transpose() * center;
   return p;
-}
-
-TEST(CameraModel, UnprojectInvertsProjectWithDistortion) {
-  CameraIntrinsics k{1920, 1080, 1500, 1500, 959.5, 539.5, -0.1, 0.03};
-  for (double x = -0.5; x <= 0.5; x += 0.1) {
-    for (double y = -0.3; y <= 0.3; y += 0.1) {
-      const Eigen::Vector2d uv = k.Project(Eigen::Vector3d(x, y, 1));
-      EXPECT_LT((k.Unproject(uv) - Eigen::Vector2d(x, y)).norm(), 1e-9);
-    }
-  }
-}
-
-TEST(CameraModel, ScaledKeepsPixelCentres) {
-  const CameraIntrinsics k{1920, 1080, 1500, 1500, 959.5, 539.5, 0, 0};
-  const CameraIntrinsics h = k.Scaled(0.5);
-  EXPECT_EQ(h.width, 960);
-  EXPECT_DOUBLE_EQ(h.cx, 479.5);  // the centre stays the centre
-  const Eigen::Vector3d p(0.1, -0.2, 1.0);
-  const Eigen::Vector2d a = k.Project(p), b = h.Project(p);
-  EXPECT_NEAR((a.x() + 0.5) * 0.5 - 0.5, b.x(), 1e-12);
-  EXPECT_NEAR((a.y() + 0.5) * 0.5 - 0.5, b.y(), 1e-12);
 }
 
 TEST(Geometry, TriangulationOfExactProjectionsIsExact) {

@@ -5,6 +5,7 @@
 
 #include "core/atomic_file.h"
 #include "core/bounded_json.h"
+#include "core/camera_json.h"
 #include "core/error.h"
 #include "reconstruct/reconstruct.h"
 
@@ -13,45 +14,6 @@ namespace {
 
 constexpr const char* kCamerasFile = "cameras.json";
 constexpr const char* kReconFile = "recon.json";
-
-nlohmann::json Matrix4Json(const Pose& p) {
-  nlohmann::json rows = nlohmann::json::array();
-  const Eigen::Matrix4d m = p.matrix();
-  for (int r = 0; r < 4; ++r) rows.push_back({m(r, 0), m(r, 1), m(r, 2), m(r, 3)});
-  return rows;
-}
-
-Pose PoseFromJson(const nlohmann::json& rows) {
-  if (!rows.is_array() || rows.size() != 4) throw std::runtime_error("cam_from_world is not 4x4");
-  Eigen::Matrix4d m;
-  for (int r = 0; r < 4; ++r) {
-    if (!rows[r].is_array() || rows[r].size() != 4) {
-      throw std::runtime_error("cam_from_world is not 4x4");
-    }
-    for (int c = 0; c < 4; ++c) m(r, c) = rows[r][c].get<double>();
-  }
-  Pose p;
-  p.matrix() = m;
-  return p;
-}
-
-nlohmann::json IntrinsicsJson(const CameraIntrinsics& k) {
-  return {{"width", k.width}, {"height", k.height}, {"fx", k.fx}, {"fy", k.fy},
-          {"cx", k.cx},       {"cy", k.cy},         {"k1", k.k1}, {"k2", k.k2}};
-}
-
-CameraIntrinsics IntrinsicsFromJson(const nlohmann::json& j) {
-  CameraIntrinsics k;
-  k.width = JsonInteger(j.at("width"));
-  k.height = JsonInteger(j.at("height"));
-  k.fx = j.at("fx").get<double>();
-  k.fy = j.at("fy").get<double>();
-  k.cx = j.at("cx").get<double>();
-  k.cy = j.at("cy").get<double>();
-  k.k1 = j.at("k1").get<double>();
-  k.k2 = j.at("k2").get<double>();
-  return k;
-}
 
 nlohmann::json OrientationJson(const FrameOrientation& o) {
   nlohmann::json j = {{"source", o.source.string()},
@@ -86,12 +48,12 @@ nlohmann::json CamerasJson(const ReconstructResult& r) {
   cams["format"] = "jointdq-cameras";
   cams["version"] = 1;
   cams["units"] = r.Metric() ? "mm" : "arbitrary";
-  cams["intrinsics"] = IntrinsicsJson(r.intrinsics);
+  cams["intrinsics"] = IntrinsicsToJson(r.intrinsics);
   cams["frames"] = nlohmann::json::array();
   for (size_t f = 0; f < r.frames.size() && f < r.cam_from_world.size(); ++f) {
     if (!r.cam_from_world[f]) continue;
     nlohmann::json frame = {{"image", r.frames[f].string()},
-                            {"cam_from_world", Matrix4Json(*r.cam_from_world[f])}};
+                            {"cam_from_world", PoseToJson(*r.cam_from_world[f])}};
     if (f < r.orientation.size()) frame["orientation"] = OrientationJson(r.orientation[f]);
     cams["frames"].push_back(std::move(frame));
   }
@@ -150,7 +112,7 @@ nlohmann::json ReconJson(const ReconstructResult& r) {
   j["points"] = r.points;
   j["observations"] = r.observations;
   j["mean_reprojection_error_px"] = r.mean_reprojection_px;
-  j["intrinsics"] = IntrinsicsJson(r.intrinsics);
+  j["intrinsics"] = IntrinsicsToJson(r.intrinsics);
   j["intrinsics_source"] = r.intrinsics_source;
   j["scale"] = {{"source", r.scale_source},
                 {"mm_per_model_unit", r.mm_per_unit},

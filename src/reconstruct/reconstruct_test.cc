@@ -18,6 +18,7 @@
 #include <opencv2/imgproc.hpp>
 #include <tuple>
 
+#include "core/camera_json.h"
 #include "core/error.h"
 #include "io/ply_reader.h"
 #include "metrics/surface_distance.h"
@@ -33,16 +34,6 @@ namespace fs = std::filesystem;
 fs::path TempDir(const std::string& name) {
   const fs::path p = fs::temp_directory_path() / ("jointdq_reconstruct_test_" + name);
   fs::remove_all(p);
-  return p;
-}
-
-Pose PoseFromJson(const nlohmann::json& rows) {
-  Eigen::Matrix4d m;
-  for (int r = 0; r < 4; ++r) {
-    for (int c = 0; c < 4; ++c) m(r, c) = rows[r][c].get<double>();
-  }
-  Pose p;
-  p.matrix() = m;
   return p;
 }
 

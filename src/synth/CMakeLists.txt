@@ -15,7 +15,6 @@ add_library(jointdq_synth
   renderer.cc
   scene.cc
   scene_random.cc
-  scene_json.cc
   sweep_record.cc
   synth.cc
   textures.cc

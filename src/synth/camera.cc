@@ -12,43 +12,14 @@ namespace {
 constexpr double kDeg = std::numbers::pi / 180;
 }
 
-Eigen::Vector2d Intrinsics::Project(const Eigen::Vector3d& p_cam) const {
-  const double x = p_cam.x() / p_cam.z(), y = p_cam.y() / p_cam.z();
-  const double r2 = x * x + y * y;
-  const double d = 1 + k1 * r2 + k2 * r2 * r2;
-  return {fx * x * d + cx, fy * y * d + cy};
-}
-
-Eigen::Vector2d Intrinsics::Unproject(double u, double v) const {
-  const double xd = (u - cx) / fx, yd = (v - cy) / fy;
-  if (k1 == 0 && k2 == 0) return {xd, yd};
-  // Newton iterations on r_d = r (1 + k1 r^2 + k2 r^4).
-  const double rd = std::hypot(xd, yd);
-  double r = rd;
-  for (int it = 0; it < 20; ++it) {
-    const double r2 = r * r;
-    const double f = r * (1 + k1 * r2 + k2 * r2 * r2) - rd;
-    const double df = 1 + 3 * k1 * r2 + 5 * k2 * r2 * r2;
-    const double step = f / df;
-    r -= step;
-    if (std::abs(step) < 1e-14) break;
-  }
-  const double scale = rd > 0 ? r / rd : 1.0;
-  return {xd * scale, yd * scale};
-}
-
-Intrinsics PhoneIntrinsics(int width, int height) {
-  Intrinsics k;
+CameraIntrinsics PhoneIntrinsics(int width, int height) {
+  CameraIntrinsics k;
   k.width = width;
   k.height = height;
   k.fx = k.fy = 1500.0 * width / 1920.0;
   k.cx = (width - 1) / 2.0;
   k.cy = (height - 1) / 2.0;
   return k;
-}
-
-Eigen::Vector3d CameraCenter(const Pose& cam_from_world) {
-  return cam_from_world.inverse().translation();
 }
 
 Pose LookAtPose(const Eigen::Vector3d& target, double height_mm, double tilt_rad,
@@ -120,7 +91,7 @@ std::vector<Pose> HandheldTrajectory(std::uint64_t seed, const TrajectoryOptions
   return poses;
 }
 
-Box2 GroundFootprint(const std::vector<Pose>& poses, const Intrinsics& k, double pad_mm,
+Box2 GroundFootprint(const std::vector<Pose>& poses, const CameraIntrinsics& k, double pad_mm,
                      const Box2& limit) {
   Box2 box{1e30, 1e30, -1e30, -1e30};
   for (const Pose& cam_from_world : poses) {
@@ -138,7 +109,7 @@ Box2 GroundFootprint(const std::vector<Pose>& poses, const Intrinsics& k, double
                        : side == 1 ? s * k.height
                        : side == 2 ? k.height
                                    : (1 - s) * k.height;
-      const Eigen::Vector2d xy = k.Unproject(u - 0.5, v - 0.5);
+      const Eigen::Vector2d xy = k.Unproject({u - 0.5, v - 0.5});
       const Eigen::Vector3d d = world_from_cam.linear() * Eigen::Vector3d(xy.x(), xy.y(), 1.0);
       // Rays near or above the horizon reach the domain limit.
       const double t = d.z() < -1e-3 ? -c.z() / d.z() : 1e7;

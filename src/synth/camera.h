@@ -1,6 +1,4 @@
-// Phone-like pinhole cameras (OpenCV convention: x right, y down, z forward; pixel (u, v) with
-// integer values at pixel centres) with two-term radial distortion, and handheld trajectories
-// along the joint.
+// Phone-like cameras (the model of core/camera.h) and handheld trajectories along the joint.
 #pragma once
 
 #include <Eigen/Core>
@@ -8,28 +6,13 @@
 #include <cstdint>
 #include <vector>
 
+#include "core/camera.h"
 #include "synth/scene.h"
 
 namespace jointdq::synth {
 
-struct Intrinsics {
-  int width = 1920, height = 1080;
-  double fx = 1500, fy = 1500, cx = 959.5, cy = 539.5;
-  double k1 = 0, k2 = 0;  // radial distortion: x_d = x (1 + k1 r^2 + k2 r^4), r^2 = x^2 + y^2
-
-  // Projects a point in camera coordinates (z > 0) to pixel coordinates.
-  [[nodiscard]] Eigen::Vector2d Project(const Eigen::Vector3d& p_cam) const;
-  // The undistorted normalised image coordinates (x/z, y/z) of pixel (u, v).
-  [[nodiscard]] Eigen::Vector2d Unproject(double u, double v) const;
-};
-
 // A phone camera for a picture of `width` x `height`: fx about 1500 px at 1920 wide.
-[[nodiscard]] Intrinsics PhoneIntrinsics(int width, int height);
-
-// cam_from_world as a rigid 4x4 transform.
-using Pose = Eigen::Isometry3d;
-
-[[nodiscard]] Eigen::Vector3d CameraCenter(const Pose& cam_from_world);
+[[nodiscard]] CameraIntrinsics PhoneIntrinsics(int width, int height);
 
 struct TrajectoryOptions {
   int num_frames = 50;
@@ -59,7 +42,8 @@ struct TrajectoryOptions {
 
 // The part of the slab plane z = 0 seen by any of the cameras, padded by `pad_mm` and clipped to
 // `limit`.
-[[nodiscard]] Box2 GroundFootprint(const std::vector<Pose>& poses, const Intrinsics& intrinsics,
-                                   double pad_mm, const Box2& limit);
+[[nodiscard]] Box2 GroundFootprint(const std::vector<Pose>& poses,
+                                   const CameraIntrinsics& intrinsics, double pad_mm,
+                                   const Box2& limit);
 
 }  // namespace jointdq::synth

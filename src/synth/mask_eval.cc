@@ -8,7 +8,7 @@ namespace jointdq::synth {
 
 std::vector<std::uint8_t> ProjectDamageMask(const ColoredMesh& mesh,
                                             std::span<const std::uint8_t> face_is_damage,
-                                            const Intrinsics& k, const Pose& cam_from_world) {
+                                            const CameraIntrinsics& k, const Pose& cam_from_world) {
   const int w = k.width, h = k.height;
   std::vector<float> depth(static_cast<size_t>(w) * h, std::numeric_limits<float>::infinity());
   std::vector<std::uint8_t> mask(static_cast<size_t>(w) * h, 0);

@@ -15,7 +15,7 @@ namespace jointdq::synth {
 // 255 where the nearest face of `mesh` is damage (face_is_damage[f] != 0), else 0.
 [[nodiscard]] std::vector<std::uint8_t> ProjectDamageMask(
     const ColoredMesh& mesh, std::span<const std::uint8_t> face_is_damage,
-    const Intrinsics& intrinsics, const Pose& cam_from_world);
+    const CameraIntrinsics& intrinsics, const Pose& cam_from_world);
 
 // Intersection over union of two 0/non-zero masks; 1 when both are empty.
 [[nodiscard]] double MaskIoU(std::span<const std::uint8_t> a, std::span<const std::uint8_t> b);

@@ -203,7 +203,7 @@ bool HitIsDamage(const Scene& s, const RayHit& hit) {
   return l[v] == kLabelDamage && l[v + s.nx + 1] == kLabelDamage && l[third] == kLabelDamage;
 }
 
-RenderedFrame Render(const Scene& s, const Intrinsics& k, const Pose& cam_from_world) {
+RenderedFrame Render(const Scene& s, const CameraIntrinsics& k, const Pose& cam_from_world) {
   RenderedFrame f;
   f.width = k.width;
   f.height = k.height;
@@ -290,7 +290,7 @@ RenderedFrame Render(const Scene& s, const Intrinsics& k, const Pose& cam_from_w
   for (int row = 0; row < k.height; ++row) {
     for (int col = 0; col < k.width; ++col) {
       const Eigen::Vector2d xy = distorted
-                                     ? k.Unproject(col, row)
+                                     ? k.Unproject(Eigen::Vector2d(col, row))
                                      : Eigen::Vector2d((col - k.cx) / k.fx, (row - k.cy) / k.fy);
       const Eigen::Vector3d d = R * Eigen::Vector3d(xy.x(), xy.y(), 1.0);
       RayHit hit;
@@ -313,7 +313,7 @@ RenderedFrame Render(const Scene& s, const Intrinsics& k, const Pose& cam_from_w
           // Albedo at the pixel's corners: one value means no edge crosses the pixel.
           auto albedo_at = [&](double u, double v) {
             const Eigen::Vector2d sxy = distorted
-                                            ? k.Unproject(u, v)
+                                            ? k.Unproject({u, v})
                                             : Eigen::Vector2d((u - k.cx) / k.fx, (v - k.cy) / k.fy);
             const Eigen::Vector3d sd = R * Eigen::Vector3d(sxy.x(), sxy.y(), 1.0);
             const double st = -o.z() / sd.z();

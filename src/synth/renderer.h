@@ -33,7 +33,7 @@ struct RayHit {
 [[nodiscard]] bool HitIsDamage(const Scene& scene, const RayHit& hit);
 
 // Renders one frame (parallel over rows; the result does not depend on the thread count).
-[[nodiscard]] RenderedFrame Render(const Scene& scene, const Intrinsics& intrinsics,
+[[nodiscard]] RenderedFrame Render(const Scene& scene, const CameraIntrinsics& intrinsics,
                                    const Pose& cam_from_world);
 
 }  // namespace jointdq::synth

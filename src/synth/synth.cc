@@ -1,6 +1,6 @@
 #include "synth/synth.h"
 
-#include "synth/scene_json.h"
+#include "core/camera_json.h"
 
 #include <omp.h>
 #include <spdlog/spdlog.h>
@@ -42,7 +42,7 @@ void CheckPositive(double v, const std::string& option) {
 }
 
 // Heightfield spacing: about 1.5 ground pixels at the closest camera, 0.5 to 2 mm.
-double AutoCell(const std::vector<Pose>& poses, const Intrinsics& k) {
+double AutoCell(const std::vector<Pose>& poses, const CameraIntrinsics& k) {
   double min_height = 1e30;
   for (const Pose& p : poses) min_height = std::min(min_height, CameraCenter(p).z());
   const double gsd = min_height / k.fx;
@@ -64,8 +64,8 @@ CameraEffects RandomEffects(Rng& rng, const SynthOptions& o) {
 }
 
 // Motion blur from the camera's image-plane speed over a short exposure.
-void SetMotionBlur(Rng& rng, const Intrinsics& k, const Pose& a, const Pose& b, double shutter,
-                   CameraEffects& e) {
+void SetMotionBlur(Rng& rng, const CameraIntrinsics& k, const Pose& a, const Pose& b,
+                   double shutter, CameraEffects& e) {
   const Eigen::Vector3d ca = CameraCenter(a);
   const Eigen::Vector3d ground = ca - Eigen::Vector3d(0, 0, ca.z());  // below the camera
   const Eigen::Vector3d pa = a * ground, pb = b * ground;
@@ -265,7 +265,7 @@ std::vector<DatasetSample> DrawDataset(const SynthOptions& o) {
     sample.sample_seed = master.Seed64();
     Rng rng(sample.sample_seed);
     // Camera: any height, tilt and joint orientation, looking somewhere along the joint.
-    Intrinsics k = PhoneIntrinsics(o.width, o.height);
+    CameraIntrinsics k = PhoneIntrinsics(o.width, o.height);
     k.fx = k.fy = k.fx * rng.Uniform(0.85, 1.2);
     k.cx += rng.Uniform(-0.01, 0.01) * o.width;
     k.cy += rng.Uniform(-0.01, 0.01) * o.height;
@@ -310,7 +310,7 @@ SynthSummary RunDataset(const SynthOptions& o, const fs::path& dir) {
   for (int n = 0; n < o.dataset; ++n) {
     const DatasetSample& sample = samples[static_cast<size_t>(n)];
     const std::uint64_t sample_seed = sample.sample_seed;
-    const Intrinsics& k = sample.intrinsics;
+    const CameraIntrinsics& k = sample.intrinsics;
     const Pose& pose = sample.cam_from_world;
     const CameraEffects& e = sample.effects;
     auto start = std::chrono::steady_clock::now();

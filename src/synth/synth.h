@@ -57,7 +57,7 @@ struct SynthOptions {
 // Everything needed to render a sweep: the scene, the camera, its poses and per-frame effects.
 struct SweepSetup {
   Scene scene;
-  Intrinsics intrinsics;
+  CameraIntrinsics intrinsics;
   std::vector<Pose> poses;  // cam_from_world per frame
   std::vector<CameraEffects> effects;
 };
@@ -69,7 +69,7 @@ struct SweepSetup {
 // geometry is built or pixel rendered.
 struct DatasetSample {
   std::uint64_t sample_seed = 0;
-  Intrinsics intrinsics;
+  CameraIntrinsics intrinsics;
   Pose cam_from_world;
   SceneSpec scene;
   CameraEffects effects;

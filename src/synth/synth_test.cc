@@ -12,6 +12,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "core/camera_json.h"
 #include "core/error.h"
 #include "io/mesh_io.h"
 #include "quantify/quantify.h"
@@ -21,7 +22,6 @@
 #include "synth/mask_eval.h"
 #include "synth/renderer.h"
 #include "synth/scene.h"
-#include "synth/scene_json.h"
 #include "synth/sweep_record.h"
 
 namespace jointdq::synth {
@@ -55,22 +55,8 @@ SynthOptions SmallOptions(const fs::path& out) {
   return o;
 }
 
-TEST(SynthCamera, ProjectUnprojectRoundTrip) {
-  Intrinsics k = PhoneIntrinsics(640, 360);
-  k.k1 = -0.1;
-  k.k2 = 0.03;
-  for (double u : {0.0, 100.0, 320.0, 639.0}) {
-    for (double v : {0.0, 180.0, 359.0}) {
-      const Eigen::Vector2d xy = k.Unproject(u, v);
-      const Eigen::Vector2d uv = k.Project(Eigen::Vector3d(xy.x(), xy.y(), 1.0));
-      EXPECT_NEAR(uv.x(), u, 1e-6);
-      EXPECT_NEAR(uv.y(), v, 1e-6);
-    }
-  }
-}
-
 TEST(SynthCamera, LookAtPoseSeesTargetAtPrincipalPoint) {
-  const Intrinsics k = PhoneIntrinsics(640, 360);
+  const CameraIntrinsics k = PhoneIntrinsics(640, 360);
   const Eigen::Vector3d target(120, -30, 0);
   const Pose pose = LookAtPose(target, 400, 0.3, 1.0, 0.2, 0.1);
   EXPECT_NEAR(CameraCenter(pose).z(), 400, 1e-9);
@@ -259,7 +245,7 @@ TEST(SynthOutput, GroundTruthMatchesQuantifyAndMasks) {
   EXPECT_NEAR(q.jdi_percent, scene["ground_truth"]["jdi_percent"].get<double>(), 1e-6);
   EXPECT_EQ(q.regions.size(), scene["ground_truth"]["spalls"].size());
 
-  const Intrinsics k = IntrinsicsFromJson(scene["intrinsics"]);
+  const CameraIntrinsics k = IntrinsicsFromJson(scene["intrinsics"]);
   double iou_sum = 0;
   size_t damage_px = 0;
   for (const auto& frame : scene["frames"]) {
@@ -291,7 +277,7 @@ TEST(SynthOutput, MarkersAreDetectedAtTheirProjectedCorners) {
   RunSynth(o);
   const nlohmann::json scene = ReadJson(out / "scene.json");
   ASSERT_EQ(scene["markers"].size(), 4u);
-  const Intrinsics k = IntrinsicsFromJson(scene["intrinsics"]);
+  const CameraIntrinsics k = IntrinsicsFromJson(scene["intrinsics"]);
   const auto dict = cv::aruco::getPredefinedDictionary(cv::aruco::DICT_APRILTAG_36h11);
   auto params = cv::aruco::DetectorParameters::create();
   params->cornerRefinementMethod = cv::aruco::CORNER_REFINE_SUBPIX;
