@@ -4,14 +4,16 @@
 // recall and error per image) with IoU and F1, per surface and overall, plus inference time.
 //
 // Usage: segment_eval [--model PATH] [--frames N] [--seed S] [--threads T] [--out DIR]
-//                     [--calibrate OUT_MODEL] [--working-size PX]
+//                     [--calibrate OUT_MODEL] [--working-size PX] [--also-working-size PX]
 //
-// --working-size runs the model at another inference size than its own (the longer side, px).
+// --working-size runs the model at another inference size than its own (the longer side, px);
+// --also-working-size PX (repeatable) averages the probabilities with those at further sizes
+// (0: one pass, not the model's own further sizes).
 //
 // --calibrate first renders a calibration set (seeds from 800000, distinct from the held-out
 // seeds, `--frames` per surface), picks the probability threshold with the best pooled F1
-// (0.20 to 0.80 in steps of 0.05), writes the model with that threshold to OUT_MODEL and then
-// evaluates OUT_MODEL on the held-out frames.
+// (0.20 to 0.80 in steps of 0.05), writes the model with that threshold and the working sizes
+// it was calibrated at to OUT_MODEL and then evaluates OUT_MODEL on the held-out frames.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -143,8 +145,10 @@ fs::path Calibrate(const fs::path& model, const fs::path& out_model, int frames,
   }
   segment::LoadedModel loaded = segment::LoadModel(model);
   loaded.info.probability_threshold = thresholds[best];
-  // Calibrated at another inference size: the written model runs at that size.
-  if (predict.working_size > 0) loaded.info.working_size = predict.working_size;
+  // Calibrated at other inference sizes: the written model runs at those sizes by default.
+  const std::vector<int> sizes = predictor.WorkingSizes();
+  loaded.info.working_size = sizes.front();
+  loaded.info.also_working_sizes.assign(sizes.begin() + 1, sizes.end());
   loaded.info.training["calibrated_threshold"] = {{"threshold", thresholds[best]},
                                                   {"criterion", "best pooled F1"},
                                                   {"frames_per_surface", frames},
@@ -169,7 +173,7 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[i], "--help") || !std::strcmp(argv[i], "-h")) {
       std::printf(
           "usage: segment_eval [--model PATH] [--frames N] [--seed S] [--threads T] [--out DIR] "
-          "[--calibrate OUT_MODEL] [--working-size PX]\n");
+          "[--calibrate OUT_MODEL] [--working-size PX] [--also-working-size PX]...\n");
       return 0;
     }
   }
@@ -198,11 +202,14 @@ int main(int argc, char** argv) {
     }
     segment::DamagePredictor predictor = segment::DamagePredictor::FromFile(model, "cpu");
     predictor.set_options(predict);
+    std::string sizes;
+    for (const int size : predictor.WorkingSizes()) {
+      sizes += (sizes.empty() ? "" : " + ") + std::to_string(size);
+    }
     std::printf(
-        "model %s (working size %d px), %d held-out frames per surface at 1920x1080, seeds from "
-        "%llu\n\n",
-        model.string().c_str(),
-        predict.working_size > 0 ? predict.working_size : predictor.info().working_size, frames,
+        "model %s (working size %s px, threshold %.2f), %d held-out frames per surface at "
+        "1920x1080, seeds from %llu\n\n",
+        model.string().c_str(), sizes.c_str(), predictor.info().probability_threshold, frames,
         static_cast<unsigned long long>(seed));
     std::printf("%-10s %6s %6s %9s %9s %7s %7s %9s %9s %5s %9s\n", "surface", "images", "scored",
                 "recall", "error", "IoU", "F1", "pooled R", "pooled E", "other", "other FP");

@@ -226,7 +226,8 @@ void AddRunCommand(CLI::App& app) {
                 "Also segment each frame mirrored and average the two (twice the time)");
   cmd->add_option("--also-working-size", o.predict.also_sizes,
                   "Also segment each frame at this working size, px, and average the "
-                  "probabilities (repeatable; each adds a pass)")
+                  "probabilities (repeatable; each adds a pass). Default: the sizes the model "
+                  "was calibrated with, when --working-size is the model's own; 0: one pass")
       ->allow_extra_args(false);  // one size per --also-working-size
   cmd->add_option("--max-frames", o.max_frames, "Keyframes taken from a video")
       ->capture_default_str();

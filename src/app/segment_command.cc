@@ -30,7 +30,8 @@ void AddSegmentCommand(CLI::App& app) {
                 "Also segment each image mirrored and average the two (twice the time)");
   cmd->add_option("--also-working-size", a->options.predict.also_sizes,
                   "Also segment each image at this working size, px, and average the "
-                  "probabilities (repeatable; each adds a pass)")
+                  "probabilities (repeatable; each adds a pass). Default: the sizes the model "
+                  "was calibrated with, when --working-size is the model's own; 0: one pass")
       ->allow_extra_args(false);  // one size per --also-working-size
   cmd->add_option("--batch", a->options.batch_size, "Images per batch")->capture_default_str();
   cmd->add_option("--threads", a->options.threads, "CPU threads (0: all cores)")

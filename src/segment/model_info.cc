@@ -7,6 +7,7 @@ namespace jointdq::segment {
 namespace {
 
 constexpr const char* kFormat = "jointdq.segmenter/1";
+constexpr size_t kMaxAlsoWorkingSizes = 4;  // each is one more pass of the network per frame
 
 }  // namespace
 
@@ -22,15 +23,18 @@ void NetworkConfig::Check() const {
 }
 
 nlohmann::json ToJson(const ModelInfo& info) {
-  return {{"format", kFormat},
-          {"encoder", info.network.encoder},
-          {"base_width", info.network.base_width},
-          {"fpn_channels", info.network.fpn_channels},
-          {"head_stride", info.network.head_stride},
-          {"working_size", info.working_size},
-          {"probability_threshold", info.probability_threshold},
-          {"training", info.training},
-          {"pretrained", info.pretrained}};
+  nlohmann::json j = {{"format", kFormat},
+                      {"encoder", info.network.encoder},
+                      {"base_width", info.network.base_width},
+                      {"fpn_channels", info.network.fpn_channels},
+                      {"head_stride", info.network.head_stride},
+                      {"working_size", info.working_size},
+                      {"probability_threshold", info.probability_threshold},
+                      {"training", info.training},
+                      {"pretrained", info.pretrained}};
+  // Written only when set, so files of one-pass models stay as they were.
+  if (!info.also_working_sizes.empty()) j["also_working_sizes"] = info.also_working_sizes;
+  return j;
 }
 
 ModelInfo ModelInfoFromJson(const nlohmann::json& j, const std::filesystem::path& source) {
@@ -47,6 +51,14 @@ ModelInfo ModelInfoFromJson(const nlohmann::json& j, const std::filesystem::path
     info.probability_threshold = j.value("probability_threshold", 0.5);
     info.training = j.value("training", nlohmann::json::object());
     info.pretrained = j.value("pretrained", nlohmann::json());
+    if (j.contains("also_working_sizes")) {
+      const nlohmann::json& sizes = j.at("also_working_sizes");
+      if (!sizes.is_array() || sizes.size() > kMaxAlsoWorkingSizes) {
+        throw FileError(source, "also_working_sizes must be a list of at most " +
+                                    std::to_string(kMaxAlsoWorkingSizes) + " sizes");
+      }
+      for (const nlohmann::json& size : sizes) info.also_working_sizes.push_back(JsonInteger(size));
+    }
   } catch (const nlohmann::json::exception& e) {
     throw FileError(source, std::string("corrupt model description: ") + e.what());
   }
@@ -57,6 +69,9 @@ ModelInfo ModelInfoFromJson(const nlohmann::json& j, const std::filesystem::path
   }
   if (info.working_size < 64 || info.working_size > 8192) {
     throw FileError(source, "working size out of range");
+  }
+  for (const int size : info.also_working_sizes) {
+    if (size < 64 || size > 8192) throw FileError(source, "also_working_sizes: size out of range");
   }
   if (!(info.probability_threshold > 0 && info.probability_threshold < 1)) {
     throw FileError(source, "probability threshold out of range (0 to 1, exclusive)");

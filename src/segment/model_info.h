@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string_view>
+#include <vector>
 
 #include "segment/network_config.h"
 
@@ -15,7 +16,10 @@ struct ModelInfo {
   NetworkConfig network;
   int working_size = 768;              // input images are resized so their longer side is this (px)
   double probability_threshold = 0.5;  // damage when p >= this
-  nlohmann::json training;             // provenance: data, epochs, metrics (free-form)
+  // Further working sizes (px) whose probabilities are averaged with the working size's: the
+  // multi-scale prediction the threshold was calibrated with (empty: one pass).
+  std::vector<int> also_working_sizes;
+  nlohmann::json training;  // provenance: data, epochs, metrics (free-form)
   // Where the encoder's starting weights came from (package, version, licence; null when trained
   // from scratch): the attribution the weights' licence asks for, kept through fine-tuning.
   nlohmann::json pretrained;

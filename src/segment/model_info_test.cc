@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <string>
+#include <vector>
 
 #include "core/error.h"
 
@@ -28,8 +29,14 @@ TEST(ModelInfo, ReadsADescriptionBackAsWritten) {
   EXPECT_EQ(info.network.encoder, "mobilenetv2");
   EXPECT_EQ(info.working_size, 1024);
   EXPECT_DOUBLE_EQ(info.probability_threshold, 0.6);
+  EXPECT_TRUE(info.also_working_sizes.empty());
+  EXPECT_FALSE(ToJson(info).contains("also_working_sizes"));  // one-pass files stay as they were
   const ModelInfo again = ModelInfoFromJson(ToJson(info), "again.pt");
   EXPECT_EQ(ToJson(again), ToJson(info));
+
+  ModelInfo multi = info;
+  multi.also_working_sizes = {768};
+  EXPECT_EQ(ModelInfoFromJson(ToJson(multi), "multi.pt").also_working_sizes, std::vector<int>{768});
 }
 
 TEST(ModelInfo, BadDescriptionsNameTheFile) {
@@ -48,6 +55,15 @@ TEST(ModelInfo, BadDescriptionsNameTheFile) {
   EXPECT_NE(RefusalOf("{").find("corrupt model description"), std::string::npos);
   EXPECT_NE(RefusalOf(std::string(1000, '[')).find("nested deeper"), std::string::npos);
   EXPECT_NE(RefusalOf(with("1024", "100000")).find("working size out of range"), std::string::npos);
+  const std::string sizes = "\"probability_threshold\"";
+  EXPECT_NE(RefusalOf(with(sizes, "\"also_working_sizes\": [768, 9],\n" + sizes))
+                .find("also_working_sizes: size out of range"),
+            std::string::npos);
+  EXPECT_NE(RefusalOf(with(sizes, "\"also_working_sizes\": 768,\n" + sizes)).find("must be a list"),
+            std::string::npos);
+  EXPECT_NE(RefusalOf(with(sizes, "\"also_working_sizes\": [1,2,3,4,5],\n" + sizes))
+                .find("must be a list of at most 4"),
+            std::string::npos);
 }
 
 }  // namespace

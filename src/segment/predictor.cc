@@ -35,10 +35,12 @@ void PredictOptions::Check() const {
     throw InputError("--working-size must be 0 (the model's) or 64 to 8192 px (got " +
                      std::to_string(working_size) + ")");
   }
+  if (also_sizes.size() == 1 && also_sizes[0] == 0) return;  // one pass, not the model's sizes
   for (const int size : also_sizes) {
     if (size < 64 || size > 8192) {
-      throw InputError("--also-working-size must be 64 to 8192 px (got " + std::to_string(size) +
-                       ")");
+      throw InputError(
+          "--also-working-size must be 64 to 8192 px, or a single 0 for one pass (got " +
+          std::to_string(size) + ")");
     }
   }
 }
@@ -66,8 +68,7 @@ std::vector<cv::Mat> DamagePredictor::Predict(const std::vector<cv::Mat>& images
   for (const cv::Mat& image : images) {
     if (image.size() != full) throw InputError("images in one batch must have one size");
   }
-  std::vector<int> sizes = {options_.working_size > 0 ? options_.working_size : info_.working_size};
-  sizes.insert(sizes.end(), options_.also_sizes.begin(), options_.also_sizes.end());
+  const std::vector<int> sizes = WorkingSizes();
   std::vector<cv::Mat> out;
   for (const int size : sizes) {
     std::vector<cv::Mat> p = PredictAt(images, WorkingSize(full, size));
@@ -81,6 +82,17 @@ std::vector<cv::Mat> DamagePredictor::Predict(const std::vector<cv::Mat>& images
     for (cv::Mat& m : out) m *= 1.0 / static_cast<double>(sizes.size());
   }
   return out;
+}
+
+std::vector<int> DamagePredictor::WorkingSizes() const {
+  std::vector<int> sizes = {options_.working_size > 0 ? options_.working_size : info_.working_size};
+  // The model's further sizes were calibrated with its own working size only.
+  const bool model_sizes = options_.also_sizes.empty() && options_.working_size == 0;
+  const std::vector<int>& also = model_sizes ? info_.also_working_sizes : options_.also_sizes;
+  for (const int size : also) {
+    if (size > 0) sizes.push_back(size);
+  }
+  return sizes;
 }
 
 std::vector<cv::Mat> DamagePredictor::PredictAt(const std::vector<cv::Mat>& images,

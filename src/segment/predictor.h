@@ -36,6 +36,9 @@ class DamagePredictor {
   // Throws InputError when `options` fail their check.
   void set_options(const PredictOptions& options);
   const PredictOptions& options() const { return options_; }
+  // The working sizes (px) each image is run at, the probabilities averaged: the working size
+  // first, then the further sizes of the options or, by default, of the model.
+  [[nodiscard]] std::vector<int> WorkingSizes() const;
 
  private:
   // One pass at one working size (px, WorkingSize's), probabilities at the images' size.

@@ -136,5 +136,42 @@ TEST(Predictor, AlsoWorkingSizesAverageTheScales) {
   }
 }
 
+// A model calibrated at several sizes (ModelInfo::also_working_sizes) is run at all of them by
+// default; --also-working-size replaces them, 0 runs the one pass, and another --working-size
+// drops them (they were calibrated with the model's own).
+TEST(Predictor, TheModelsOwnFurtherSizesAreTheDefault) {
+  LoadedModel m = SmallModel(64);
+  DamagePredictor single(m.net, m.info, torch::kCPU);
+  const cv::Mat img = NoiseImage(256, 128);
+  const cv::Mat at64 = single.Predict(img);
+  PredictOptions o;
+  o.working_size = 256;
+  single.set_options(o);
+  const cv::Mat at256 = single.Predict(img);
+  o.working_size = 128;
+  single.set_options(o);
+  const cv::Mat at128 = single.Predict(img);
+
+  m.info.also_working_sizes = {256};
+  DamagePredictor multi(m.net, m.info, torch::kCPU);
+  EXPECT_EQ(multi.WorkingSizes(), (std::vector<int>{64, 256}));
+  EXPECT_LT(cv::norm(multi.Predict(img), 0.5 * (at64 + at256), cv::NORM_INF), 1e-5);
+  o = PredictOptions{};
+  o.also_sizes = {0};
+  multi.set_options(o);
+  EXPECT_EQ(multi.WorkingSizes(), (std::vector<int>{64}));
+  EXPECT_LT(cv::norm(multi.Predict(img), at64, cv::NORM_INF), 1e-6);
+  o.also_sizes = {128};
+  multi.set_options(o);
+  EXPECT_LT(cv::norm(multi.Predict(img), 0.5 * (at64 + at128), cv::NORM_INF), 1e-5);
+  o.also_sizes.clear();
+  o.working_size = 128;
+  multi.set_options(o);
+  EXPECT_EQ(multi.WorkingSizes(), (std::vector<int>{128}));
+  o.working_size = 0;
+  o.also_sizes = {0, 0};  // 0 stands alone
+  EXPECT_THROW(multi.set_options(o), InputError);
+}
+
 }  // namespace
 }  // namespace jointdq::segment
