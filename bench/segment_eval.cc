@@ -4,8 +4,10 @@
 // recall and error per image) with IoU and F1, per surface and overall, plus inference time.
 //
 // Usage: segment_eval [--model PATH] [--frames N] [--seed S] [--threads T] [--out DIR]
-//                     [--calibrate OUT_MODEL] [--working-size PX] [--also-working-size PX]
+//                     [--calibrate OUT_MODEL] [--threshold T] [--working-size PX]
+//                     [--also-working-size PX]
 //
+// --threshold T scores at that probability threshold instead of the model's.
 // --working-size runs the model at another inference size than its own (the longer side, px);
 // --also-working-size PX (repeatable) averages the probabilities with those at further sizes
 // (0: one pass, not the model's own further sizes).
@@ -168,12 +170,14 @@ int main(int argc, char** argv) {
   int threads = 2;
   fs::path out = fs::temp_directory_path() / "jointdq_segment_eval";
   fs::path calibrated;
+  double threshold = 0;  // 0: the model's
   segment::PredictOptions predict;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--help") || !std::strcmp(argv[i], "-h")) {
       std::printf(
           "usage: segment_eval [--model PATH] [--frames N] [--seed S] [--threads T] [--out DIR] "
-          "[--calibrate OUT_MODEL] [--working-size PX] [--also-working-size PX]...\n");
+          "[--calibrate OUT_MODEL] [--threshold T] [--working-size PX] [--also-working-size "
+          "PX]...\n");
       return 0;
     }
   }
@@ -189,12 +193,16 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[i], "--threads")) threads = std::atoi(argv[i + 1]);
     if (!std::strcmp(argv[i], "--out")) out = argv[i + 1];
     if (!std::strcmp(argv[i], "--working-size")) predict.working_size = std::atoi(argv[i + 1]);
+    if (!std::strcmp(argv[i], "--threshold")) threshold = std::atof(argv[i + 1]);
     if (!std::strcmp(argv[i], "--also-working-size")) {
       predict.also_sizes.push_back(std::atoi(argv[i + 1]));
     }
   }
   try {
     predict.Check();  // before any frame is rendered
+    if (threshold != 0 && !(threshold > 0 && threshold < 1)) {
+      throw std::runtime_error("--threshold must be between 0 and 1");
+    }
     fs::create_directories(out);
     segment::SetThreads(threads);
     if (!calibrated.empty()) {
@@ -202,6 +210,7 @@ int main(int argc, char** argv) {
     }
     segment::DamagePredictor predictor = segment::DamagePredictor::FromFile(model, "cpu");
     predictor.set_options(predict);
+    if (threshold == 0) threshold = predictor.info().probability_threshold;
     std::string sizes;
     for (const int size : predictor.WorkingSizes()) {
       sizes += (sizes.empty() ? "" : " + ") + std::to_string(size);
@@ -209,7 +218,7 @@ int main(int argc, char** argv) {
     std::printf(
         "model %s (working size %s px, threshold %.2f), %d held-out frames per surface at "
         "1920x1080, seeds from %llu\n\n",
-        model.string().c_str(), sizes.c_str(), predictor.info().probability_threshold, frames,
+        model.string().c_str(), sizes.c_str(), threshold, frames,
         static_cast<unsigned long long>(seed));
     std::printf("%-10s %6s %6s %9s %9s %7s %7s %9s %9s %5s %9s\n", "surface", "images", "scored",
                 "recall", "error", "IoU", "F1", "pooled R", "pooled E", "other", "other FP");
@@ -230,7 +239,7 @@ int main(int argc, char** argv) {
         predict_seconds +=
             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         ++predicted;
-        const cv::Mat pred = probability >= predictor.info().probability_threshold;
+        const cv::Mat pred = probability >= threshold;
         const ConfusionArea c =
             CompareMasks(std::span<const std::uint8_t>(pred.data, pred.total()),
                          std::span<const std::uint8_t>(truth.data, truth.total()));

@@ -290,6 +290,9 @@ double MatchedArea(const ColoredMesh& a, const std::vector<std::uint8_t>& damage
 struct JointResult {
   std::string name, surface;
   double truth_area = 0, truth_jdi = 0;
+  // The damage seen from above (mm2): the truth's, and the report's beside its 3D area (the
+  // report's mesh quantified with the report's settings, in its own frame and mm).
+  double truth_planimetric = 0, report_area = 0, report_planimetric = 0;
   std::map<std::string, Score> by_rule;  // "190".."250", "fused"
   bool truth_ok = true, decided_ok = true;
   double decided_jdi = 0;
@@ -319,8 +322,9 @@ using FaceSet = std::vector<std::uint8_t>;  // per face, 1 = damaged
 struct JointFiles {
   nlohmann::json scene, report, cams, recon;
   ColoredMesh gt;
-  FaceSet gt_damage;  // the true damage: gt_mesh.ply's pure red faces
-  ColoredMesh mesh;   // the report's, in its slab frame until AlignToTruth
+  FaceSet gt_damage;              // the true damage: gt_mesh.ply's pure red faces
+  double gt_planimetric_mm2 = 0;  // their area seen from above
+  ColoredMesh mesh;               // the report's, in its slab frame until AlignToTruth
 };
 
 JointFiles ReadJointFiles(const fs::path& synth, const fs::path& report_dir) {
@@ -329,8 +333,10 @@ JointFiles ReadJointFiles(const fs::path& synth, const fs::path& report_dir) {
   f.report = ReadJson(report_dir / "report.json");
   f.cams = ReadJson(report_dir / "reconstruction" / "cameras.json");
   f.gt = jointdq::ReadPly(synth / "gt_mesh.ply");
-  f.gt_damage =
-      jointdq::quantify::Quantify(f.gt, jointdq::quantify::QuantifyOptions()).face_is_damage;
+  const jointdq::quantify::QuantifyResult truth =
+      jointdq::quantify::Quantify(f.gt, jointdq::quantify::QuantifyOptions());
+  f.gt_damage = truth.face_is_damage;
+  f.gt_planimetric_mm2 = truth.damage_planimetric_area_mm2;
   f.mesh = jointdq::ReadPly(report_dir / "reconstruction" / "mesh.ply");
   f.recon = ReadJson(report_dir / "reconstruction" / "recon.json");
   return f;
@@ -343,6 +349,7 @@ JointResult ReportFacts(const std::string& name, const JointFiles& f) {
   r.surface = f.scene.value("surface", "?");
   r.truth_area = f.scene["ground_truth"]["damage_area_mm2"].get<double>();
   r.truth_jdi = f.scene["ground_truth"]["jdi_percent"].get<double>();
+  r.truth_planimetric = f.gt_planimetric_mm2;
   r.truth_ok = r.truth_jdi < f.report["accept_below_percent"].get<double>();
   r.decided_ok = f.report["acceptable"].get<bool>();
   r.decided_jdi = f.report["jdi_percent"].get<double>();
@@ -982,6 +989,9 @@ JointResult Evaluate(const fs::path& synth, const fs::path& report_dir, const Ev
   // with the truth once the mesh is aligned (face indices do not change).
   const jointdq::quantify::QuantifyOptions base = ReportQuantifyOptions(f, eo);
   const std::map<std::string, FaceSet> damage = DamageByRule(f.mesh, base);
+  const jointdq::quantify::QuantifyResult areas = jointdq::quantify::Quantify(f.mesh, base);
+  r.report_area = areas.damage_area_mm2;
+  r.report_planimetric = areas.damage_planimetric_area_mm2;
   std::vector<Variant> variants;
   if (eo.prob_sweep && !f.mesh.damage.empty()) variants = ProbabilitySweep(f.mesh, base);
   if (eo.hysteresis && !f.mesh.damage.empty()) {
@@ -1247,6 +1257,32 @@ void PrintBySurface(const std::vector<JointResult>& results) {
       verdict_agree, results.size(), max_jdi_diff);
 }
 
+// The report's damaged area both ways against the truth's: the 3D surface (the paper's, the
+// JDI's) and the planimetric area (seen from above).
+void PrintAreas(const std::vector<JointResult>& results) {
+  std::printf(
+      "\ndamaged area, report against truth (mm2; error = report / truth - 1)\n"
+      "%-14s %9s %9s %8s | %9s %9s %8s\n",
+      "joint", "true 3D", "report", "error", "true plan", "report", "error");
+  double e3 = 0, ep = 0;
+  int n = 0;
+  for (const JointResult& r : results) {
+    const double d3 = r.report_area / r.truth_area - 1,
+                 dp = r.report_planimetric / r.truth_planimetric - 1;
+    std::printf("%-14s %9.1f %9.1f %7.1f%% | %9.1f %9.1f %7.1f%%\n", r.name.c_str(), r.truth_area,
+                r.report_area, 100 * d3, r.truth_planimetric, r.report_planimetric, 100 * dp);
+    if (std::isfinite(d3) && std::isfinite(dp)) {
+      e3 += std::abs(d3);
+      ep += std::abs(dp);
+      ++n;
+    }
+  }
+  if (n > 0) {
+    std::printf("%-14s %9s %9s %7.1f%% | %9s %9s %7.1f%%  (mean |error|)\n", "mean", "", "",
+                100 * e3 / n, "", "", 100 * ep / n);
+  }
+}
+
 // Table 3: the report's time per stage, per joint and mean.
 void PrintTable3(const std::vector<JointResult>& results) {
   std::printf("\nTable 3: time per stage (s)\n%-14s %7s %7s %8s %12s %9s %7s %8s %6s\n", "joint",
@@ -1278,6 +1314,9 @@ void WriteResultsJson(const std::vector<JointResult>& results, const fs::path& p
                  {"surface", r.surface},
                  {"truth_jdi_percent", r.truth_jdi},
                  {"truth_damage_area_mm2", r.truth_area},
+                 {"truth_damage_planimetric_area_mm2", r.truth_planimetric},
+                 {"report_damage_area_mm2", r.report_area},
+                 {"report_damage_planimetric_area_mm2", r.report_planimetric},
                  {"report_jdi_percent", r.decided_jdi},
                  {"verdict_agrees", r.truth_ok == r.decided_ok},
                  {"rules", rules_json},
@@ -1310,6 +1349,7 @@ int main(int argc, char** argv) {
   }
   PrintTable2(results);
   PrintBySurface(results);
+  PrintAreas(results);
   PrintTable3(results);
   if (!args->json_out.empty()) WriteResultsJson(results, args->json_out);
   return 0;

@@ -12,6 +12,7 @@ namespace {
 nlohmann::json JdiJson(const quantify::QuantifyResult& r) {
   return {{"jdi_percent", r.jdi_percent},
           {"damage_area_mm2", r.damage_area_mm2},
+          {"damage_planimetric_area_mm2", r.damage_planimetric_area_mm2},
           {"acceptable", r.acceptable},
           {"faces_damaged", r.faces_damaged}};
 }
@@ -189,7 +190,8 @@ nlohmann::json BuildReportJson(const ReportInputs& in) {
 
   j["decided_by"] = JdiModeName(o.mode);
   j["jdi_percent"] = decides.jdi_percent;
-  j["damage_area_mm2"] = decides.damage_area_mm2;
+  j["damage_area_mm2"] = decides.damage_area_mm2;  // 3D surface area (the paper's; the JDI's)
+  j["damage_planimetric_area_mm2"] = decides.damage_planimetric_area_mm2;  // seen from above
   j["acceptable"] = decides.acceptable;
   j["verdict"] = decides.acceptable ? "acceptable" : "not acceptable";
   j["accept_below_percent"] = o.accept_below_percent;

@@ -94,7 +94,10 @@ struct QuantifyResult {
   size_t faces_total = 0;
   size_t faces_damaged = 0;
   double surface_area_mm2 = 0.0;  // area of the mesh inside the window
-  double damage_area_mm2 = 0.0;
+  double damage_area_mm2 = 0.0;   // the damaged faces' 3D surface area (the paper's)
+  // The same faces projected on the mesh's x-y plane (the slab plane of an aligned mesh): the
+  // damage as a plan view or a survey sketch shows it, without its walls and floor relief.
+  double damage_planimetric_area_mm2 = 0.0;
   double jdi_percent = 0.0;
   bool acceptable = true;
   std::vector<DamageRegion> regions;         // connected damaged regions, largest first

@@ -15,6 +15,7 @@ nlohmann::json QuantifyReportJson(const QuantifyResult& result, const QuantifyOp
   j["schema"] = "jointdq.quantify/1";
   j["mesh"] = mesh_path.string();
   j["damage_area_mm2"] = result.damage_area_mm2;
+  j["damage_planimetric_area_mm2"] = result.damage_planimetric_area_mm2;
   j["jdi_percent"] = result.jdi_percent;
   j["acceptable"] = result.acceptable;
   j["accept_below_percent"] = options.accept_below_percent;

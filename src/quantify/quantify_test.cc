@@ -24,6 +24,7 @@ ColoredMesh SlabWithPatch() {
 TEST(Quantify, FlatPatchAreaIsExact) {
   const QuantifyResult r = Quantify(SlabWithPatch(), {});
   EXPECT_NEAR(r.damage_area_mm2, 240.0, 1e-9);
+  EXPECT_NEAR(r.damage_planimetric_area_mm2, 240.0, 1e-9);
   EXPECT_EQ(r.faces_damaged, 30u * 8u * 2u);
   EXPECT_EQ(r.faces_total, 100u * 40u * 2u);
   EXPECT_NEAR(r.surface_area_mm2, 4000.0, 1e-9);
@@ -39,7 +40,11 @@ TEST(Quantify, TiltedAndVerticalFacesKeepTheirArea) {
                         Eigen::AngleAxisd(angle_deg * std::numbers::pi / 180,
                                           Eigen::Vector3d(1, 0.3, 0).normalized());
     testing::Transform(mesh, t);
-    EXPECT_NEAR(Quantify(mesh, {}).damage_area_mm2, 240.0, 1e-9);
+    const QuantifyResult r = Quantify(mesh, {});
+    EXPECT_NEAR(r.damage_area_mm2, 240.0, 1e-9);
+    // Seen from above, the patch is foreshortened by the tilt's cosine (a vertical one vanishes).
+    const Eigen::Vector3d normal = t.linear() * Eigen::Vector3d::UnitZ();
+    EXPECT_NEAR(r.damage_planimetric_area_mm2, 240.0 * std::abs(normal.z()), 1e-9);
   }
 }
 
@@ -49,7 +54,9 @@ TEST(Quantify, SawcutWallsCountTheirTrueArea) {
   ColoredMesh wall = MakeGrid(50, 10, 1.0, {0.0, 0.0}, Rectangle(0, 50, 0, 10, kDamageRed));
   for (Eigen::Vector3d& p : wall.positions) p = {p.x(), 0.0, -p.y()};
   testing::Append(mesh, wall);
-  EXPECT_NEAR(Quantify(mesh, {}).damage_area_mm2, 500.0, 1e-9);
+  const QuantifyResult r = Quantify(mesh, {});
+  EXPECT_NEAR(r.damage_area_mm2, 500.0, 1e-9);
+  EXPECT_NEAR(r.damage_planimetric_area_mm2, 0.0, 1e-9);  // a wall has no top-down area
 }
 
 TEST(Quantify, SawcutGrooveIsExcludedBelowTheSlabAndInsideItsRim) {
@@ -231,6 +238,7 @@ TEST(Quantify, UnitsScaleAreasQuadratically) {
   options.scale_to_mm = 1000.0;
   const QuantifyResult r = Quantify(mesh, options);
   EXPECT_NEAR(r.damage_area_mm2, 240.0, 1e-6);
+  EXPECT_NEAR(r.damage_planimetric_area_mm2, 240.0, 1e-6);
   ASSERT_EQ(r.regions.size(), 1u);
   EXPECT_NEAR(r.regions[0].bbox_min_mm.x(), 20.0, 1e-9);
   EXPECT_NEAR(r.regions[0].bbox_max_mm.y(), 18.0, 1e-9);

@@ -152,7 +152,9 @@ void AppendHeader(std::string& h, const json& report) {
     h += "</th><td>" + value + "</td></tr>\n";
   };
   row("Joint Damage Index", Measure(report, "jdi_percent", 2, "%"));
-  row("Damaged area", Measure(report, "damage_area_mm2", 1, "mm&sup2;"));
+  row("Damaged area (3D surface, the JDI's)", Measure(report, "damage_area_mm2", 1, "mm&sup2;"));
+  row("Damaged area seen from above",
+      Measure(report, "damage_planimetric_area_mm2", 1, "mm&sup2;"));
   row("Decided by", Field(report, "decided_by"));
   row("Acceptance", "JDI &lt; " + limit_text);
   {
