@@ -129,7 +129,8 @@ DenseResult BuildDenseSurface(const DenseInput& in, const DenseOptions& o) {
   if (r.mesh.triangles.empty()) {
     r.warning =
         "dense surface: no part of the slab was matched in enough views (frames without "
-        "texture or overlap?); no mesh.ply written";
+        "texture or overlap?); no mesh.ply written. Film the joint again in one straight, slow "
+        "pass along it, 300-500 mm above the slab, so that each part of it is in several frames";
     r.mesh = ColoredMesh{};
     return r;
   }

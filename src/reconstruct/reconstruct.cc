@@ -531,7 +531,9 @@ DenseResult BuildDense(const ReconstructOptions& options, const FrameSet& set, S
       if (model.mm_per_unit > 0) result.groove_width_mm = line.width;
     } else {
       Warn(result,
-           "no sawcut groove found in the dense surface: x follows the camera path instead");
+           "no sawcut groove found in the dense surface: x follows the camera path instead, and "
+           "the groove is not kept out of the damage. Film the joint again in one straight, "
+           "slow pass along it, 300-500 mm above the slab, with the sawcut in every frame");
     }
     if (band > 0) CropToBand(dense.mesh, band);
   }
