@@ -104,22 +104,27 @@ TEST(Predictor, WorkingSizeOverridesTheModels) {
   }
 }
 
+// One pass of `predictor` at working size `size` (its options are reset afterwards).
+cv::Mat PredictAtSize(DamagePredictor& predictor, const cv::Mat& img, int size) {
+  PredictOptions o;
+  o.working_size = size;
+  predictor.set_options(o);
+  cv::Mat p = predictor.Predict(img);
+  predictor.set_options(PredictOptions{});
+  return p;
+}
+
 // --also-working-size: the probabilities at the model's size and at each extra size, averaged at
 // the picture's size; the model's own size comes first unless --working-size is given.
 TEST(Predictor, AlsoWorkingSizesAverageTheScales) {
   DamagePredictor predictor = SmallPredictor(64);
   const cv::Mat img = NoiseImage(256, 128);
   const cv::Mat at64 = predictor.Predict(img);
-  PredictOptions o;
-  o.working_size = 128;
-  predictor.set_options(o);
-  const cv::Mat at128 = predictor.Predict(img);
-  o.working_size = 256;
-  predictor.set_options(o);
-  const cv::Mat at256 = predictor.Predict(img);
+  const cv::Mat at128 = PredictAtSize(predictor, img, 128);
+  const cv::Mat at256 = PredictAtSize(predictor, img, 256);
   ASSERT_GT(cv::norm(at64, at256, cv::NORM_INF), 1e-4);
 
-  o.working_size = 0;
+  PredictOptions o;
   o.also_sizes = {256};
   predictor.set_options(o);
   EXPECT_LT(cv::norm(predictor.Predict(img), 0.5 * (at64 + at256), cv::NORM_INF), 1e-5);
@@ -144,19 +149,14 @@ TEST(Predictor, TheModelsOwnFurtherSizesAreTheDefault) {
   DamagePredictor single(m.net, m.info, torch::kCPU);
   const cv::Mat img = NoiseImage(256, 128);
   const cv::Mat at64 = single.Predict(img);
-  PredictOptions o;
-  o.working_size = 256;
-  single.set_options(o);
-  const cv::Mat at256 = single.Predict(img);
-  o.working_size = 128;
-  single.set_options(o);
-  const cv::Mat at128 = single.Predict(img);
+  const cv::Mat at128 = PredictAtSize(single, img, 128);
+  const cv::Mat at256 = PredictAtSize(single, img, 256);
 
   m.info.also_working_sizes = {256};
   DamagePredictor multi(m.net, m.info, torch::kCPU);
   EXPECT_EQ(multi.WorkingSizes(), (std::vector<int>{64, 256}));
   EXPECT_LT(cv::norm(multi.Predict(img), 0.5 * (at64 + at256), cv::NORM_INF), 1e-5);
-  o = PredictOptions{};
+  PredictOptions o;
   o.also_sizes = {0};
   multi.set_options(o);
   EXPECT_EQ(multi.WorkingSizes(), (std::vector<int>{64}));
