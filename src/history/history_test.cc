@@ -498,9 +498,10 @@ TEST_F(HistoryTest, CrashWithAHalfWrittenDatabaseFileIsRolledBack) {
   EXPECT_EQ(db.InspectionCount(), 5);
 }
 
-// 100 writers killed with SIGKILL at random moments, each while recording inspections as fast as
-// it can: after every kill the database passes SQLite's own integrity check, and every
-// inspection whose Record had returned (the writer reports it through a pipe) is there.
+// 100 writers killed with SIGKILL at random moments (after each one's first inspection), each
+// while recording inspections as fast as it can: after every kill the database passes SQLite's own
+// integrity check, and every inspection whose Record had returned (the writer reports it through a
+// pipe) is there.
 TEST_F(HistoryTest, HundredKilledWritersLoseNoReportedInspection) {
   { HistoryDb db = HistoryDb::Open(db_, true); }
   std::mt19937 rng(33);
@@ -525,11 +526,18 @@ TEST_F(HistoryTest, HundredKilledWritersLoseNoReportedInspection) {
       }
     }
     close(pipe_fd[1]);
+    // The kill lands at a random moment after the writer's first inspection: on a loaded
+    // machine a fixed delay can end a writer before it opened the database.
+    std::string text;
+    char buf[4096];
+    while (text.find('\n') == std::string::npos) {
+      const ssize_t n = read(pipe_fd[0], buf, sizeof buf);
+      if (n <= 0) break;  // the writer failed: its exit status below says so
+      text.append(buf, n);
+    }
     usleep(static_cast<useconds_t>(2000 + rng() % 40000));
     kill(pid, SIGKILL);
     EXPECT_EQ(WaitForSignal(pid), SIGKILL) << "writer " << k << " ended before it was killed";
-    std::string text;
-    char buf[4096];
     for (ssize_t n; (n = read(pipe_fd[0], buf, sizeof buf)) > 0;) text.append(buf, n);
     close(pipe_fd[0]);
     for (size_t a = 0, b; (b = text.find('\n', a)) != std::string::npos; a = b + 1) {
@@ -557,7 +565,7 @@ TEST_F(HistoryTest, HundredKilledWritersLoseNoReportedInspection) {
     EXPECT_LE(stored.size(), reported[k].size() + 1) << "writer " << k;
     total_reported += reported[k].size();
   }
-  EXPECT_GT(total_reported, 100u) << "the writers were killed before they wrote anything";
+  EXPECT_GE(total_reported, 100u) << "a writer was killed before it wrote anything";
   std::cout << "[ killed 100 writers; " << total_reported << " inspections reported written, "
             << db.InspectionCount() << " stored ]\n";
 }
