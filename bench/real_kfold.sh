@@ -16,7 +16,9 @@
 # model's step before the real photos), SYNTH (synthetic data folders, default those of
 # scripts/train-default-model.sh), OUT (out/real-kfold), JOINTDQ (build/src/app/jointdq); the
 # training step reads REAL_EPOCHS, REAL_STEPS, REAL_LR, REAL_WEIGHT and THREADS. THRESHOLD
-# segments at that probability threshold (default: each model's own). FOLD_LIST ("3 4") trains
+# segments at that probability threshold (default: each model's own), SEGMENT_ARGS adds options to
+# every `jointdq segment` (e.g. "--also-working-size 768", the shipped model's second size: the
+# fold models are training outputs and carry none). FOLD_LIST ("3 4") trains
 # and scores only those folds; the summary covers the folds scored so far and names the missing
 # ones. Two folds train about 1.4x faster side by side with THREADS=1 each than one after the
 # other with two threads:
@@ -36,8 +38,8 @@ mkdir -p "$out"
 mapfile -t names < <(ls "$real/images" | sort)
 n=${#names[@]}
 
-threshold=()
-if [ -n "${THRESHOLD:-}" ]; then threshold=(--threshold "$THRESHOLD"); fi
+read -r -a segment_opts <<<"${SEGMENT_ARGS:-}"
+if [ -n "${THRESHOLD:-}" ]; then segment_opts+=(--threshold "$THRESHOLD"); fi
 
 read -r -a fold_list <<<"${FOLD_LIST:-$(seq -s ' ' 0 $((folds - 1)))}"
 for k in "${fold_list[@]}"; do
@@ -51,7 +53,7 @@ done
 # of other folds may be reading the last one.
 tmp_base=$out/base.tmp-$$
 rm -rf "$tmp_base"
-"$jointdq" segment "$real/images" --out "$tmp_base/seg" --model "$base" "${threshold[@]}" >/dev/null
+"$jointdq" segment "$real/images" --out "$tmp_base/seg" --model "$base" "${segment_opts[@]}" >/dev/null
 "$jointdq" evaluate-2d --pred "$tmp_base/seg" --gt "$real" --json "$tmp_base/scores.json" >/dev/null
 rm -rf "$out/base"
 mv "$tmp_base" "$out/base"
@@ -75,7 +77,7 @@ for k in "${fold_list[@]}"; do
   fi
   # The last epoch is the fold's model (no validation split: every held-out photo is scored).
   "$jointdq" segment "$f/test/images" --out "$f/seg" --model "$f/run/checkpoint/model.pt" \
-    "${threshold[@]}" >/dev/null
+    "${segment_opts[@]}" >/dev/null
   "$jointdq" evaluate-2d --pred "$f/seg" --gt "$f/test" --json "$f/scores.json" >/dev/null
 done
 
