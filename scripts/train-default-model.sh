@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Reproduces the default model v8 on the CPU (a GPU is used when libtorch has one; none is needed):
+# Reproduces the default model v9 on the CPU (a GPU is used when libtorch has one; none is needed):
 #   1. renders the synthetic training sets (`jointdq synth --dataset`, all surfaces, distractors,
 #      lighting and camera effects randomised), all at 1920x1080 (phone video size): 260 frames
 #      into out/train-data-hd, 200 with four extra stains each (oil, rust, water, mud: hard
@@ -14,12 +14,15 @@
 #      data/real-spalling (half of each step's crops), scripts/train-real-step.sh, into
 #      out/train-v7-real,
 #   4. calibrates the probability threshold (best pooled F1 on synthetic frames, seeds from
-#      800000) into models/jointdq-damage.pt and evaluates it on the model card's held-out
-#      synthetic frames (bench/segment_eval),
+#      800000) for the probabilities averaged at 1024 and ALSO_SIZE (768) px, writes both into
+#      models/jointdq-damage.pt and evaluates it on the model card's held-out synthetic frames
+#      (bench/segment_eval),
 #   5. measures the recipe on real photos it was not trained on: bench/real_kfold.sh repeats
-#      step 3 five times, each without one fifth of the photos, and scores the held-out fifth.
+#      step 3 five times, each without one fifth of the photos, and scores the held-out fifth
+#      at the same threshold and sizes.
 # Re-running resumes an interrupted step and skips finished ones. Needs a built tree and the
-# imported weights (scripts/setup.sh). Environment: SYNTH_EPOCHS (14), THREADS (0: all cores),
+# imported weights (scripts/setup.sh). Environment: SYNTH_EPOCHS (14), ALSO_SIZE (768; 0: one
+# pass at 1024 px, as v8), THREADS (0: all cores),
 # JOINTDQ (the binary, default build/src/app/jointdq), and train-real-step.sh's REAL_*.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -58,10 +61,11 @@ fi
 mkdir -p models
 "${SEGMENT_EVAL:-$(dirname "$jointdq")/../../bench/segment_eval}" \
   --model "$real/checkpoint/model.pt" --calibrate models/jointdq-damage.pt --frames 6 \
-  --out out/segment-eval | tee out/segment-eval.txt
+  --also-working-size "${ALSO_SIZE:-768}" --out out/segment-eval | tee out/segment-eval.txt
 echo "models/jointdq-damage.pt updated"
 
 # Real photos the model was not trained on: the same last step per fold, at the shipped threshold.
 threshold=$(sed -n 's/^threshold \([0-9.]*\) written to.*/\1/p' out/segment-eval.txt)
-THRESHOLD=$threshold BASE="$run/checkpoint/model.pt" SYNTH="${synth[*]}" OUT=out/real-kfold \
+THRESHOLD=$threshold SEGMENT_ARGS="--also-working-size ${ALSO_SIZE:-768}" \
+  BASE="$run/checkpoint/model.pt" SYNTH="${synth[*]}" OUT=out/real-kfold \
   bash bench/real_kfold.sh | tee out/real-kfold.txt
