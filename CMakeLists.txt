@@ -45,6 +45,7 @@ endif()
 find_package(tinyobjloader REQUIRED)
 find_package(Ceres REQUIRED)
 find_package(SQLite3 REQUIRED)
+find_package(PostgreSQL REQUIRED)  # libpq (libpq-dev), the history's shared store
 
 if(JOINTDQ_BUILD_TESTS)
   enable_testing()
@@ -90,6 +91,7 @@ add_subdirectory(src/reconstruct)
 add_subdirectory(src/report)
 add_subdirectory(src/history)
 add_subdirectory(src/pipeline)  # without JOINTDQ_SEGMENT only its file readers
+add_subdirectory(src/fleet)
 add_subdirectory(src/testing)
 add_subdirectory(src/app)
 

@@ -34,3 +34,7 @@ target_link_libraries(reconstruct_eval PRIVATE jointdq_reconstruct jointdq_metri
 # The paper's Tables 2 and 3 for `jointdq run` on synthetic joints (bench/validate.sh).
 add_executable(validate_eval validate_eval.cc)
 target_link_libraries(validate_eval PRIVATE jointdq_reconstruct jointdq_quantify jointdq_metrics nlohmann_json::nlohmann_json fmt::fmt opencv_imgcodecs)
+
+# Concurrent writer processes on the joint history, SQLite and PostgreSQL (bench/history_writers.sh).
+add_executable(history_writers history_writers.cc)
+target_link_libraries(history_writers PRIVATE jointdq_history jointdq_testing SQLite::SQLite3 CLI11::CLI11 fmt::fmt)

@@ -10,7 +10,7 @@ packages=(
   libtorch-dev libceres-dev libgoogle-glog-dev colmap
   libgtest-dev libgmock-dev libbenchmark-dev
   ffmpeg
-  libsqlite3-dev libtinygltf-dev chromium
+  libsqlite3-dev libpq-dev libtinygltf-dev chromium
 )
 
 SUDO=""

@@ -4,13 +4,12 @@ add_executable(jointdq
   synth_command.cc
   reconstruct_command.cc
   history_command.cc
-  marker_sizes.cc
 )
 target_compile_definitions(jointdq PRIVATE JOINTDQ_VERSION="${PROJECT_VERSION}")
 if(JOINTDQ_SEGMENT)
   target_sources(jointdq PRIVATE train_command.cc import_weights_command.cc segment_command.cc evaluate_command.cc
-                 run_command.cc demo_command.cc)
-  target_link_libraries(jointdq PRIVATE jointdq_segment jointdq_pipeline)
+                 run_command.cc run_output.cc slurm_run.cc demo_command.cc)
+  target_link_libraries(jointdq PRIVATE jointdq_segment jointdq_pipeline jointdq_fleet)
   target_compile_definitions(jointdq PRIVATE JOINTDQ_HAVE_SEGMENT=1)
 endif()
 target_link_libraries(jointdq PRIVATE jointdq_quantify jointdq_synth jointdq_reconstruct jointdq_history CLI11::CLI11 spdlog::spdlog fmt::fmt)

@@ -423,6 +423,75 @@ TEST_F(CliTest, ASecondRunIntoABusyReportFolderRefuses) {
   EXPECT_EQ(std::distance(fs::directory_iterator(dir_ / "report"), fs::directory_iterator()), 1);
 }
 
+// `run --manifest --slurm-script`: the batch script for the lines that can run, the wrong line
+// named by its number; the task a script line runs; and what --slurm refuses before submitting.
+TEST_F(CliTest, SlurmBatchScriptTasksAndRefusals) {
+  WriteText("joints.csv",
+            "input,report_dir,joint_id,threshold\n"
+            "a.mp4,ra,J-A,\n"
+            "b.mp4,rb,J-B,300\n"
+            "c.mp4,rc,J-C,220\n");
+  const std::string manifest = P("joints.csv");
+  RunResult r = RunJointdq("run --manifest " + manifest + " --slurm-script " + P("job.sh") +
+                           " --slurm-dir " + P("work") + " --marker-mm 40 --db " + P("h.sqlite") +
+                           " --sbatch=--partition=survey -q");
+  EXPECT_EQ(r.exit_code, 1) << r.output;  // one line was left out
+  EXPECT_NE(r.output.find("line 3: column threshold: '300'"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("(not submitted)"), std::string::npos) << r.output;
+  std::ifstream in(dir_ / "job.sh");
+  const std::string script((std::istreambuf_iterator<char>(in)), {});
+  EXPECT_NE(script.find("#SBATCH --array=0,2\n"), std::string::npos) << script;
+  EXPECT_NE(script.find("#SBATCH --partition=survey\n"), std::string::npos) << script;
+  EXPECT_NE(script.find("'--marker-mm' '40' '--db' '" + P("h.sqlite") + "' '-q'"),
+            std::string::npos)
+      << script;
+  EXPECT_EQ(script.find("slurm-script"), std::string::npos) << script;
+  EXPECT_EQ(script.find("--sbatch"), std::string::npos) << script;
+  EXPECT_TRUE(fs::is_directory(dir_ / "work" / "logs"));
+
+  // The task of the wrong line fails with the line's error and leaves its outcome.
+  const size_t at = script.find("--manifest-digest ") + 18;
+  const std::string digest = script.substr(at, script.find(' ', at) - at);
+  r = RunJointdq("run --manifest " + manifest + " --manifest-digest " + digest +
+                 " --manifest-task 1 --task-outcomes " + P("work/outcomes/7") + " -q");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  std::ifstream outcome_in(dir_ / "work" / "outcomes" / "7" / "line-3.json");
+  const auto outcome = nlohmann::json::parse(outcome_in);
+  EXPECT_FALSE(outcome["succeeded"].get<bool>());
+  EXPECT_NE(outcome["error"].get<std::string>().find("column threshold"), std::string::npos);
+  // A manifest edited since the submission is refused: its lines may be other joints now.
+  r = RunJointdq("run --manifest " + manifest + " --manifest-digest 0000 --manifest-task 0 " +
+                 "--task-outcomes " + P("work/outcomes/7") + " -q");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("changed since the array was submitted"), std::string::npos);
+
+  const auto expect_refusal = [&](const std::string& args, const std::string& message) {
+    const RunResult f = RunJointdq(args);
+    EXPECT_EQ(f.exit_code, 1) << args << "\n" << f.output;
+    EXPECT_NE(f.output.find(message), std::string::npos) << args << "\n" << f.output;
+    EXPECT_EQ(std::count(f.output.begin(), f.output.end(), '\n'), 1) << f.output;
+  };
+  const std::string good = P("good.csv");
+  WriteText("good.csv", "input,report_dir\na.mp4,ra\n");
+  expect_refusal("run --manifest " + good + " --slurm --wait --slurm-script " + P("j2.sh"),
+                 "--wait waits for a submitted array");
+  expect_refusal(
+      "run --manifest " + good + " --slurm-script " + P("j2.sh") + " --sbatch=--array=0-3",
+      "jointdq sets --array itself");
+  expect_refusal("run " + P("a.mp4") + " --out " + P("r") + " --slurm",
+                 "--slurm runs a batch: give --manifest");
+  expect_refusal("run --manifest " + good + " --slurm-script " + P("j2.sh") + " --db " +
+                     "postgresql://jdq:secret@db.example/jointdq --joint-id J",
+                 "the URI holds a password");
+  const RunResult no_sbatch = jointdq::testing::RunCommand(
+      "PATH=/nonexistent " + std::string(JOINTDQ_EXE) + " run --manifest " + good + " --slurm");
+  EXPECT_EQ(no_sbatch.exit_code, 1) << no_sbatch.output;
+  EXPECT_NE(no_sbatch.output.find("'sbatch' was not found on $PATH"), std::string::npos)
+      << no_sbatch.output;
+  EXPECT_FALSE(fs::exists(dir_ / "j2.sh"));
+  EXPECT_FALSE(fs::exists(dir_ / "good.slurm"));
+}
+
 #endif  // JOINTDQ_HAVE_SEGMENT
 
 }  // namespace

@@ -3,6 +3,8 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <string>
+#include <vector>
 
 namespace jointdq::app {
 
@@ -16,5 +18,9 @@ void AddReconstructCommand(CLI::App& app);
 void AddHistoryCommand(CLI::App& app);
 void AddRunCommand(CLI::App& app);
 void AddDemoCommand(CLI::App& app);
+
+// The arguments jointdq was started with, argv[0] included (`run --slurm` forwards them).
+void SetInvocation(int argc, char** argv);
+[[nodiscard]] const std::vector<std::string>& Invocation();
 
 }  // namespace jointdq::app

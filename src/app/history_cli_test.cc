@@ -78,7 +78,8 @@ class HistoryCliTest : public ::testing::Test {
     EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
     for (const auto& e : fs::directory_iterator(dir_)) {
       const std::string name = e.path().filename().string();
-      EXPECT_TRUE(name == "history.sqlite" || name == "foreign.txt") << "wrote " << name;
+      EXPECT_TRUE(name == "history.sqlite" || name == "foreign.txt" || name == "shared")
+          << "wrote " << name;
     }
   }
   fs::path dir_, db_;
@@ -177,6 +178,33 @@ TEST_F(HistoryCliTest, BadDatabasesAreRefusedUntouched) {
   ExpectFailure("history J1 --db " + Quote(db_), {"newer jointdq", "version 7"});
   EXPECT_EQ(ReadBytes(db_), before);
   ExpectFailure("history J1 --db " + Quote(dir_), {"is a folder"});
+}
+
+TEST_F(HistoryCliTest, ImportsAnotherHistoryOnce) {
+  Seed(db_);
+  const fs::path shared = dir_ / "shared" / "history.sqlite";
+  const std::string import = "history --import " + Quote(db_) + " --db " + Quote(shared);
+  RunResult r = RunJointdq(import);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("imported 4 inspections of 2 joints from " + db_.string() + " into " +
+                          shared.string()),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("4 new, 0 replaced"), std::string::npos) << r.output;
+  r = RunJointdq(import);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("0 new, 0 replaced an earlier copy, 4 kept"), std::string::npos)
+      << r.output;
+  EXPECT_EQ(HistoryDb::OpenReadOnly(shared).InspectionCount(), 4);
+  // The same file, and options that belong to the other forms, are refused.
+  ExpectFailure("history --import " + Quote(db_) + " --db " + Quote(db_), {"--db history itself"});
+  ExpectFailure(import + " J1", {"--import copies a whole history"});
+  ExpectFailure(import + " --list", {"--import copies a whole history"});
+  ExpectFailure("history --import '' --db " + Quote(shared), {"--import", "empty"});
+  ExpectFailure("history --import " + Quote(dir_ / "missing.sqlite") + " --db " + Quote(shared),
+                {"missing.sqlite", "no history database"});
+  // A joint called "import" is still a JOINT_ID.
+  ExpectFailure("history import --db " + Quote(db_), {"joint 'import' has no inspections"});
 }
 
 TEST_F(HistoryCliTest, BadOutputsWriteNothing) {

@@ -1,5 +1,7 @@
 // jointdq history JOINT_ID: the time series of a joint's inspections, its trend plot, CSV and
-// JSON; jointdq history --list: the joints in the history database (docs/history.md).
+// JSON; jointdq history --list: the joints in the history database; jointdq history --import
+// FROM: a copy of another history into it (docs/history.md). The database is an SQLite file or
+// a PostgreSQL URI.
 #include <fmt/core.h>
 
 #include <chrono>
@@ -25,7 +27,8 @@ namespace fs = std::filesystem;
 
 struct HistoryArgs {
   std::string joint_id;
-  std::optional<fs::path> db;  // empty: DefaultHistoryDbPath()
+  std::optional<std::string> db;           // a file or a URI; none: DefaultHistoryDbPath()
+  std::optional<std::string> import_from;  // --import: a file or a URI
   fs::path plot;
   bool no_plot = false;
   fs::path csv;
@@ -53,10 +56,10 @@ std::string SanitizedFileStem(const std::string& joint_id) {
 }
 
 // Refuses an output path whose folder is missing or that would overwrite the database.
-void CheckOutputPath(const fs::path& out, const fs::path& db, const char* option) {
+void CheckOutputPath(const fs::path& out, const history::HistoryLocation& db, const char* option) {
   if (out.empty()) return;
   std::error_code ec;
-  if (fs::equivalent(out, db, ec)) {
+  if (!db.is_postgres() && fs::equivalent(out, db.file(), ec)) {
     throw InputError(std::string(option) + " " + out.string() +
                      ": would overwrite the history database; choose another file name");
   }
@@ -105,12 +108,13 @@ std::string HistoryCsv(const std::vector<history::Inspection>& rows) {
   return out.str();
 }
 
-nlohmann::json HistoryJson(const std::string& joint_id, const fs::path& db,
+nlohmann::json HistoryJson(const std::string& joint_id, const history::HistoryLocation& db,
                            const std::vector<history::Inspection>& rows) {
   nlohmann::json j;
   j["schema"] = "jointdq.history/1";
   j["joint_id"] = joint_id;
-  j["database"] = fs::absolute(db).lexically_normal().string();
+  j["database"] =
+      db.is_postgres() ? db.string() : fs::absolute(db.file()).lexically_normal().string();
   j["inspections"] = nlohmann::json::array();
   for (const history::Inspection& r : rows) {
     j["inspections"].push_back({{"date", r.date},
@@ -133,12 +137,12 @@ std::string Signed(double v, int decimals) {
   return fmt::format("{}{:.{}f}", v >= 0 ? "+" : "-", std::fabs(v), decimals);
 }
 
-void PrintTable(const HistoryArgs& args, const fs::path& db,
+void PrintTable(const HistoryArgs& args, const std::string& db,
                 const std::vector<history::Inspection>& rows) {
   const history::Inspection& last = rows.back();
   fmt::print("jointdq history: joint {}{}, {} inspection{} in {}\n", last.joint_id,
              last.site.empty() ? "" : " (site " + last.site + ")", rows.size(),
-             rows.size() == 1 ? "" : "s", db.string());
+             rows.size() == 1 ? "" : "s", db);
   fmt::print("  {:<10}  {:>6}  {:>6}  {:>10}  {:>9}  {:<14}  {:>6}  {:>9}  {}\n", "date", "JDI %",
              "change", "damage mm2", "change", "verdict", "spalls", "depth mm", "report");
   for (size_t i = 0; i < rows.size(); ++i) {
@@ -166,9 +170,9 @@ void PrintTable(const HistoryArgs& args, const fs::path& db,
   if (!args.json.empty()) fmt::print("  json         {}\n", args.json.string());
 }
 
-void PrintJointList(const fs::path& db, const std::vector<history::JointSummary>& joints) {
+void PrintJointList(const std::string& db, const std::vector<history::JointSummary>& joints) {
   fmt::print("jointdq history: {} joint{} in {}\n", joints.size(), joints.size() == 1 ? "" : "s",
-             db.string());
+             db);
   if (joints.empty()) return;
   fmt::print("  {:<24}  {:>11}  {:<10}  {:<10}  {:>10}  {:<14}  {}\n", "joint", "inspections",
              "first", "latest", "latest JDI", "verdict", "site");
@@ -179,9 +183,9 @@ void PrintJointList(const fs::path& db, const std::vector<history::JointSummary>
   }
 }
 
-[[noreturn]] void ThrowUnknownJoint(const std::string& joint_id, const fs::path& db,
+[[noreturn]] void ThrowUnknownJoint(const std::string& joint_id, const std::string& db,
                                     const std::vector<std::string>& known) {
-  std::string message = "joint '" + joint_id + "' has no inspections in " + db.string();
+  std::string message = "joint '" + joint_id + "' has no inspections in " + db;
   if (known.empty()) {
     message += " (it holds no inspections yet)";
   } else if (known.size() <= 10) {
@@ -194,36 +198,79 @@ void PrintJointList(const fs::path& db, const std::vector<history::JointSummary>
   throw InputError(message);
 }
 
+// True when both name the same SQLite file or the same PostgreSQL URI.
+bool SameDatabase(const history::HistoryLocation& a, const history::HistoryLocation& b) {
+  if (a.is_postgres() || b.is_postgres()) return a == b;
+  std::error_code ec;
+  return fs::equivalent(a.file(), b.file(), ec) ||
+         fs::absolute(a.file(), ec).lexically_normal() ==
+             fs::absolute(b.file(), ec).lexically_normal();
+}
+
+// jointdq history --import FROM: every inspection of FROM into the --db history, in one
+// transaction of it (created when missing).
+void RunImport(const HistoryArgs& args, const history::HistoryLocation& target) {
+  if (!args.joint_id.empty() || args.list || !args.plot.empty() || args.no_plot ||
+      !args.csv.empty() || !args.json.empty()) {
+    throw InputError(
+        "--import copies a whole history; it takes no JOINT_ID, --list, --plot, --csv or --json");
+  }
+  if (args.import_from->empty()) throw InputError("--import: the source database is empty");
+  const history::HistoryLocation source(*args.import_from);
+  if (SameDatabase(source, target)) {
+    throw InputError("--import " + source.string() + ": is the --db history itself");
+  }
+  const history::HistoryDb from = history::HistoryDb::OpenReadOnly(source);
+  history::HistoryDb to = history::HistoryDb::Open(target, /*create=*/true);
+  const history::ImportCounts c = to.Import(from);
+  if (args.quiet) return;
+  fmt::print("jointdq history: imported {} inspection{} of {} joint{} from {} into {}\n",
+             c.inspections, c.inspections == 1 ? "" : "s", c.joints, c.joints == 1 ? "" : "s",
+             source.string(), target.string());
+  fmt::print("  {} new, {} replaced an earlier copy, {} kept (the same or a later recording)\n",
+             c.added, c.replaced, c.kept);
+}
+
+history::HistoryLocation DbLocation(const HistoryArgs& args) {
+  if (args.db && args.db->empty()) throw InputError("--db: the database path is empty");
+  return args.db ? history::HistoryLocation(*args.db)
+                 : history::HistoryLocation(history::DefaultHistoryDbPath());
+}
+
 void RunHistory(HistoryArgs& args) {
+  if (args.import_from) {
+    RunImport(args, DbLocation(args));
+    return;
+  }
   if (args.list == !args.joint_id.empty()) {
-    throw InputError("give either a JOINT_ID or --list");
+    throw InputError("give either a JOINT_ID or --list (or --import FROM)");
   }
   if (!std::isfinite(args.accept_below_percent) || args.accept_below_percent <= 0) {
     throw InputError("--accept-below " + fmt::format("{:g}", args.accept_below_percent) +
                      ": must be a positive JDI %");
   }
-  if (args.db && args.db->empty()) throw InputError("--db: the database path is empty");
-  const fs::path db_path = args.db ? *args.db : history::DefaultHistoryDbPath();
-  const history::HistoryDb db = history::HistoryDb::OpenReadOnly(db_path);
+  const history::HistoryLocation db_location = DbLocation(args);
+  const std::string db_name = db_location.string();
+  const history::HistoryDb db = history::HistoryDb::OpenReadOnly(db_location);
   if (args.list) {
     if (!args.plot.empty() || !args.csv.empty() || !args.json.empty()) {
       throw InputError("--list prints the joints only; --plot, --csv and --json need a JOINT_ID");
     }
-    if (!args.quiet) PrintJointList(db_path, db.JointSummaries());
+    if (!args.quiet) PrintJointList(db_name, db.JointSummaries());
     return;
   }
   history::ValidateJointId(args.joint_id);
   const std::vector<history::Inspection> rows = db.ForJoint(args.joint_id);
-  if (rows.empty()) ThrowUnknownJoint(args.joint_id, db_path, db.Joints());
+  if (rows.empty()) ThrowUnknownJoint(args.joint_id, db_name, db.Joints());
 
   if (args.no_plot) {
     args.plot.clear();
   } else if (args.plot.empty()) {
     args.plot = fs::path(SanitizedFileStem(args.joint_id) + "-trend.png");
   }
-  CheckOutputPath(args.plot, db_path, "--plot");
-  CheckOutputPath(args.csv, db_path, "--csv");
-  CheckOutputPath(args.json, db_path, "--json");
+  CheckOutputPath(args.plot, db_location, "--plot");
+  CheckOutputPath(args.csv, db_location, "--csv");
+  CheckOutputPath(args.json, db_location, "--json");
   if (!args.plot.empty()) {
     std::string ext = args.plot.extension().string();
     for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
@@ -236,7 +283,7 @@ void RunHistory(HistoryArgs& args) {
                         : history::RenderTrendPlotPng(rows, args.accept_below_percent);
   const std::string csv = args.csv.empty() ? "" : HistoryCsv(rows);
   const std::string json =
-      args.json.empty() ? "" : HistoryJson(args.joint_id, db_path, rows).dump(2) + "\n";
+      args.json.empty() ? "" : HistoryJson(args.joint_id, db_location, rows).dump(2) + "\n";
   if (!args.plot.empty()) {
     WriteFileAtomically(args.plot, [&](std::ostream& out) {
       out.write(reinterpret_cast<const char*>(png.data()),
@@ -245,7 +292,7 @@ void RunHistory(HistoryArgs& args) {
   }
   if (!args.csv.empty()) WriteTextFileAtomically(args.csv, csv);
   if (!args.json.empty()) WriteTextFileAtomically(args.json, json);
-  if (!args.quiet) PrintTable(args, db_path, rows);
+  if (!args.quiet) PrintTable(args, db_name, rows);
 }
 
 }  // namespace
@@ -256,12 +303,20 @@ void AddHistoryCommand(CLI::App& app) {
       "history",
       "Print the inspections of a joint over time (JDI, damaged area, verdict, change since the\n"
       "previous inspection) and write its trend plot. Inspections are recorded by\n"
-      "'jointdq run --joint-id ID'.");
+      "'jointdq run --joint-id ID'. The history is an SQLite file or a PostgreSQL database;\n"
+      "--import copies one into another.");
   cmd->add_option("JOINT_ID", args->joint_id, "The joint, as given to 'jointdq run --joint-id'");
   cmd->add_flag("--list", args->list, "List the joints in the history instead");
   cmd->add_option("--db", args->db,
-                  "History database (default: $XDG_DATA_HOME/jointdq/history.sqlite, else "
-                  "~/.local/share/jointdq/history.sqlite)");
+                  "History database: an SQLite file (default: "
+                  "$XDG_DATA_HOME/jointdq/history.sqlite, else "
+                  "~/.local/share/jointdq/history.sqlite) or a PostgreSQL URI "
+                  "postgresql://[USER@]HOST[:PORT]/DBNAME (keep the password in ~/.pgpass, "
+                  "PGPASSWORD or PGSERVICE, not in the URI)");
+  cmd->add_option("--import", args->import_from,
+                  "Copy every inspection of the history FROM (an SQLite file or a PostgreSQL "
+                  "URI) into --db, in one transaction; importing again adds nothing")
+      ->type_name("FROM");
   CLI::Option* plot = cmd->add_option("--plot", args->plot,
                                       "Trend plot of JDI and damaged area over time (PNG; default "
                                       "./JOINT_ID-trend.png)");

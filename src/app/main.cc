@@ -4,13 +4,29 @@
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <exception>
+#include <string>
+#include <vector>
 
 #include "app/commands.h"
 #include "core/allocator.h"
 #include "core/error.h"
 
+namespace jointdq::app {
+namespace {
+std::vector<std::string>& InvocationStore() {
+  static std::vector<std::string> args;
+  return args;
+}
+}  // namespace
+
+void SetInvocation(int argc, char** argv) { InvocationStore().assign(argv, argv + argc); }
+const std::vector<std::string>& Invocation() { return InvocationStore(); }
+
+}  // namespace jointdq::app
+
 int main(int argc, char** argv) {
   jointdq::KeepFreedMemoryForReuse();
+  jointdq::app::SetInvocation(argc, argv);
   CLI::App app{
       "jointdq measures raveling and spalling damage at sawcut joints of concrete pavements and\n"
       "reports the Joint Damage Index JDI(%) = damaged area / (3 x L x Dmax).\n"

@@ -10,8 +10,8 @@
 
 #include "app/commands.h"
 #include "app/enum_option.h"
-#include "app/marker_sizes.h"
 #include "core/error.h"
+#include "reconstruct/marker_sizes.h"
 #include "reconstruct/reconstruct.h"
 
 namespace jointdq::app {
@@ -28,7 +28,8 @@ struct ReconstructArgs {
 void RunReconstructCommand(ReconstructArgs& args) {
   reconstruct::ReconstructOptions& o = args.options;
   if (!args.intrinsics.empty()) o.intrinsics = reconstruct::ReadIntrinsicsFile(args.intrinsics);
-  for (const auto& [id, mm] : ParseMarkerSizes(args.marker_sizes)) o.marker_mm_by_id[id] = mm;
+  for (const auto& [id, mm] : reconstruct::ParseMarkerSizes(args.marker_sizes))
+    o.marker_mm_by_id[id] = mm;
   if (o.marker_mm > 0 && o.assume_length_mm > 0) {
     throw InputError("give either --marker-mm or --assume-length-mm, not both");
   }

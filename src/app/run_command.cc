@@ -10,9 +10,11 @@
 
 #include "app/commands.h"
 #include "app/enum_option.h"
-#include "app/marker_sizes.h"
+#include "app/run_output.h"
+#include "app/slurm_run.h"
 #include "core/error.h"
 #include "pipeline/inspect.h"
+#include "reconstruct/marker_sizes.h"
 
 namespace jointdq::app {
 namespace {
@@ -22,55 +24,9 @@ struct RunArgs {
   std::vector<std::string> marker_sizes;
   std::string rule = "red";
   std::filesystem::path manifest;
+  SlurmRunOptions slurm;
+  ManifestTask task;
 };
-
-void PrintInspection(const pipeline::InspectResult& r, const pipeline::InspectOptions& o) {
-  fmt::print("jointdq run: {}\n", r.input.string());
-  if (!r.joint_id.empty()) {
-    fmt::print("  joint        {}{}{}, {}\n", r.joint_id, r.site.empty() ? "" : " at ", r.site,
-               r.date);
-  }
-  fmt::print("  verdict      {} (JDI {:.2f} % {} {:g} %, decided by the {} JDI)\n",
-             r.decided.acceptable ? "ACCEPTABLE" : "NOT ACCEPTABLE", r.decided.jdi_percent,
-             r.decided.acceptable ? "<" : ">=", o.accept_below_percent,
-             pipeline::JdiModeName(r.decided_by));
-  fmt::print("  JDI red      {:.2f} % ({:.0f} mm2 at threshold {})\n", r.red.jdi_percent,
-             r.red.damage_area_mm2, o.threshold);
-  if (r.fused) {
-    fmt::print("  JDI fused    {:.2f} % ({:.0f} mm2 at probability >= {:g})\n",
-               r.fused->jdi_percent, r.fused->damage_area_mm2, o.min_probability);
-  }
-  fmt::print("  scale        {} (uncertainty {:.2f} %)\n", r.scale_source,
-             r.scale_uncertainty_percent);
-  fmt::print("  frames       {} of {} registered\n", r.frames_registered, r.frames_used);
-  fmt::print("  spalls       {}\n", r.spalls.size());
-  if (!r.spalls.empty()) {
-    fmt::print("    {:>3} {:>5} {:>10} {:>9} {:>9} {:>10} {:>11} {:>8}\n", "id", "side",
-               "length mm", "width mm", "depth mm", "area mm2", "volume mm3", "severity");
-    for (const quantify::Spall& s : r.spalls) {
-      fmt::print("    {:>3} {:>5} {:>10.1f} {:>9.1f} {:>9.1f} {:>10.1f} {:>11.0f} {:>8}\n", s.id,
-                 s.side, s.length_mm, s.width_mm, s.max_depth_mm, s.area_mm2, s.volume_mm3,
-                 quantify::SpallSeverityName(s.severity));
-    }
-  }
-  std::string times;
-  for (const char* stage : {"frames", "segment", "reconstruct", "quantify", "report"}) {
-    if (const auto it = r.timings_s.find(stage); it != r.timings_s.end()) {
-      times += fmt::format("{} {:.1f}, ", stage, it->second);
-    }
-  }
-  fmt::print("  time         {:.1f} s ({})\n", r.timings_s.at("total"),
-             times.substr(0, times.size() - 2));
-  if (!r.stages_reused.empty()) {
-    fmt::print("  this run     {:.1f} s\n", r.run_wall_s);
-    std::string reused;
-    for (const auto& s : r.stages_reused) reused += (reused.empty() ? "" : ", ") + s;
-    fmt::print("  reused       {} (finished earlier; --force re-runs them)\n", reused);
-  }
-  for (const auto& w : r.warnings) fmt::print("  warning      {}\n", w);
-  fmt::print("  report       {}\n", r.report_html.string());
-  if (r.recorded_in_history) fmt::print("  history      {}\n", r.history_db.string());
-}
 
 void RunManifest(RunArgs& args) {
   const auto rows = pipeline::ReadManifest(args.manifest, args.options);
@@ -78,34 +34,30 @@ void RunManifest(RunArgs& args) {
   const std::vector<pipeline::BatchOutcome> outcomes = pipeline::RunBatch(
       rows,
       [&](size_t i, const pipeline::ManifestRow& row) {
-        if (!quiet) {
+        if (!quiet && row.error.empty()) {
           fmt::print(stderr, "== joint {} of {} (line {}): {}\n", i + 1, rows.size(), row.line,
                      row.options.input.string());
         }
       },
       [&](size_t i, const pipeline::BatchOutcome& out) {
-        if (!out.error.empty()) {
+        if (!rows[i].error.empty()) {
+          fmt::print(stderr, "jointdq: error: {}\n", out.error);  // it names the line
+        } else if (!out.error.empty()) {
           fmt::print(stderr, "jointdq: error: line {}: {}\n", out.line, out.error);
         } else if (!quiet) {
           PrintInspection(*out.result, rows[i].options);
         }
       });
-  int failed = 0;
-  for (const pipeline::BatchOutcome& o : outcomes) failed += o.error.empty() ? 0 : 1;
-  fmt::print("jointdq run --manifest {}: {} joints, {} failed\n", args.manifest.string(),
-             rows.size(), failed);
-  fmt::print("  {:>4}  {:<16}  {:>7}  {:<14}  {}\n", "line", "joint", "JDI %", "verdict",
-             "input / error");
+  std::vector<BatchSummaryRow> summary;
   for (const pipeline::BatchOutcome& o : outcomes) {
-    if (o.error.empty()) {
-      fmt::print("  {:>4}  {:<16}  {:>7.2f}  {:<14}  {}\n", o.line, o.joint_id,
-                 o.result->decided.jdi_percent,
-                 o.result->decided.acceptable ? "acceptable" : "NOT acceptable", o.input.string());
-    } else {
-      fmt::print("  {:>4}  {:<16}  {:>7}  {:<14}  {}\n", o.line, o.joint_id, "-", "FAILED",
-                 o.error);
+    BatchSummaryRow row{o.line, o.joint_id, o.input.string(), std::nullopt, false, o.error};
+    if (o.result) {
+      row.jdi_percent = o.result->decided.jdi_percent;
+      row.acceptable = o.result->decided.acceptable;
     }
+    summary.push_back(std::move(row));
   }
+  const int failed = PrintBatchSummary("jointdq run --manifest " + args.manifest.string(), summary);
   if (failed > 0) {
     throw InputError(
         fmt::format("{} of {} joints failed (see the table above)", failed, rows.size()));
@@ -115,14 +67,23 @@ void RunManifest(RunArgs& args) {
 void RunRunCommand(RunArgs& args) {
   pipeline::InspectOptions& o = args.options;
   o.rule = *quantify::ParseDamageRule(args.rule);
-  o.marker_mm_by_id = ParseMarkerSizes(args.marker_sizes);
+  o.marker_mm_by_id = reconstruct::ParseMarkerSizes(args.marker_sizes);
   if (o.quiet) spdlog::set_level(spdlog::level::err);
   if (!args.manifest.empty()) {
     if (!o.input.empty() || !o.report_dir.empty()) {
       throw InputError("--manifest lists the inputs and report folders; give no INPUT or --out");
     }
-    RunManifest(args);
+    if (args.task.index >= 0) {
+      RunManifestTask(args.manifest, o, args.task);
+    } else if (args.slurm.Wanted()) {
+      RunManifestOnSlurm(args.manifest, o, args.slurm);
+    } else {
+      RunManifest(args);
+    }
     return;
+  }
+  if (args.slurm.Wanted() || args.task.index >= 0) {
+    throw InputError("--slurm runs a batch: give --manifest joints.csv");
   }
   if (o.input.empty()) throw InputError("give a VIDEO or IMAGE_DIR, or --manifest joints.csv");
   if (o.report_dir.empty()) throw InputError("--out: give the report folder");
@@ -148,8 +109,37 @@ void AddRunCommand(CLI::App& app) {
   cmd->add_option("-o,--out", o.report_dir, "Report folder (new, empty, or an earlier report)");
   cmd->add_option("--manifest", args->manifest,
                   "CSV with one joint per line (columns input, report_dir, and optionally "
-                  "joint_id, site, date, marker_mm, assume_length_mm, intrinsics, threshold, "
-                  "mode); carries on past failed joints and ends with a summary");
+                  "joint_id, site, date, marker_mm, marker_sizes, assume_length_mm, intrinsics, "
+                  "threshold, mode); carries on past failed joints and wrong lines (named by "
+                  "their line number) and ends with a summary");
+  auto* slurm = cmd->add_option_group(
+      "slurm", "A manifest on a Slurm cluster: one job-array task per joint (docs/fleet.md)");
+  slurm->add_flag("--slurm", args->slurm.submit,
+                  "Submit the manifest as a Slurm job array (sbatch) instead of running it here; "
+                  "report folders and the history database must be on storage every node sees");
+  slurm
+      ->add_option("--sbatch", args->slurm.sbatch_args,
+                   "An sbatch option for the array, written whole with '=' (repeatable), e.g. "
+                   "--sbatch=--partition=survey --sbatch=--time=30 --sbatch=--mem=4G")
+      ->allow_extra_args(false);
+  slurm->add_option("--slurm-script", args->slurm.script,
+                    "Write the batch script to this file and submit nothing (sbatch FILE "
+                    "submits it)");
+  slurm->add_option("--slurm-dir", args->slurm.work_dir,
+                    "Folder of the tasks' logs and outcomes (default: MANIFEST_STEM.slurm beside "
+                    "the manifest)");
+  slurm->add_flag("--wait", args->slurm.wait,
+                  "Wait for the array to finish, then print the batch summary (JDI and verdict "
+                  "per joint); exits 1 when a joint failed");
+  slurm
+      ->add_option("--max-requeues", args->slurm.max_requeues,
+                   "A task killed by a signal (out of memory, a node lost) requeues itself this "
+                   "often at most, resuming from its finished stages")
+      ->capture_default_str();
+  // Written by --slurm into the batch script: which line one task runs, and where it reports.
+  cmd->add_option("--manifest-task", args->task.index)->group("");
+  cmd->add_option("--manifest-digest", args->task.manifest_digest)->group("");
+  cmd->add_option("--task-outcomes", args->task.outcome_dir)->group("");
   auto* scale = cmd->add_option_group("scale", "Metric scale (one is needed)");
   scale->add_option("--marker-mm", o.marker_mm,
                     "Side in mm of the black square of the AprilTag tag36h11 markers in view");
@@ -163,7 +153,10 @@ void AddRunCommand(CLI::App& app) {
   cmd->add_option("--site", o.site, "Site name (free text)");
   cmd->add_option("--date", o.date, "Inspection date YYYY-MM-DD (default: today)");
   cmd->add_option("--db", o.history_db,
-                  "History database (default: $XDG_DATA_HOME/jointdq/history.sqlite)");
+                  "History database: an SQLite file (default: "
+                  "$XDG_DATA_HOME/jointdq/history.sqlite) or a PostgreSQL URI "
+                  "postgresql://[USER@]HOST[:PORT]/DBNAME shared by many machines (keep the "
+                  "password in ~/.pgpass, PGPASSWORD or PGSERVICE, not in the URI)");
   cmd->add_option("-t,--threshold", o.threshold, "Red threshold t (0-255)")->capture_default_str();
   cmd->add_option("--rule", args->rule, "red: R > t and max(G,B) < 255 - t; paper: R > t only")
       ->check(CLI::IsMember({"red", "paper"}))

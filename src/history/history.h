@@ -1,10 +1,12 @@
-// The joint history database: one row per inspection of a joint, in an SQLite file.
+// The joint history database: one row per inspection of a joint, in an SQLite file (the default)
+// or in a PostgreSQL database shared by many machines.
 //
 // `jointdq run --joint-id ID` records each inspection; `jointdq history ID` reads them back as a
-// time series. Every write is one SQLite transaction (BEGIN IMMEDIATE ... COMMIT) with a rollback
-// journal and synchronous=FULL, so a crash or power loss mid-write leaves the database as it was
-// before that write. Files that are not a jointdq history database are refused and never
-// modified. The schema is in docs/history.md.
+// time series. Every write is one transaction: in SQLite BEGIN IMMEDIATE ... COMMIT with a
+// rollback journal and synchronous=FULL, so a crash or power loss mid-write leaves the database
+// as it was before that write; in PostgreSQL one committed statement (or one transaction for an
+// import). Databases that are not a jointdq history are refused and never modified. The schema
+// of both stores is in docs/history.md.
 #pragma once
 
 #include <chrono>
@@ -14,7 +16,7 @@
 #include <string>
 #include <vector>
 
-struct sqlite3;
+#include "history/history_location.h"
 
 namespace jointdq::history {
 
@@ -63,36 +65,45 @@ void ValidateInspection(const Inspection& inspection);
 // The current UTC time as YYYY-MM-DDTHH:MM:SS.fffZ.
 [[nodiscard]] std::string UtcTimestampNow();
 
-// The schema version this jointdq writes and reads (PRAGMA user_version).
+// The schema version this jointdq writes and reads (SQLite: PRAGMA user_version; PostgreSQL:
+// schema_version in the table jointdq_history_meta).
 inline constexpr int kHistorySchemaVersion = 1;
+
+// Counts of HistoryDb::Import.
+struct ImportCounts {
+  int64_t inspections = 0;  // read from the source
+  int64_t joints = 0;       // distinct joint ids among them
+  int64_t added = 0;        // new in the target
+  int64_t replaced = 0;     // replaced the target's row of the same joint and report folder
+  int64_t kept = 0;         // skipped: the target's row was recorded at the same time or later
+};
+
+class HistoryStore;
 
 class HistoryDb {
  public:
   // How long a write waits for another jointdq process that is writing the same database.
   static constexpr std::chrono::milliseconds kDefaultBusyTimeout{10000};
 
-  // Opens `db` for recording. With `create`, a missing file (and its folders) is created with
-  // the schema; an empty file is initialised too. Throws InputError naming the file when it is
-  // missing (without `create`), a folder, not an SQLite file, an SQLite database that is not a
-  // jointdq history, a history written by a newer jointdq, corrupt, read-only, or locked for
-  // longer than `busy_timeout`. A refused file is never modified.
-  static HistoryDb Open(const std::filesystem::path& db, bool create,
+  // Opens `db` for recording. With `create`, a missing store is created with the schema: an
+  // SQLite file (and its folders), an empty SQLite file, or the tables in a PostgreSQL database
+  // (safe when many processes start at once). Throws InputError naming the database when it is
+  // missing (without `create`), a folder, not an SQLite file, not a jointdq history, a history
+  // written by a newer jointdq, corrupt, read-only, unreachable, or locked for longer than
+  // `busy_timeout`. A refused database is never modified.
+  static HistoryDb Open(const HistoryLocation& db, bool create,
                         std::chrono::milliseconds busy_timeout = kDefaultBusyTimeout);
 
-  // Opens an existing history for reading only (the file may be read-only); same checks.
-  static HistoryDb OpenReadOnly(const std::filesystem::path& db,
+  // Opens an existing history for reading only (an SQLite file may be read-only; a PostgreSQL
+  // connection runs read-only transactions); same checks. Creates nothing.
+  static HistoryDb OpenReadOnly(const HistoryLocation& db,
                                 std::chrono::milliseconds busy_timeout = kDefaultBusyTimeout);
 
   HistoryDb(HistoryDb&&) noexcept;
   HistoryDb& operator=(HistoryDb&&) noexcept;
   ~HistoryDb();
 
-  const std::filesystem::path& path() const { return path_; }
-
-  // Closes the SQLite connection (public so that the implementation can hold one).
-  struct Closer {
-    void operator()(sqlite3* db) const;
-  };
+  const HistoryLocation& location() const { return location_; }
 
   // Records one inspection in one transaction and returns its row id. An earlier row of the same
   // joint with the same report_dir (a re-run into the same folder) is replaced in that same
@@ -100,10 +111,16 @@ class HistoryDb {
   // fails (the transaction is rolled back; earlier inspections are untouched).
   int64_t Record(const Inspection& inspection);
 
+  // Copies every inspection of `source` into this history in one transaction (all or nothing).
+  // A row of the same joint and report folder already here is replaced by the source's, unless
+  // it was recorded at the same time or later (then it is kept): importing the same source again
+  // adds nothing. Throws InputError as Record does; the first invalid row names its joint.
+  ImportCounts Import(const HistoryDb& source);
+
   // All inspections of a joint, oldest first: by date, then recorded_at, then row id.
   [[nodiscard]] std::vector<Inspection> ForJoint(const std::string& joint_id) const;
 
-  // The ids of all joints with at least one inspection, sorted.
+  // The ids of all joints with at least one inspection, sorted (bytewise).
   [[nodiscard]] std::vector<std::string> Joints() const;
 
   // One summary per joint, sorted by joint id.
@@ -113,11 +130,10 @@ class HistoryDb {
   [[nodiscard]] int64_t InspectionCount() const;
 
  private:
-  HistoryDb(std::filesystem::path path, std::unique_ptr<sqlite3, Closer> db);
+  HistoryDb(HistoryLocation location, std::unique_ptr<HistoryStore> store, bool read_only);
 
-  std::filesystem::path path_;
-  std::unique_ptr<sqlite3, Closer> db_;
-  std::chrono::milliseconds busy_timeout_ = kDefaultBusyTimeout;
+  HistoryLocation location_;
+  std::unique_ptr<HistoryStore> store_;
   bool read_only_ = false;
 };
 

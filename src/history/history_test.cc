@@ -414,6 +414,42 @@ TEST_F(HistoryTest, FailureInsideTheTransactionRollsBackTheReplacement) {
   EXPECT_DOUBLE_EQ(db.ForJoint("J1")[1].jdi_percent, 9.9);
 }
 
+TEST_F(HistoryTest, ImportCopiesEveryRowOnceAndKeepsLaterRecordings) {
+  const fs::path laptop = dir_ / "laptop.sqlite";
+  {
+    HistoryDb db = HistoryDb::Open(laptop, true);
+    Seed(db);
+  }
+  HistoryDb target = HistoryDb::Open(db_, true);
+  ImportCounts c = target.Import(HistoryDb::OpenReadOnly(laptop));
+  EXPECT_EQ(c.inspections, 4);
+  EXPECT_EQ(c.joints, 2);
+  EXPECT_EQ(c.added, 4);
+  EXPECT_EQ(c.replaced + c.kept, 0);
+  const auto j1 = target.ForJoint("J1"), laptop_j1 = HistoryDb::OpenReadOnly(laptop).ForJoint("J1");
+  ASSERT_EQ(j1.size(), 3u);
+  for (size_t i = 0; i < j1.size(); ++i) {
+    EXPECT_EQ(j1[i].recorded_at, laptop_j1[i].recorded_at);  // copied, not re-stamped
+    EXPECT_EQ(j1[i].report_dir, laptop_j1[i].report_dir);
+  }
+  // Again: nothing added.
+  c = target.Import(HistoryDb::OpenReadOnly(laptop));
+  EXPECT_EQ(c.added, 0);
+  EXPECT_EQ(c.kept, 4);
+  EXPECT_EQ(target.InspectionCount(), 4);
+  // A re-run on the laptop replaces; a later re-run in the target is kept.
+  HistoryDb::Open(laptop, false).Record(MakeInspection("J2", "2024-04-02", 0.8, ReportDir("c")));
+  target.Record(MakeInspection("J1", "2024-03-02", 1.1, ReportDir("a")));
+  c = target.Import(HistoryDb::OpenReadOnly(laptop));
+  EXPECT_EQ(c.replaced, 1);
+  EXPECT_EQ(c.kept, 3);
+  EXPECT_DOUBLE_EQ(target.ForJoint("J2")[0].jdi_percent, 0.8);
+  EXPECT_DOUBLE_EQ(target.ForJoint("J1")[0].jdi_percent, 1.1);
+  EXPECT_EQ(target.InspectionCount(), 4);
+  // A read-only target refuses.
+  ExpectInputError([&] { (void)HistoryDb::OpenReadOnly(db_).Import(target); }, {"read-only"});
+}
+
 // The child's exit status: the signal that killed it, or 0.
 int WaitForSignal(pid_t pid) {
   int status = 0;

@@ -376,7 +376,7 @@ void RecordInHistory(history::HistoryDb& history, const InspectOptions& o, Inspe
   insp.report_json = result.report.dump();
   history.Record(insp);
   result.recorded_in_history = true;
-  result.history_db = history.path();
+  result.history_db = history.location().string();
 }
 
 }  // namespace
@@ -491,6 +491,7 @@ std::vector<BatchOutcome> RunBatch(
     out.input = row.options.input;
     if (on_start) on_start(i, row);
     try {
+      if (!row.error.empty()) throw InputError(row.error);
       out.result = RunInspection(row.options);
     } catch (const InputError& e) {
       out.error = e.what();

@@ -44,7 +44,8 @@ struct InspectOptions {
 
   // Joint identity: with a joint id the inspection is recorded in the history database.
   std::string joint_id, site, date;  // date YYYY-MM-DD; empty: today (UTC)
-  std::filesystem::path history_db;  // empty: DefaultHistoryDbPath()
+  // An SQLite file, or a PostgreSQL URI (postgresql://...); empty: DefaultHistoryDbPath().
+  std::filesystem::path history_db;
 
   // Metric scale (one is needed for a JDI in mm2): printed AprilTag markers or a known length.
   double marker_mm = 0;
@@ -115,7 +116,7 @@ struct InspectResult {
   std::vector<std::string> warnings;
   std::vector<std::string> stages_reused;  // stages skipped because they were finished
   bool recorded_in_history = false;
-  std::filesystem::path history_db;
+  std::filesystem::path history_db;  // for printing: the file, or the URI with its password masked
 };
 
 // The quantify options of an inspection, built in this one place: for the red JDI (`which`
@@ -136,12 +137,16 @@ InspectResult RunInspection(const InspectOptions& options);
 struct ManifestRow {
   int line = 0;
   InspectOptions options;
+  std::string error;  // why the line cannot be run (then `options` is incomplete); empty: fine
 };
 
 // Reads a manifest: columns input and report_dir (or out) are required; joint_id, site, date,
-// marker_mm, assume_length_mm, intrinsics, threshold, mode are optional and override `defaults`.
-// Relative paths are taken from the manifest's folder. Throws InputError naming the file and
-// line of the first problem.
+// marker_mm, marker_sizes ("ID:MM ID:MM ...", as --marker-size), assume_length_mm, intrinsics,
+// threshold, mode are optional and override `defaults`.
+// Relative paths are taken from the manifest's folder. A line that cannot be run (wrong number of
+// fields, a bad value, a report_dir used by an earlier line) is kept with its `error`, naming the
+// file and line, so that the other joints still run. Throws InputError for problems of the whole
+// file: missing, unreadable, a bad header, no joints.
 [[nodiscard]] std::vector<ManifestRow> ReadManifest(const std::filesystem::path& csv,
                                                     const InspectOptions& defaults);
 
@@ -154,7 +159,8 @@ struct BatchOutcome {
   std::string error;  // empty when it succeeded
 };
 
-// Runs every row of a manifest, carrying on past joints that fail. `on_start` and `on_done`
+// Runs every row of a manifest, carrying on past joints that fail (a row with an `error` fails
+// with it, without running). `on_start` and `on_done`
 // (each may be empty) are called before and after each joint with its index in `rows`.
 std::vector<BatchOutcome> RunBatch(
     const std::vector<ManifestRow>& rows,

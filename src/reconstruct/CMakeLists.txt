@@ -12,6 +12,7 @@ add_library(jointdq_reconstruct
   frames.cc
   geometry.cc
   markers.cc
+  marker_sizes.cc
   orientation.cc
   dense.cc
   exif.cc

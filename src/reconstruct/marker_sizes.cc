@@ -1,12 +1,13 @@
-#include "app/marker_sizes.h"
+#include "reconstruct/marker_sizes.h"
 
 #include <stdexcept>
 
 #include "core/error.h"
 
-namespace jointdq::app {
+namespace jointdq::reconstruct {
 
-std::map<int, double> ParseMarkerSizes(const std::vector<std::string>& args) {
+std::map<int, double> ParseMarkerSizes(const std::vector<std::string>& args,
+                                       const std::string& source) {
   std::map<int, double> out;
   for (const std::string& s : args) {
     const auto colon = s.find(':');
@@ -21,10 +22,10 @@ std::map<int, double> ParseMarkerSizes(const std::vector<std::string>& args) {
       }
       out[id] = mm;
     } catch (const std::exception&) {
-      throw InputError("--marker-size " + s + ": expected ID:MM, e.g. 16:40");
+      throw InputError(source + " " + s + ": expected ID:MM, e.g. 16:40");
     }
   }
   return out;
 }
 
-}  // namespace jointdq::app
+}  // namespace jointdq::reconstruct
