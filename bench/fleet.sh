@@ -4,7 +4,7 @@
 # machine's CPUs) and a PostgreSQL 15 server, all in a temporary folder, and stops everything it
 # started when it ends, also on failure. Then:
 #   1. renders N synthetic joints (videos with markers; kept in OUT_DIR/joints for re-runs);
-#   2. runs them sequentially with `jointdq run --manifest` (SQLite history), timed;
+#   2. runs them sequentially, one `jointdq run` after another (SQLite history), timed;
 #   3. submits the same joints with `jointdq run --manifest --slurm --wait` into new report
 #      folders, the history in PostgreSQL, timed: N reports, N history rows with the JDIs of the
 #      sequential run, and the scheduler's cost over the sequential run;
@@ -47,7 +47,7 @@ check() {  # check DESCRIPTION COMMAND...
 cleanup() {
   set +e
   [ -n "${SLURM_CONF:-}" ] && scancel --quiet --user=root 2>/dev/null
-  for pidfile in "$tmp"/slurmd.pid "$tmp"/slurmctld.pid "$tmp"/munged.pid; do
+  for pidfile in "$tmp"/slurmd.pid "$tmp"/slurmctld.pid "$tmp"/munge/munged.pid; do
     [ -f "$pidfile" ] && kill "$(cat "$pidfile")" 2>/dev/null
   done
   [ -d "$tmp/pg/data" ] && runuser -u postgres -- $pg/pg_ctl -D "$tmp/pg/data" -m fast -w stop >/dev/null 2>&1
@@ -62,7 +62,7 @@ mkdir -p "$tmp/munge"
 chown munge:munge "$tmp/munge"
 runuser -u munge -- /usr/sbin/mungekey --create --keyfile="$tmp/munge/munge.key" >/dev/null
 runuser -u munge -- /usr/sbin/munged --key-file="$tmp/munge/munge.key" \
-  --socket="$tmp/munge/munge.sock" --pid-file="$tmp/munged.pid" --log-file="$tmp/munge/log" \
+  --socket="$tmp/munge/munge.sock" --pid-file="$tmp/munge/munged.pid" --log-file="$tmp/munge/log" \
   --seed-file="$tmp/munge/seed"
 host=$(hostname)
 cpus=$(nproc)
@@ -121,11 +121,16 @@ seq_csv=$out/sequential.csv
 slurm_csv=$out/slurm.csv
 echo "input,report_dir,joint_id,marker_sizes" >"$seq_csv"
 echo "input,report_dir,joint_id,marker_sizes" >"$slurm_csv"
-for ((i = 0; i < n; i++)); do
-  seed=$((8601 + i))
+# Seeds 8601, 8602, ...; 8611 is left out: its video is refused by jointdq (its four markers
+# disagree on the scale by 41 %), which would leave 19 reports of 20 whatever the scheduler does.
+seeds=()
+for ((seed = 8601; ${#seeds[@]} < n; seed++)); do
+  [ $seed -ne 8611 ] && seeds+=($seed)
+done
+for seed in "${seeds[@]}"; do
   j=$out/joints/j$seed
   if [ ! -f "$j/video.mp4" ]; then
-    "$jointdq" synth --out "$j" --seed $seed --surface "${surfaces[$((i % 4))]}" \
+    "$jointdq" synth --out "$j" --seed $seed --surface "${surfaces[$(((seed - 8601) % 4))]}" \
       --frames "$frames" --width "${size%x*}" --height "${size#*x}" --markers --video -q
   fi
   sizes=$(grep -o '"id": *[0-9]*\|"size_mm": *[0-9.e+-]*' "$j/scene.json" | paste - - |
@@ -135,17 +140,30 @@ for ((i = 0; i < n; i++)); do
 done
 rm -rf "$out/seq" "$out/slurm" "$out/slurm-kill" "$out/seq.sqlite" "$out"/*.slurm
 
-echo "== $n joints sequentially (jointdq run --manifest, SQLite history)"
+echo "== $n joints sequentially: one jointdq run after another (SQLite history)"
+# What each array task runs, one after another on this machine: the scheduler's cost is the
+# difference. (One `jointdq run --manifest` process is faster still from its second joint on:
+# its memory and libtorch are warm; docs/fleet.md.)
+mkdir -p "$out/seq"
+: >"$out/sequential.jdi"
 t0=$(date +%s.%N)
-"$jointdq" run --manifest "$seq_csv" --db "$out/seq.sqlite" --threads "$cpus" -q >"$out/sequential.txt"
+tail -n +2 "$seq_csv" | while IFS=, read -r input report joint sizes; do
+  args=()
+  for s in $sizes; do args+=(--marker-size "$s"); done
+  (cd "$out" && "$jointdq" run "$input" --out "$report" --joint-id "$joint" --db seq.sqlite \
+    --threads "$cpus" "${args[@]}" >"$report.txt" 2>&1) || true
+  jdi=$(sed -nE 's/^  verdict .*\(JDI ([0-9.]+) %.*/\1/p' "$out/$report.txt")
+  echo "$joint ${jdi:--}" >>"$out/sequential.jdi"
+done
 t1=$(date +%s.%N)
 seq_s=$(echo "$t1 - $t0" | bc)
-tail -n +3 "$out/sequential.txt" | awk '{print $2, $3}' | sort >"$out/sequential.jdi"
+sort -o "$out/sequential.jdi" "$out/sequential.jdi"
+seq_ok=$(grep -vc ' -$' "$out/sequential.jdi" || true)
 
 echo "== the same $n joints through Slurm (--slurm --wait, PostgreSQL history)"
 t0=$(date +%s.%N)
 "$jointdq" run --manifest "$slurm_csv" --slurm --wait --db "$db" --threads "$cpus" -q \
-  >"$out/slurm.txt"
+  >"$out/slurm.txt" || true
 t1=$(date +%s.%N)
 slurm_s=$(echo "$t1 - $t0" | bc)
 cat "$out/slurm.txt"
@@ -155,6 +173,7 @@ reports=$(find "$out/slurm" -name report.json | wc -l)
 rows=$(psql_q "SELECT count(*) FROM inspections")
 distinct=$(psql_q "SELECT count(DISTINCT (joint_id, report_dir)) FROM inspections")
 overhead=$(echo "scale=1; 100 * ($slurm_s - $seq_s) / $seq_s" | bc)
+check "every joint measured sequentially ($seq_ok of $n)" [ "$seq_ok" -eq "$n" ]
 check "$n report.json written by the array" [ "$reports" -eq "$n" ]
 check "$n history rows in PostgreSQL, none duplicated" [ "$rows" -eq "$n" -a "$distinct" -eq "$n" ]
 check "the same JDIs as the sequential run" diff -u "$out/sequential.jdi" "$out/postgres.jdi"
@@ -195,7 +214,7 @@ check "the wrong line is reported by its number" grep -q "line 4: 2 fields, the 
 check "the other lines ran (4 lines, 1 failed)" grep -q "4 joints, 1 failed" "$out/kill.txt"
 check "the batch exits 1 for the wrong line" [ "$kill_rc" -eq 1 ]
 kill_rows=$(psql_q "SELECT count(*) FROM inspections WHERE report_dir LIKE '%slurm-kill%'")
-check "2 history rows for the 2 good lines" [ "$kill_rows" -eq 2 ]
+check "3 history rows for the 3 good lines" [ "$kill_rows" -eq 3 ]
 
 echo "== bad input: nothing is submitted"
 jobs_before=$(scontrol show jobs 2>/dev/null | grep -c JobId=)
@@ -211,7 +230,7 @@ echo
 echo "| figure | value |"
 echo "| --- | --- |"
 echo "| joints | $n ($frames frames ${size}, 4 surfaces) |"
-echo "| sequential, jointdq run --manifest | $(printf %.1f "$seq_s") s |"
+echo "| sequential, one jointdq run after another | $(printf %.1f "$seq_s") s |"
 echo "| Slurm array, --slurm --wait | $(printf %.1f "$slurm_s") s |"
 echo "| scheduler cost over sequential | $overhead % |"
 echo "| reports / PostgreSQL rows / JDIs equal | $reports / $rows / $(diff -q "$out/sequential.jdi" "$out/postgres.jdi" >/dev/null && echo yes || echo no) |"

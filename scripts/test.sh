@@ -36,6 +36,12 @@ case "${1:-}" in
 esac
 
 bash scripts/install-deps.sh
+# A PostgreSQL 15 server for the tests of the PostgreSQL history (src/history/
+# postgres_history_test.cc starts a throwaway one per test); jointdq itself needs only libpq.
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq -o DPkg::Lock::Timeout=300 \
+  --no-install-recommends postgresql-15 >/dev/null
 # The report's web libraries (three.js, Chart.js, esbuild) from web/package-lock.json; the build
 # bundles and embeds them into report.html (src/report/CMakeLists.txt).
 (cd web && npm ci --no-audit --no-fund --loglevel=error >/dev/null)
