@@ -156,12 +156,16 @@ std::vector<TriangulatedMarker> TriangulateMarkers(const Reconstruction& rec,
 MarkerScale ScaleFromMarkers(const std::vector<TriangulatedMarker>& markers, double default_size_mm,
                              const std::map<int, double>& size_mm_by_id, double max_spread) {
   std::vector<double> scales;
+  std::vector<int> ids;  // of each scale
   for (const TriangulatedMarker& m : markers) {
     const auto it = size_mm_by_id.find(m.id);
     const double size = it != size_mm_by_id.end() ? it->second : default_size_mm;
     if (size <= 0) continue;
     const double side = m.MeanSide();
-    if (side > 0) scales.push_back(size / side);
+    if (side > 0) {
+      scales.push_back(size / side);
+      ids.push_back(m.id);
+    }
   }
   if (scales.empty()) {
     throw InputError(
@@ -177,18 +181,30 @@ MarkerScale ScaleFromMarkers(const std::vector<TriangulatedMarker>& markers, dou
   for (double v : scales) mean += v;
   mean /= scales.size();
   double var = 0;
-  for (double v : scales) {
+  int farthest_id = -1;
+  for (size_t i = 0; i < scales.size(); ++i) {
+    const double v = scales[i];
     var += (v - mean) * (v - mean);
-    s.max_relative_spread = std::max(s.max_relative_spread, std::abs(v / median - 1));
+    if (std::abs(v / median - 1) > s.max_relative_spread) {
+      s.max_relative_spread = std::abs(v / median - 1);
+      farthest_id = ids[i];
+    }
   }
   s.mm_per_unit = mean;
   s.relative_uncertainty =
       scales.size() > 1 ? std::sqrt(var / (scales.size() - 1) / scales.size()) / mean : 0.01;
   if (s.max_relative_spread > max_spread) {
+    const std::string question =
+        size_mm_by_id.empty()
+            ? std::string("are they all of the size given by --marker-mm?")
+            : fmt::format(
+                  "is marker {}'s printed size (--marker-size {}:MM) right, and is it "
+                  "flat on the slab?",
+                  farthest_id, farthest_id);
     throw InputError(fmt::format(
-        "the {} markers disagree on the scale by up to {:.1f}% (more than {:.1f}%): are they "
-        "all of the size given by --marker-mm?",
-        scales.size(), 100 * s.max_relative_spread, 100 * max_spread));
+        "the {} markers disagree on the scale by up to {:.1f}% (more than {:.1f}%), marker {} "
+        "the most: {}",
+        scales.size(), 100 * s.max_relative_spread, 100 * max_spread, farthest_id, question));
   }
   return s;
 }

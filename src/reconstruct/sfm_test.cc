@@ -194,6 +194,22 @@ TEST(MarkerScale, ScalesKnownSquaresAndRefusesDisagreeingSizes) {
   // One size given for markers of different sizes: refused, never a silently wrong scale.
   EXPECT_THROW((void)ScaleFromMarkers({Square(1, 2.0), Square(2, 3.0)}, 40, {}), InputError);
   EXPECT_THROW((void)ScaleFromMarkers({}, 40, {}), InputError);
+  // The message names the marker farthest from the others, and the option that sized it.
+  const auto message = [](const std::map<int, double>& sizes) {
+    try {
+      (void)ScaleFromMarkers({Square(1, 2.0), Square(2, 2.0), Square(7, 3.0)}, 40, sizes);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(message({}).find("marker 7 the most: are they all of the size given by --marker-mm"),
+            std::string::npos)
+      << message({});
+  EXPECT_NE(message({{1, 40}, {2, 40}, {7, 40}})
+                .find("marker 7 the most: is marker 7's printed size (--marker-size 7:MM) right"),
+            std::string::npos)
+      << message({{1, 40}, {2, 40}, {7, 40}});
 }
 
 TEST(StepOptions, EachStepRefusesValuesItCannotWorkWith) {
