@@ -1,4 +1,5 @@
 #include "history/history.h"
+#include "history/inspection_testing.h"
 
 #include <gtest/gtest.h>
 #include <sqlite3.h>
@@ -25,6 +26,7 @@ namespace jointdq::history {
 namespace {
 
 namespace fs = std::filesystem;
+using history_testing::MakeInspection;
 
 std::string ReadBytes(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
@@ -44,25 +46,6 @@ void RawExec(const fs::path& db, const std::string& sql) {
   EXPECT_EQ(rc, SQLITE_OK) << (err ? err : "");
   sqlite3_free(err);
   sqlite3_close(h);
-}
-
-Inspection MakeInspection(const std::string& joint, const std::string& date, double jdi,
-                          const std::string& report_dir) {
-  Inspection in;
-  in.joint_id = joint;
-  in.site = "Route 9 northbound";
-  in.date = date;
-  in.report_dir = report_dir;
-  in.input = "/videos/" + joint + "-" + date + ".mp4";
-  in.jdi_percent = jdi;
-  in.damage_area_mm2 = jdi / 100.0 * 3 * 500 * 25;
-  in.acceptable = jdi < 3;
-  in.decided_by = "red";
-  in.threshold = 230;
-  in.spalls = 2;
-  in.max_depth_mm = 4.5;
-  in.report_json = R"({"schema":"jointdq.report/1","jdi_percent":)" + std::to_string(jdi) + "}";
-  return in;
 }
 
 // Expects `f` to throw InputError whose message contains each of `parts`.

@@ -20,6 +20,7 @@
 
 #include "core/error.h"
 #include "history/history.h"
+#include "history/inspection_testing.h"
 #include "testing/postgres_server.h"
 #include "testing/run_command.h"
 
@@ -27,26 +28,8 @@ namespace jointdq::history {
 namespace {
 
 namespace fs = std::filesystem;
+using history_testing::MakeInspection;
 using testing::TemporaryPostgres;
-
-Inspection MakeInspection(const std::string& joint, const std::string& date, double jdi,
-                          const std::string& report_dir) {
-  Inspection in;
-  in.joint_id = joint;
-  in.site = "Route 9 northbound";
-  in.date = date;
-  in.report_dir = report_dir;
-  in.input = "/videos/" + joint + "-" + date + ".mp4";
-  in.jdi_percent = jdi;
-  in.damage_area_mm2 = jdi / 100.0 * 3 * 500 * 25;
-  in.acceptable = jdi < 3;
-  in.decided_by = "red";
-  in.threshold = 230;
-  in.spalls = 2;
-  in.max_depth_mm = 4.5;
-  in.report_json = R"({"schema":"jointdq.report/1","jdi_percent":)" + std::to_string(jdi) + "}";
-  return in;
-}
 
 // Expects `f` to throw InputError whose one-line message contains each of `parts`; returns it.
 template <typename F>
