@@ -488,6 +488,9 @@ TEST_F(CliTest, SlurmBatchScriptTasksAndRefusals) {
   EXPECT_EQ(no_sbatch.exit_code, 1) << no_sbatch.output;
   EXPECT_NE(no_sbatch.output.find("'sbatch' was not found on $PATH"), std::string::npos)
       << no_sbatch.output;
+  // A script that cannot be written leaves no folder behind.
+  expect_refusal("run --manifest " + good + " --slurm-script " + P("no/such/dir/j2.sh"),
+                 "does not exist");
   EXPECT_FALSE(fs::exists(dir_ / "j2.sh"));
   EXPECT_FALSE(fs::exists(dir_ / "good.slurm"));
 }

@@ -178,11 +178,16 @@ void RunManifestOnSlurm(const fs::path& manifest_arg, const pipeline::InspectOpt
   const std::string script = fleet::BatchScript(array);  // checks the array
   CheckHistoryForTasks(rows, defaults);
 
-  std::error_code ec;
-  fs::create_directories(array.work_dir / "logs", ec);
-  if (ec) throw FileError(array.work_dir, "cannot create the folder: " + ec.message());
+  // The tasks' log folder, made only once the script could be written where asked.
+  const auto make_log_dir = [&] {
+    std::error_code ec;
+    fs::create_directories(array.work_dir / "logs", ec);
+    if (ec) throw FileError(array.work_dir, "cannot create the folder: " + ec.message());
+  };
+  if (submit) make_log_dir();
   const fs::path script_path = submit ? array.work_dir / "job.sh" : slurm.script;
   WriteTextFileAtomically(script_path, script);
+  if (!submit) make_log_dir();
   if (!submit) {
     fmt::print("jointdq run --manifest {}: wrote {} ({} tasks); submit it with: sbatch {}\n",
                manifest.string(), script_path.string(), array.tasks.size(), script_path.string());
