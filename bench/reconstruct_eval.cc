@@ -153,7 +153,7 @@ int Dense(int argc, char** argv) {
   const nlohmann::json scene = nlohmann::json::parse(std::ifstream(dir / "scene.json"));
   const nlohmann::json cams = nlohmann::json::parse(std::ifstream(recon_dir / "cameras.json"));
   DenseInput in;
-  in.intrinsics = ReadIntrinsicsFile(recon_dir / "cameras.json");
+  const CameraIntrinsics k = ReadIntrinsicsFile(recon_dir / "cameras.json");
   std::map<std::string, Pose> by_image;
   for (const auto& f : cams["frames"]) {
     by_image[fs::path(f["image"].get<std::string>()).filename().string()] =
@@ -165,6 +165,7 @@ int Dense(int argc, char** argv) {
     auto it = by_image.find(image.filename().string());
     in.cam_from_world.push_back(it == by_image.end() ? std::optional<Pose>() : it->second);
   }
+  in.cameras = FrameCameras::One(k, static_cast<int>(in.frames.size()));
   for (const auto& p : jointdq::ReadPly(recon_dir / "sparse.ply").positions) {
     in.sparse_points.push_back(p);
   }
@@ -321,7 +322,7 @@ int Synth(int argc, char** argv, const char* backend = nullptr, const fs::path& 
                 std::atan2(x_axis.y(), x_axis.x()) * 180 / M_PI, mid.y());
   }
   if (cn > 0) std::printf("marker corners: %d, RMS %.3f mm\n", cn, std::sqrt(css / cn));
-  std::printf("focal: %.2f px (true %.2f)\n", r.intrinsics.fx,
+  std::printf("focal: %.2f px (true %.2f)\n", r.FirstCamera().fx,
               scene["intrinsics"]["fx"].get<double>());
   PrintTimes(r);
   if (fs::exists(o.out_dir / "mesh.ply")) {
@@ -411,8 +412,8 @@ int Photos(int argc, char** argv) {
   const ReconstructResult r = RunReconstruct(o);
   std::printf("frames registered: %d / %d\n", r.frames_registered, r.frames_in);
   std::printf("points: %d, mean reprojection error: %.3f px\n", r.points, r.mean_reprojection_px);
-  std::printf("focal: %.2f px, k1 %.4f, k2 %.4f\n", r.intrinsics.fx, r.intrinsics.k1,
-              r.intrinsics.k2);
+  std::printf("focal: %.2f px, k1 %.4f, k2 %.4f\n", r.FirstCamera().fx, r.FirstCamera().k1,
+              r.FirstCamera().k2);
   PrintTimes(r);
   return 0;
 }

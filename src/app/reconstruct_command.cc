@@ -42,8 +42,18 @@ void RunReconstructCommand(ReconstructArgs& args) {
   fmt::print("  frames      {} of {} registered\n", r.frames_registered, r.frames_in);
   fmt::print("  points      {}, mean reprojection error {:.2f} px\n", r.points,
              r.mean_reprojection_px);
-  fmt::print("  focal       {:.1f} px, k1 {:.4f}, k2 {:.4f}\n", r.intrinsics.fx, r.intrinsics.k1,
-             r.intrinsics.k2);
+  const auto& cameras = r.cameras.cameras;
+  for (size_t c = 0; c < cameras.size(); ++c) {
+    int frames = 0;
+    for (int f : r.cameras.camera_of_frame) frames += f == static_cast<int>(c);
+    const std::string which =
+        cameras.size() == 1
+            ? "focal      "
+            : fmt::format("camera {}    {}x{}, {} frames, focal", c + 1, cameras[c].width,
+                          cameras[c].height, frames);
+    fmt::print("  {} {:.1f} px, k1 {:.4f}, k2 {:.4f}\n", which, cameras[c].fx, cameras[c].k1,
+               cameras[c].k2);
+  }
   if (r.mm_per_unit > 0) {
     fmt::print("  scale       from {} (uncertainty {:.2f} %), outputs in mm\n", r.scale_source,
                100 * r.scale_relative_uncertainty);

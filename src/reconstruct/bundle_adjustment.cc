@@ -13,6 +13,8 @@
 namespace jointdq::reconstruct {
 namespace {
 
+constexpr int kMinFramesToRefineCamera = 3;
+
 // Residual of one observation; intrinsics block = {f, k1, k2}, fy = aspect * f.
 struct ReprojectionCost {
   double u, v, cx, cy, aspect;
@@ -49,22 +51,31 @@ void BundleAdjust(Reconstruction& rec, const BundleOptions& options) {
     ceres::RotationMatrixToAngleAxis(ceres::ColumnMajorAdapter3x3(r.data()), poses[f].data());
     for (int k = 0; k < 3; ++k) poses[f][3 + k] = rec.cam_from_world[f]->translation()(k);
   }
-  CameraIntrinsics& k = rec.intrinsics;
-  std::array<double, 3> intr = {k.fx, k.k1, k.k2};
-  const double aspect = k.fy / k.fx;
+  // One {f, k1, k2} block per camera; fy = aspect * f keeps each camera's aspect.
+  const int cameras = rec.cameras.NumCameras();
+  std::vector<std::array<double, 3>> intr(static_cast<size_t>(cameras));
+  std::vector<double> aspect(static_cast<size_t>(cameras));
+  for (int c = 0; c < cameras; ++c) {
+    const CameraIntrinsics& k = rec.cameras.cameras[static_cast<size_t>(c)];
+    intr[static_cast<size_t>(c)] = {k.fx, k.k1, k.k2};
+    aspect[static_cast<size_t>(c)] = k.fy / k.fx;
+  }
 
   ceres::Problem problem;
   ceres::LossFunction* loss = new ceres::HuberLoss(options.huber_px);
   std::vector<char> used_frame(n, 0);
+  std::vector<int> frames_of_camera(static_cast<size_t>(cameras), 0);
   for (Track& t : rec.tracks) {
     if (!t.triangulated) continue;
     for (size_t o = 0; o < t.observations.size(); ++o) {
       const Observation& ob = t.observations[o];
       if (t.rejected[o] || !rec.cam_from_world[ob.frame]) continue;
       const Eigen::Vector2d& uv = rec.keypoints[ob.frame][ob.keypoint];
+      const auto c = static_cast<size_t>(rec.cameras.camera_of_frame[ob.frame]);
+      const CameraIntrinsics& k = rec.cameras.cameras[c];
       auto* cost = new ceres::AutoDiffCostFunction<ReprojectionCost, 2, 6, 3, 3>(
-          new ReprojectionCost{uv.x(), uv.y(), k.cx, k.cy, aspect});
-      problem.AddResidualBlock(cost, loss, poses[ob.frame].data(), intr.data(), t.xyz.data());
+          new ReprojectionCost{uv.x(), uv.y(), k.cx, k.cy, aspect[c]});
+      problem.AddResidualBlock(cost, loss, poses[ob.frame].data(), intr[c].data(), t.xyz.data());
       used_frame[ob.frame] = 1;
     }
   }
@@ -72,22 +83,28 @@ void BundleAdjust(Reconstruction& rec, const BundleOptions& options) {
   bool fixed_gauge = false;
   for (int f = 0; f < n; ++f) {
     if (!used_frame[f]) continue;
+    ++frames_of_camera[static_cast<size_t>(rec.cameras.camera_of_frame[f])];
     if (!fixed_gauge) {
       problem.SetParameterBlockConstant(poses[f].data());
       fixed_gauge = true;
     }
   }
-  if (!options.refine_focal && !options.refine_distortion) {
-    problem.SetParameterBlockConstant(intr.data());
-  } else {
-    std::vector<int> fixed;
-    if (!options.refine_focal) fixed.push_back(0);
-    if (!options.refine_distortion) {
-      fixed.push_back(1);
-      fixed.push_back(2);
-    }
-    if (!fixed.empty()) {
-      problem.SetManifold(intr.data(), new ceres::SubsetManifold(3, fixed));
+  for (int c = 0; c < cameras; ++c) {
+    double* block = intr[static_cast<size_t>(c)].data();
+    if (!problem.HasParameterBlock(block)) continue;
+    // Beside other cameras, one that took only one or two of the frames keeps its intrinsics:
+    // so few views cannot separate its focal length from their distance.
+    if ((!options.refine_focal && !options.refine_distortion) ||
+        (cameras > 1 && frames_of_camera[static_cast<size_t>(c)] < kMinFramesToRefineCamera)) {
+      problem.SetParameterBlockConstant(block);
+    } else {
+      std::vector<int> fixed;
+      if (!options.refine_focal) fixed.push_back(0);
+      if (!options.refine_distortion) {
+        fixed.push_back(1);
+        fixed.push_back(2);
+      }
+      if (!fixed.empty()) problem.SetManifold(block, new ceres::SubsetManifold(3, fixed));
     }
   }
   ceres::Solver::Options so;
@@ -120,10 +137,14 @@ void BundleAdjust(Reconstruction& rec, const BundleOptions& options) {
     p.translation() = Eigen::Vector3d(poses[f][3], poses[f][4], poses[f][5]);
     rec.cam_from_world[f] = p;
   }
-  k.fx = intr[0];
-  k.fy = aspect * intr[0];
-  k.k1 = intr[1];
-  k.k2 = intr[2];
+  for (int c = 0; c < cameras; ++c) {
+    const auto ci = static_cast<size_t>(c);
+    CameraIntrinsics& k = rec.cameras.cameras[ci];
+    k.fx = intr[ci][0];
+    k.fy = aspect[ci] * intr[ci][0];
+    k.k1 = intr[ci][1];
+    k.k2 = intr[ci][2];
+  }
 }
 
 }  // namespace jointdq::reconstruct

@@ -1,5 +1,6 @@
-// Bundle adjustment with Ceres: poses (angle-axis + translation), points, and optionally the
-// shared focal length and radial distortion k1, k2 (principal point fixed).
+// Bundle adjustment with Ceres: poses (angle-axis + translation), points, and optionally each
+// camera's focal length and radial distortion k1, k2 (principal point fixed; of several
+// cameras, one seen in fewer than 3 frames stays fixed).
 #pragma once
 
 namespace jointdq::reconstruct {

@@ -12,6 +12,31 @@
 
 namespace jointdq::reconstruct {
 
+FrameCameras FrameCameras::One(const CameraIntrinsics& k, int frames) {
+  FrameCameras c;
+  c.cameras = {k};
+  c.camera_of_frame.assign(static_cast<size_t>(std::max(0, frames)), 0);
+  return c;
+}
+
+bool FrameCameras::Valid() const {
+  std::vector<char> used(cameras.size(), 0);
+  for (int c : camera_of_frame) {
+    if (c < 0 || c >= NumCameras()) return false;
+    used[static_cast<size_t>(c)] = 1;
+  }
+  for (size_t c = 0; c < cameras.size(); ++c) {
+    if (!used[c] || !cameras[c].Valid()) return false;
+  }
+  return true;
+}
+
+Eigen::Vector2d UndistortInto(const CameraIntrinsics& from, const CameraIntrinsics& to,
+                              const Eigen::Vector2d& uv) {
+  const Eigen::Vector2d n = from.Unproject(uv);
+  return {to.fx * n.x() + to.cx, to.fy * n.y() + to.cy};
+}
+
 CameraIntrinsics GuessIntrinsics(int width, int height) {
   CameraIntrinsics k;
   k.width = width;

@@ -4,10 +4,40 @@
 
 #include <filesystem>
 #include <optional>
+#include <vector>
 
 #include "core/camera.h"
 
 namespace jointdq::reconstruct {
+
+// The cameras of one reconstruction: one set of intrinsics per physical camera (a phone, one
+// lens of it at one zoom) and which of them took each frame. A video, or a folder of one phone's
+// photos, has one camera; a folder mixing phones or lenses has one per distinct sensor size and
+// EXIF focal length (docs/reconstruct.md, "Frames from more than one camera").
+struct FrameCameras {
+  std::vector<CameraIntrinsics> cameras;  // full resolution
+  std::vector<int> camera_of_frame;       // per frame, an index into `cameras`
+
+  // `frames` frames of the one camera `k`.
+  [[nodiscard]] static FrameCameras One(const CameraIntrinsics& k, int frames);
+  [[nodiscard]] const CameraIntrinsics& ForFrame(int frame) const {
+    return cameras[static_cast<size_t>(camera_of_frame[static_cast<size_t>(frame)])];
+  }
+  [[nodiscard]] int NumFrames() const { return static_cast<int>(camera_of_frame.size()); }
+  [[nodiscard]] int NumCameras() const { return static_cast<int>(cameras.size()); }
+  // Whether frames a and b were taken by the same camera.
+  [[nodiscard]] bool Shared(int a, int b) const {
+    return camera_of_frame[static_cast<size_t>(a)] == camera_of_frame[static_cast<size_t>(b)];
+  }
+  // Every frame names a camera, and every camera is used and valid.
+  [[nodiscard]] bool Valid() const;
+};
+
+// The pixel at which the distortion-free camera `to` (its fx, fy, cx, cy) sees the ray of pixel
+// `uv` of camera `from`; from.Undistort(uv) when `to` is `from`. One essential matrix with `to`'s
+// camera matrix then relates the frames of two cameras.
+[[nodiscard]] Eigen::Vector2d UndistortInto(const CameraIntrinsics& from,
+                                            const CameraIntrinsics& to, const Eigen::Vector2d& uv);
 
 // A guess for a camera with unknown focal length: f = 1.2 x max(width, height) (COLMAP's
 // default), principal point at the picture centre, no distortion.

@@ -54,7 +54,7 @@ Reconstruction ReadColmapTextModel(const std::filesystem::path& model_dir,
       std::istringstream ss(line);
       int id = 0;
       std::string model;
-      CameraIntrinsics& k = rec.intrinsics;
+      CameraIntrinsics k;
       ss >> id >> model >> k.width >> k.height;
       std::vector<double> p;
       double v = 0;
@@ -78,8 +78,12 @@ Reconstruction ReadColmapTextModel(const std::filesystem::path& model_dir,
       } else {
         throw FileError(model_dir / "cameras.txt", "unsupported COLMAP camera model " + model);
       }
+      rec.cameras = FrameCameras::One(k, static_cast<int>(frames.size()));
       break;  // one shared camera
     }
+  }
+  if (rec.cameras.cameras.empty()) {
+    throw FileError(model_dir / "cameras.txt", "the COLMAP model has no camera");
   }
   std::map<int, int> frame_of_image;
   {

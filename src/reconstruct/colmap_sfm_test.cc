@@ -26,10 +26,10 @@ TEST(ColmapModel, ReadsTextModelIntoOpenCvConventions) {
                                     << "10.5 20.5 5\n";
   std::ofstream(dir / "points3D.txt") << "# points\n5 1 2 3 255 0 10 0.3 7 0 9 0\n";
   const Reconstruction rec = ReadColmapTextModel(dir, {"/x/a.png", "/x/b.png", "/x/c.png"});
-  EXPECT_DOUBLE_EQ(rec.intrinsics.fx, 750);
-  EXPECT_DOUBLE_EQ(rec.intrinsics.fy, 751);
-  EXPECT_DOUBLE_EQ(rec.intrinsics.cx, 479.5);  // COLMAP's pixel centres are at +0.5
-  EXPECT_DOUBLE_EQ(rec.intrinsics.k1, -0.1);
+  EXPECT_DOUBLE_EQ(rec.cameras.cameras.at(0).fx, 750);
+  EXPECT_DOUBLE_EQ(rec.cameras.cameras.at(0).fy, 751);
+  EXPECT_DOUBLE_EQ(rec.cameras.cameras.at(0).cx, 479.5);  // COLMAP's pixel centres are at +0.5
+  EXPECT_DOUBLE_EQ(rec.cameras.cameras.at(0).k1, -0.1);
   EXPECT_EQ(rec.NumRegistered(), 2);
   EXPECT_FALSE(rec.cam_from_world[2].has_value());
   const Pose& b = *rec.cam_from_world[1];

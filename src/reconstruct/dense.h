@@ -56,7 +56,7 @@ struct DenseOptions {
 };
 
 struct DenseInput {
-  CameraIntrinsics intrinsics;                      // full-resolution frames
+  FrameCameras cameras;                             // each frame's camera, full resolution
   std::vector<std::filesystem::path> frames;        // the frames of the reconstruction
   std::vector<std::optional<Pose>> cam_from_world;  // per frame, aligned world; empty: unused
   std::vector<Eigen::Vector3d> sparse_points;       // aligned world, for the extent and heights

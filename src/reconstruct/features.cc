@@ -103,10 +103,13 @@ std::vector<int> RatioMatches(cv::flann::Index& train_index, const cv::Mat& quer
 }  // namespace
 
 std::vector<PairMatches> MatchFrames(const std::vector<FrameFeatures>& features,
-                                     const CameraIntrinsics& intrinsics,
+                                     const FrameCameras& cameras,
                                      const MatchOptions& options, int threads) {
   options.Check();
   const int n = static_cast<int>(features.size());
+  if (!cameras.Valid() || cameras.NumFrames() != n) {
+    throw std::invalid_argument("MatchFrames: a camera for every frame");
+  }
   std::vector<std::pair<int, int>> pairs;
   for (int i = 0; i < n; ++i) {
     const int last = options.exhaustive ? n - 1 : std::min(n - 1, i + options.window);
@@ -122,8 +125,6 @@ std::vector<PairMatches> MatchFrames(const std::vector<FrameFeatures>& features,
     index[i] = std::make_unique<cv::flann::Index>(features[i].descriptors,
                                                   cv::flann::KDTreeIndexParams(4));
   });
-  cv::Mat k = (cv::Mat_<double>(3, 3) << intrinsics.fx, 0, intrinsics.cx, 0, intrinsics.fy,
-               intrinsics.cy, 0, 0, 1);
   std::vector<PairMatches> result(pairs.size());
   std::vector<char> keep(pairs.size(), 0);
   ParallelFor(static_cast<int>(pairs.size()), threads, [&](int p) {
@@ -136,10 +137,14 @@ std::vector<PairMatches> MatchFrames(const std::vector<FrameFeatures>& features,
       if (ij[a] >= 0 && ji[ij[a]] == a) mutual.emplace_back(a, ij[a]);
     }
     if (static_cast<int>(mutual.size()) < options.min_inliers) return;
+    // Both frames' points as frame i's camera, without distortion, would see them.
+    const CameraIntrinsics& ki = cameras.ForFrame(i);
+    const CameraIntrinsics& kj = cameras.ForFrame(j);
+    const cv::Mat k = (cv::Mat_<double>(3, 3) << ki.fx, 0, ki.cx, 0, ki.fy, ki.cy, 0, 0, 1);
     std::vector<cv::Point2d> pi, pj;
     for (const auto& [a, b] : mutual) {
-      const Eigen::Vector2d ua = intrinsics.Undistort(features[i].keypoints[a]);
-      const Eigen::Vector2d ub = intrinsics.Undistort(features[j].keypoints[b]);
+      const Eigen::Vector2d ua = ki.Undistort(features[i].keypoints[a]);
+      const Eigen::Vector2d ub = UndistortInto(kj, ki, features[j].keypoints[b]);
       pi.emplace_back(ua.x(), ua.y());
       pj.emplace_back(ub.x(), ub.y());
     }

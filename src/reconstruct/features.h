@@ -44,9 +44,10 @@ struct PairMatches {
   std::vector<std::pair<int, int>> matches;  // keypoint indices (in i, in j), geometric inliers
 };
 
-// Matches the frame pairs the options ask for on `threads` threads and keeps the verified ones.
+// Matches the frame pairs the options ask for on `threads` threads and keeps the verified ones
+// (an essential matrix of the camera of the pair's first frame).
 [[nodiscard]] std::vector<PairMatches> MatchFrames(const std::vector<FrameFeatures>& features,
-                                                   const CameraIntrinsics& intrinsics,
+                                                   const FrameCameras& cameras,
                                                    const MatchOptions& options, int threads);
 
 }  // namespace jointdq::reconstruct

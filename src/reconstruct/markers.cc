@@ -141,7 +141,7 @@ std::vector<TriangulatedMarker> TriangulateMarkers(const Reconstruction& rec,
       std::vector<Eigen::Vector3d> centers;
       for (const MarkerDetection* d : views) {
         poses.push_back(*rec.cam_from_world[d->frame]);
-        xs.push_back(rec.intrinsics.Unproject(d->corners[c]));
+        xs.push_back(rec.cameras.ForFrame(d->frame).Unproject(d->corners[c]));
         centers.push_back(CameraCenter(poses.back()));
       }
       m.corners[c] = TriangulateDlt(poses, xs);

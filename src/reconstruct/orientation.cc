@@ -54,7 +54,7 @@ namespace {
 struct PictureFacts {
   int width = 0, height = 0;  // stored
   int orientation = 0;        // 0: none
-  std::string focal;          // EXIF FocalLength as written ("" when none): zoom or another lens
+  std::string focal;          // EXIF FocalLength in mm, "4.25" ("" when none): zoom or another lens
   std::string camera;         // EXIF Make and Model, for messages
 };
 
@@ -76,7 +76,11 @@ std::optional<long> ReadExif(const fs::path& image, PictureFacts& facts) {
     file->readMetadata();
     const Exiv2::ExifData& exif = file->exifData();
     if (exif.empty()) return std::nullopt;
-    facts.focal = ExifText(exif, "Exif.Photo.FocalLength");
+    const auto focal = exif.findKey(Exiv2::ExifKey("Exif.Photo.FocalLength"));
+    if (focal != exif.end() && focal->count() > 0) {
+      const float mm = focal->toFloat(0);
+      if (std::isfinite(mm) && mm > 0) facts.focal = fmt::format("{:g}", std::round(mm * 100) / 100);
+    }
     const std::string make = ExifText(exif, "Exif.Image.Make");
     const std::string model = ExifText(exif, "Exif.Image.Model");
     facts.camera = make.empty() || model.rfind(make, 0) == 0 ? model : make + " " + model;
@@ -126,6 +130,134 @@ Key MostCommon(const std::vector<Key>& keys) {
 
 std::string SizeText(int w, int h) { return fmt::format("{}x{}", w, h); }
 
+
+// One camera per sensor size (either way up) and EXIF focal length, numbered in the order of
+// their first frames. A frame without an EXIF focal length joins the camera of its size with
+// the most frames; alone at its size it is refused (nothing could calibrate it).
+std::vector<int> AssignCameras(const std::vector<fs::path>& images,
+                               const std::vector<PictureFacts>& facts,
+                               std::vector<std::string>& labels) {
+  const int n = static_cast<int>(images.size());
+  using Sides = std::pair<int, int>;  // longer, shorter
+  auto sides = [&](int i) {
+    return Sides(std::max(facts[i].width, facts[i].height),
+                 std::min(facts[i].width, facts[i].height));
+  };
+  std::vector<std::pair<Sides, std::string>> keys;  // per camera
+  std::vector<int> size_of_camera;
+  std::vector<int> camera(n, -1);
+  auto camera_for = [&](const Sides& s, const std::string& focal) {
+    for (size_t c = 0; c < keys.size(); ++c) {
+      if (keys[c].first == s && keys[c].second == focal) return static_cast<int>(c);
+    }
+    keys.emplace_back(s, focal);
+    size_of_camera.push_back(0);
+    return static_cast<int>(keys.size()) - 1;
+  };
+  for (int i = 0; i < n; ++i) {
+    if (facts[i].focal.empty()) continue;
+    camera[i] = camera_for(sides(i), facts[i].focal);
+    ++size_of_camera[static_cast<size_t>(camera[i])];
+  }
+  for (int i = 0; i < n; ++i) {
+    if (camera[i] >= 0) continue;
+    int best = -1;
+    for (size_t c = 0; c < keys.size(); ++c) {
+      if (keys[c].first == sides(i) &&
+          (best < 0 || size_of_camera[c] > size_of_camera[static_cast<size_t>(best)])) {
+        best = static_cast<int>(c);
+      }
+    }
+    camera[i] = best >= 0 ? best : camera_for(sides(i), "");
+    ++size_of_camera[static_cast<size_t>(camera[i])];
+  }
+  for (int i = 0; keys.size() > 1 && i < n; ++i) {
+    if (facts[i].focal.empty() && size_of_camera[static_cast<size_t>(camera[i])] == 1) {
+      throw FileError(images[i],
+                      fmt::format("is {} and no other frame has that size, and it carries no "
+                                  "EXIF focal length: a camera of one frame cannot be "
+                                  "calibrated; leave it out, or add frames from its camera",
+                                  SizeText(facts[i].width, facts[i].height)));
+    }
+  }
+  // Numbered by first frame.
+  std::vector<int> renumber(keys.size(), -1);
+  int next = 0;
+  for (int i = 0; i < n; ++i) {
+    int& r = renumber[static_cast<size_t>(camera[i])];
+    if (r < 0) r = next++;
+  }
+  labels.assign(keys.size(), "");
+  for (int i = 0; i < n; ++i) {
+    const int old = camera[i];
+    camera[i] = renumber[static_cast<size_t>(old)];
+    std::string& label = labels[static_cast<size_t>(camera[i])];
+    if (!label.empty()) continue;
+    const PictureFacts& f = facts[i];
+    label = fmt::format("{}{}{}", f.camera.empty() ? "" : f.camera + ", ",
+                        f.focal.empty() ? "" : f.focal + " mm, ",
+                        SizeText(keys[static_cast<size_t>(old)].first.first,
+                                 keys[static_cast<size_t>(old)].first.second));
+  }
+  return camera;
+}
+
+// Orients the frames `members` of one camera (writing their entries of `orientation`) and
+// returns the turn from the camera's stored pixels to its frames. The camera's size is the most
+// common stored size among them. When all frames stored at it carry one EXIF orientation (all
+// held one way) they are turned as it says, as a viewer shows them. When they carry several
+// (held either way), every frame is used as the sensor stored it: the same picture of the
+// sensor whichever way the phone was held (turned as the majority instead, the frames would be
+// one camera too, but each step would see other pixels than for the same photos held one way).
+// Clears `in_place` when a frame must be turned otherwise than its reader would show it.
+PixelTurn OrientCamera(const std::vector<fs::path>& images, const std::vector<PictureFacts>& facts,
+                       const std::vector<int>& members, std::vector<FrameOrientation>& orientation,
+                       bool& in_place) {
+  std::vector<std::pair<int, int>> sizes;
+  for (int i : members) sizes.emplace_back(facts[i].width, facts[i].height);
+  const auto [w, h] = MostCommon(sizes);
+  std::vector<int> orientations;
+  for (int i : members) {
+    if (facts[i].width == w && facts[i].height == h)
+      orientations.push_back(std::max(1, facts[i].orientation));
+  }
+  const bool one_orientation = std::all_of(orientations.begin(), orientations.end(),
+                                           [&](int o) { return o == orientations.front(); });
+  const PixelTurn reference =
+      one_orientation ? TurnForExifOrientation(orientations.front()) : PixelTurn{};
+  for (int i : members) {
+    const PictureFacts& f = facts[i];
+    FrameOrientation& o = orientation[static_cast<size_t>(i)];
+    o.source = images[i];
+    o.stored_width = f.width;
+    o.stored_height = f.height;
+    o.exif_orientation = f.orientation;
+    const PixelTurn own = TurnForExifOrientation(std::max(1, f.orientation));
+    if (f.width == w && f.height == h) {
+      o.turn = reference;  // the same turn of the same sensor as every other frame
+    } else {
+      if (!own.SwapsSides()) {
+        throw FileError(
+            images[i],
+            fmt::format("is stored {}, the other frames of its camera {}, and no EXIF "
+                        "orientation says which way it was turned: turn it back to {} (or "
+                        "leave it out)",
+                        SizeText(f.width, f.height), SizeText(w, h), SizeText(w, h)));
+      }
+      o.turn = ThenTurn(own, reference);  // back to the sensor's pixels, then as the others
+    }
+    // A reader honouring EXIF (OpenCV's, for JPEG) shows the file turned by its own tag; any
+    // other file is read as stored.
+    std::string ext = images[i].extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
+    const bool reader_turns = ext == ".jpg" || ext == ".jpeg";
+    const PixelTurn as_read = reader_turns ? own : PixelTurn{};
+    // Other formats with a tag are turned here whatever their reader would do.
+    if (o.turn != as_read || (!reader_turns && f.orientation > 1)) in_place = false;
+  }
+  return reference;
+}
+
 }  // namespace
 
 int ReadExifOrientation(const fs::path& image) {
@@ -141,72 +273,16 @@ OrientedFrames OrientFrames(const std::vector<fs::path>& images, const fs::path&
   std::vector<PictureFacts> facts(n);
   for (int i = 0; i < n; ++i) facts[i] = ReadFacts(images[i]);
 
-  // The camera: the most common stored size and, among the frames stored at it, their
-  // orientation (when they all share one) and the most common focal length.
-  std::vector<std::pair<int, int>> sizes;
-  for (const PictureFacts& f : facts) sizes.emplace_back(f.width, f.height);
-  const auto [w, h] = MostCommon(sizes);
-  std::vector<int> orientations;
-  std::vector<std::string> focals;
-  for (const PictureFacts& f : facts) {
-    if (f.width != w || f.height != h) continue;
-    orientations.push_back(std::max(1, f.orientation));
-    focals.push_back(f.focal);
-  }
-  const bool one_orientation = std::all_of(orientations.begin(), orientations.end(),
-                                           [&](int o) { return o == orientations.front(); });
-  const std::string focal = MostCommon(focals);
-  // All held one way: shown as their tag says. Held either way: the sensor's own orientation,
-  // the pixels as stored, so that every frame is the same picture of the sensor whichever way
-  // the phone was held (turned as the majority instead, the frames would be the same camera
-  // too, but each step would see different pixels than for the same photos held one way).
-  const PixelTurn reference =
-      one_orientation ? TurnForExifOrientation(orientations.front()) : PixelTurn{};
-
-  out.sensor_turn = reference;
-  bool in_place = true;
+  out.camera_of_frame = AssignCameras(images, facts, out.camera_labels);
   out.orientation.resize(n);
-  for (int i = 0; i < n; ++i) {
-    const PictureFacts& f = facts[i];
-    FrameOrientation& o = out.orientation[i];
-    o.source = images[i];
-    o.stored_width = f.width;
-    o.stored_height = f.height;
-    o.exif_orientation = f.orientation;
-    const PixelTurn own = TurnForExifOrientation(std::max(1, f.orientation));
-    if (!f.focal.empty() && !focal.empty() && f.focal != focal) {
-      throw FileError(images[i],
-                      fmt::format("was taken at focal length {} (EXIF), the other frames at {}: "
-                                  "a zoomed shot or another lens is another camera; reconstruct "
-                                  "from the photos of one lens at one zoom",
-                                  f.focal, focal));
+  bool in_place = true;
+  for (int c = 0; c < out.NumCameras(); ++c) {
+    std::vector<int> members;
+    for (int i = 0; i < n; ++i) {
+      if (out.camera_of_frame[i] == c) members.push_back(i);
     }
-    if (f.width == w && f.height == h) {
-      o.turn = reference;  // the same turn of the same sensor as every other frame
-    } else if (f.width == h && f.height == w) {
-      if (!own.SwapsSides()) {
-        throw FileError(
-            images[i],
-            fmt::format("is stored {}, the other frames {}, and no EXIF orientation says which "
-                        "way it was turned: turn it back to {} (or leave it out)",
-                        SizeText(f.width, f.height), SizeText(w, h), SizeText(w, h)));
-      }
-      o.turn = ThenTurn(own, reference);  // back to the sensor's pixels, then as the others
-    } else {
-      const std::string camera = f.camera.empty() ? "" : " (" + f.camera + ")";
-      throw FileError(images[i],
-                      fmt::format("is {}{}, the other frames {}: all frames must come from one "
-                                  "camera at one size (either way up)",
-                                  SizeText(f.width, f.height), camera, SizeText(w, h)));
-    }
-    // A reader honouring EXIF (OpenCV's, for JPEG) shows the file turned by its own tag; any
-    // other file is read as stored.
-    std::string ext = images[i].extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
-    const bool reader_turns = ext == ".jpg" || ext == ".jpeg";
-    const PixelTurn as_read = reader_turns ? own : PixelTurn{};
-    // Other formats with a tag are turned here whatever their reader would do.
-    if (o.turn != as_read || (!reader_turns && f.orientation > 1)) in_place = false;
+    const PixelTurn reference = OrientCamera(images, facts, members, out.orientation, in_place);
+    if (c == 0) out.sensor_turn = reference;
   }
   if (in_place) {
     out.frames = images;

@@ -41,9 +41,21 @@ struct FrameOrientation {
 struct OrientedFrames {
   std::vector<std::filesystem::path> frames;  // what the later steps read, in input order
   std::vector<FrameOrientation> orientation;  // one per frame
-  // The turn from the camera's pixels as it stores them (its sensor) to the frames: given
+  // Which camera took each frame (0, 1, ... in the order of their first frames): one per
+  // distinct sensor size and EXIF focal length; empty means camera 0 for every frame.
+  std::vector<int> camera_of_frame;
+  // Per camera, what tells it apart for messages ("Apple iPhone 7, 3.99 mm, 4032x3024").
+  std::vector<std::string> camera_labels;
+  // The turn from the first camera's pixels as it stores them (its sensor) to the frames: given
   // intrinsics of the transposed size are turned by it (TurnedIntrinsics).
   PixelTurn sensor_turn;
+
+  [[nodiscard]] int NumCameras() const {
+    return camera_labels.empty() ? 1 : static_cast<int>(camera_labels.size());
+  }
+  [[nodiscard]] int CameraOf(size_t frame) const {
+    return camera_of_frame.empty() ? 0 : camera_of_frame.at(frame);
+  }
 };
 
 // The intrinsics of `k`'s camera for its pictures turned by `turn` (fx and fy swapped by a
@@ -54,9 +66,12 @@ struct OrientedFrames {
 // Plans the orientation of `images` (a folder's pictures, in name order) and, when any frame
 // must be turned otherwise than a reader honouring EXIF would show it, writes every frame
 // turned to `out_dir`/<stem>.png (created if missing; each file atomically) and returns those.
-// Otherwise the frames are the input files, read in place. Throws InputError naming the file
-// for an EXIF orientation outside 1-8, for a frame stored at a size that is neither the
-// camera's nor its transpose, and for a transposed frame no EXIF orientation says how to turn.
+// Otherwise the frames are the input files, read in place. The frames are first told apart by
+// camera: one per sensor size (either way up) and EXIF focal length; a frame without an EXIF
+// focal length belongs to the largest camera of its size. Each camera is oriented on its own.
+// Throws InputError naming the file for an EXIF orientation outside 1-8, for a frame without
+// an EXIF focal length whose size no other frame has (a camera of one frame that nothing can
+// calibrate), and for a transposed frame no EXIF orientation says how to turn.
 [[nodiscard]] OrientedFrames OrientFrames(const std::vector<std::filesystem::path>& images,
                                           const std::filesystem::path& out_dir, int threads = 2);
 

@@ -80,7 +80,7 @@ class OrientFramesTest : public ::testing::Test {
     Exiv2::ExifData exif;
     exif["Exif.Image.Make"] = "Test";
     exif["Exif.Image.Model"] = "Phone";
-    exif["Exif.Photo.FocalLength"] = Exiv2::URational(static_cast<int>(focal * 10), 10);
+    if (focal > 0) exif["Exif.Photo.FocalLength"] = Exiv2::URational(static_cast<int>(focal * 10), 10);
     if (orientation != 0) exif["Exif.Image.Orientation"] = static_cast<uint16_t>(orientation);
     file->setExifData(exif);
     file->writeMetadata();
@@ -150,6 +150,38 @@ TEST_F(OrientFramesTest, TurnedPixelsWithTheirTagAreReadInPlace) {
   }
 }
 
+// Frames of another size or another EXIF focal length are other cameras, each oriented on its
+// own: numbered by first frame, a frame without a focal length joining the camera of its size.
+TEST_F(OrientFramesTest, FramesOfSeveralCamerasAreToldApart) {
+  const cv::Mat sensor = Asymmetric(40, 30);
+  cv::Mat turned;
+  cv::rotate(sensor, turned, cv::ROTATE_90_CLOCKWISE);
+  const std::vector<fs::path> photos = {
+      Photo("a", sensor, 1, 4.0),               // camera 0
+      Photo("b", Asymmetric(50, 30), 6, 6.0),   // camera 1: another phone, held upright
+      Photo("c", sensor, 1, 12.0),              // camera 2: the same size, zoomed
+      Photo("d", sensor, 0, 0),                 // camera 0: no EXIF focal length, its size
+      Photo("e", Asymmetric(50, 30), 6, 6.0),   // camera 1
+      Photo("f", turned, 6, 4.0),               // camera 0: stored turned, tag upright
+  };
+  const OrientedFrames o = OrientFrames(photos, dir_ / "frames");
+  EXPECT_EQ(o.NumCameras(), 3);
+  EXPECT_EQ(o.camera_of_frame, (std::vector<int>{0, 1, 2, 0, 1, 0}));
+  ASSERT_EQ(o.camera_labels.size(), 3u);
+  EXPECT_NE(o.camera_labels[1].find("6 mm"), std::string::npos) << o.camera_labels[1];
+  EXPECT_NE(o.camera_labels[1].find("50x30"), std::string::npos) << o.camera_labels[1];
+  // Camera 1, all held upright, is shown upright; camera 0's turned frame goes back to the
+  // sensor's pixels.
+  EXPECT_EQ(o.orientation[1].turn, (PixelTurn{90, false}));
+  EXPECT_TRUE(o.orientation[0].turn.Identity());
+  EXPECT_EQ(o.orientation[5].turn, ThenTurn(TurnForExifOrientation(6), PixelTurn{}));
+  for (size_t i = 0; i < photos.size(); ++i) {
+    const cv::Mat frame = cv::imread(o.frames[i].string(), cv::IMREAD_COLOR);
+    const bool wide = o.CameraOf(i) != 1;
+    EXPECT_EQ(frame.cols > frame.rows, wide) << photos[i];
+  }
+}
+
 TEST_F(OrientFramesTest, FramesThatCannotBeOrientedAreRefusedByName) {
   const cv::Mat sensor = Asymmetric(40, 30);
   cv::Mat turned;
@@ -170,8 +202,15 @@ TEST_F(OrientFramesTest, FramesThatCannotBeOrientedAreRefusedByName) {
   expect_refused(Photo("no_tag", turned, 1), "no EXIF orientation says which way");
   expect_refused(Photo("untagged", turned, 0), "no EXIF orientation says which way");
   expect_refused(Photo("nine", sensor, 9), "EXIF orientation 9 is not one of 1-8");
-  expect_refused(Photo("other", Asymmetric(50, 30), 1), "one camera at one size");
-  expect_refused(Photo("zoomed", sensor, 1, 6.0), "focal length 6");
+  // Beside a second camera, a frame of a third size without an EXIF focal length.
+  const fs::path other = Photo("other", Asymmetric(50, 30), 1, 6.0);
+  try {
+    (void)OrientFrames({a, b, other, Photo("lone", Asymmetric(60, 30), 1, 0)}, dir_ / "frames");
+    ADD_FAILURE() << "a lone frame without EXIF focal length was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("lone.jpg"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("cannot be calibrated"), std::string::npos) << e.what();
+  }
   EXPECT_EQ(ReadExifOrientation(Photo("none", sensor, 0)), 0);
   EXPECT_EQ(ReadExifOrientation(Photo("eight", sensor, 8)), 8);
 }

@@ -84,7 +84,9 @@ struct RemoveOnFailure {
 struct FrameSet {
   std::vector<fs::path> frames, colors, probability;
   std::vector<FrameOrientation> orientation;  // parallel to frames
-  PixelTurn sensor_turn;                      // from the camera's stored pixels to the frames
+  std::vector<int> camera_of_frame;           // parallel to frames
+  std::vector<std::string> camera_labels;     // per camera
+  PixelTurn sensor_turn;  // from the first camera's stored pixels to the frames
 };
 
 FrameSet ListFrames(const ReconstructOptions& options) {
@@ -103,6 +105,9 @@ FrameSet ListFrames(const ReconstructOptions& options) {
   set.orientation = std::move(oriented.orientation);
   set.sensor_turn = oriented.sensor_turn;
   const int n = static_cast<int>(set.frames.size());
+  for (int f = 0; f < n; ++f) set.camera_of_frame.push_back(oriented.CameraOf(f));
+  set.camera_labels = oriented.camera_labels;
+  if (set.camera_labels.empty()) set.camera_labels.emplace_back();
   if (n < options.min_frames) {
     throw FileError(options.input, fmt::format("{} frame{}, at least {} needed", n,
                                                n == 1 ? "" : "s", options.min_frames));
@@ -146,11 +151,12 @@ Plan MakePlan(const ReconstructOptions& options, int frames) {
 struct Detections {
   std::vector<FrameFeatures> features;
   std::vector<std::vector<MarkerDetection>> markers;
-  cv::Size size;  // of every frame
+  std::vector<cv::Size> camera_size;  // of every frame of each camera
 };
 
 Detections DetectInFrames(const ReconstructOptions& options, const Plan& plan,
-                          const std::vector<fs::path>& frames) {
+                          const FrameSet& set) {
+  const std::vector<fs::path>& frames = set.frames;
   const int n = static_cast<int>(frames.size());
   Detections d;
   d.features.resize(n);
@@ -173,12 +179,17 @@ Detections DetectInFrames(const ReconstructOptions& options, const Plan& plan,
     }
   });
   if (progress) progress->Finish();
-  for (int f = 1; f < n; ++f) {
-    if (sizes[f] != sizes[0]) {
-      throw FileError(
-          frames[f], fmt::format("is {}x{}, the first frame {}x{}: all frames must "
-                                 "come from one camera at one size",
-                                 sizes[f].width, sizes[f].height, sizes[0].width, sizes[0].height));
+  // Every frame of a camera has its size (oriented frames do; a video's decoder or a caller's
+  // list might not).
+  d.camera_size.assign(set.camera_labels.size(), cv::Size());
+  for (int f = 0; f < n; ++f) {
+    cv::Size& size = d.camera_size[static_cast<size_t>(set.camera_of_frame[f])];
+    if (size.empty()) size = sizes[f];
+    if (sizes[f] != size) {
+      throw FileError(frames[f],
+                      fmt::format("is {}x{}, the other frames of its camera {}x{}: all frames of "
+                                  "one camera must have one size",
+                                  sizes[f].width, sizes[f].height, size.width, size.height));
     }
   }
   int textured = 0;
@@ -193,20 +204,22 @@ Detections DetectInFrames(const ReconstructOptions& options, const Plan& plan,
                                 "features each): blank, blurred or over-exposed frames?",
                                 textured, n, options.matching.min_inliers));
   }
-  d.size = sizes[0];
   return d;
 }
 
-// Intrinsics at full resolution: given (rescaled to the frames' size), from EXIF, or guessed.
+// One camera's intrinsics at full resolution: given (rescaled to the frames' size), from the
+// EXIF of its first frame `first`, or guessed. `name` is "" for the only camera, else how
+// messages name it.
 CameraIntrinsics StartingIntrinsics(const ReconstructOptions& options, const fs::path& first,
                                     cv::Size size, const PixelTurn& sensor_turn,
+                                    const std::string& name, std::string& source,
                                     ReconstructResult& result) {
-  result.intrinsics_source = options.intrinsics ? "given" : "guessed";
+  source = options.intrinsics ? "given" : "guessed";
   std::optional<ExifFocal> exif;
   if (!options.intrinsics) exif = FocalFromExif(first, size.width, size.height);
   CameraIntrinsics k = options.intrinsics.value_or(exif ? exif->intrinsics
                                                         : GuessIntrinsics(size.width, size.height));
-  if (exif) result.intrinsics_source = "exif: " + exif->source;
+  if (exif) source = "exif: " + exif->source;
   const bool transposed = k.width > 0 && k.height > 0 && k.width != k.height &&
                           (k.width > k.height) != (size.width > size.height);
   if (transposed) {
@@ -229,15 +242,57 @@ CameraIntrinsics StartingIntrinsics(const ReconstructOptions& options, const fs:
     k.width = size.width;
     k.height = size.height;
   }
+  const std::string of = name.empty() ? "" : " (" + name + ")";
   if (exif) {
-    spdlog::info("reconstruct: focal length {:.0f} px from {} of {}, refined in bundle adjustment",
-                 k.fx, exif->source, first.filename().string());
+    spdlog::info(
+        "reconstruct: focal length {:.0f} px from {} of {}{}, refined in bundle adjustment", k.fx,
+        exif->source, first.filename().string(), of);
   } else if (!options.intrinsics) {
-    Warn(result, fmt::format("no intrinsics given and no EXIF focal length: focal length guessed "
-                             "as {:.0f} px and refined in bundle adjustment",
-                             k.fx));
+    Warn(result, fmt::format("no intrinsics given and no EXIF focal length{}: focal length "
+                             "guessed as {:.0f} px and refined in bundle adjustment",
+                             of, k.fx));
   }
   return k;
+}
+
+// Every camera's starting intrinsics; result.intrinsics_source says where they came from.
+FrameCameras StartingCameras(const ReconstructOptions& options, const FrameSet& set,
+                             const Detections& detections, ReconstructResult& result) {
+  const int cameras = static_cast<int>(set.camera_labels.size());
+  if (options.intrinsics && cameras > 1) {
+    std::string names;
+    for (int c = 0; c < cameras; ++c) {
+      names += fmt::format("{}{}", c ? "; " : "", set.camera_labels[static_cast<size_t>(c)]);
+    }
+    throw InputError(fmt::format(
+        "--intrinsics: they describe one camera, and the frames come from {} ({}): leave "
+        "--intrinsics out (each camera's EXIF focal length is used), or give the frames of one "
+        "camera",
+        cameras, names));
+  }
+  FrameCameras fc;
+  fc.camera_of_frame = set.camera_of_frame;
+  result.intrinsics_source.clear();
+  for (int c = 0; c < cameras; ++c) {
+    const auto first_frame = static_cast<size_t>(
+        std::find(set.camera_of_frame.begin(), set.camera_of_frame.end(), c) -
+        set.camera_of_frame.begin());
+    // EXIF is read from the input picture (a turned copy has none).
+    const fs::path& first = first_frame < set.orientation.size() &&
+                                    set.orientation[first_frame].rewritten
+                                ? set.orientation[first_frame].source
+                                : set.frames[first_frame];
+    const std::string name =
+        cameras > 1 ? fmt::format("camera {}: {}", c + 1, set.camera_labels[static_cast<size_t>(c)])
+                    : "";
+    std::string source;
+    fc.cameras.push_back(StartingIntrinsics(options, first,
+                                            detections.camera_size[static_cast<size_t>(c)],
+                                            set.sensor_turn, name, source, result));
+    result.intrinsics_source +=
+        cameras > 1 ? fmt::format("{}camera {}: {}", c ? "; " : "", c + 1, source) : source;
+  }
+  return fc;
 }
 
 // The SfM model and the markers' scale of it.
@@ -249,10 +304,11 @@ struct ScaledModel {
   double scale_seconds = 0;
 };
 
-// Focal lengths bundle adjustment starts from: the EXIF or guessed one, then, when the scale
-// markers disagree on the resulting model (on a nearly planar slab a start far from the true
-// focal length can settle in a bent model: joint 7203 from 1.2 x 1920 px), others spread
-// around it. The first model whose markers agree is kept.
+// Focal lengths bundle adjustment starts from (of the first camera; the others' are scaled
+// alike): the EXIF or guessed one, then, when the scale markers disagree on the resulting model
+// (on a nearly planar slab a start far from the true focal length can settle in a bent model:
+// joint 7203 from 1.2 x 1920 px), others spread around it. The first model whose markers agree
+// is kept.
 std::vector<double> FocalStarts(const ReconstructOptions& options, const Plan& plan,
                                 const CameraIntrinsics& k) {
   std::vector<double> starts = {k.fx};
@@ -267,8 +323,8 @@ std::vector<double> FocalStarts(const ReconstructOptions& options, const Plan& p
 
 Reconstruction RunSfmOnce(const ReconstructOptions& options, const Plan& plan,
                           const std::vector<fs::path>& frames, const Detections& detections,
-                          const std::vector<PairMatches>& pairs, const CameraIntrinsics& k,
-                          const CameraIntrinsics& k_start, SfmOptions& so, SfmStats& stats,
+                          const std::vector<PairMatches>& pairs, const FrameCameras& k,
+                          const FrameCameras& k_start, SfmOptions& so, SfmStats& stats,
                           ReconstructResult& result) {
   const int n = static_cast<int>(frames.size());
   std::optional<Progress> progress;
@@ -283,8 +339,14 @@ Reconstruction RunSfmOnce(const ReconstructOptions& options, const Plan& plan,
     co.overlap = plan.matching.window;
     co.max_image_size = options.features.max_image_size;
     co.threads = options.threads;
+    if (k.NumCameras() > 1) {
+      throw InputError(fmt::format(
+          "--sfm colmap: the frames come from {} cameras, and jointdq hands COLMAP one; use the "
+          "built-in structure from motion (leave --sfm out)",
+          k.NumCameras()));
+    }
     std::optional<CameraIntrinsics> given;
-    if (options.intrinsics) given = k;  // COLMAP has one start: the given intrinsics
+    if (options.intrinsics) given = k.cameras[0];  // COLMAP has one start: the given intrinsics
     rec = RunColmapSfm(frames, given, options.out_dir / "colmap", co, &result.seconds);
   } else {
     rec = IncrementalSfm(detections.features, pairs, k_start, so, &stats);
@@ -298,7 +360,7 @@ Reconstruction RunSfmOnce(const ReconstructOptions& options, const Plan& plan,
 
 ScaledModel SolveScaledModel(const ReconstructOptions& options, const Plan& plan,
                              const std::vector<fs::path>& frames, const Detections& detections,
-                             const std::vector<PairMatches>& pairs, const CameraIntrinsics& k,
+                             const std::vector<PairMatches>& pairs, const FrameCameras& k,
                              ReconstructResult& result) {
   SfmOptions so = options.sfm;
   so.threads = options.threads;
@@ -308,16 +370,21 @@ ScaledModel SolveScaledModel(const ReconstructOptions& options, const Plan& plan
     so.refine_focal = false;
     so.refine_distortion = false;
   }
-  const std::vector<double> focal_starts = FocalStarts(options, plan, k);
+  const std::vector<double> focal_starts = FocalStarts(options, plan, k.cameras[0]);
   std::vector<MarkerDetection> all_markers;
   for (const auto& m : detections.markers)
     all_markers.insert(all_markers.end(), m.begin(), m.end());
   ScaledModel model;
   double first_spread = 0;
   for (size_t attempt = 0; attempt < focal_starts.size(); ++attempt) {
-    CameraIntrinsics k_start = k;
-    k_start.fx = focal_starts[attempt];
-    k_start.fy = k.fy * focal_starts[attempt] / k.fx;
+    FrameCameras k_start = k;
+    const double factor = focal_starts[attempt] / k.cameras[0].fx;
+    for (size_t c = 0; c < k.cameras.size(); ++c) {
+      const CameraIntrinsics& kc = k.cameras[c];
+      const double focal = c == 0 ? focal_starts[attempt] : kc.fx * factor;
+      k_start.cameras[c].fx = focal;
+      k_start.cameras[c].fy = kc.fy * focal / kc.fx;
+    }
     SfmStats attempt_stats;
     model.rec =
         RunSfmOnce(options, plan, frames, detections, pairs, k, k_start, so, attempt_stats, result);
@@ -499,7 +566,7 @@ DenseResult BuildDense(const ReconstructOptions& options, const FrameSet& set, S
                        ReconstructResult& result) {
   const Reconstruction& rec = model.rec;
   DenseInput di;
-  di.intrinsics = rec.intrinsics;
+  di.cameras = rec.cameras;
   di.frames = set.frames;
   di.cam_from_world = rec.cam_from_world;
   for (const Track& t : rec.tracks) {
@@ -590,14 +657,9 @@ ReconstructResult RunReconstruct(const ReconstructOptions& options) {
 
   t0 = Clock::now();
   const Plan plan = MakePlan(options, n);
-  const Detections detections = DetectInFrames(options, plan, set.frames);
+  const Detections detections = DetectInFrames(options, plan, set);
   result.seconds["features"] = Since(t0);
-  // EXIF is read from the input picture (a turned copy has none).
-  const fs::path& first = !set.orientation.empty() && set.orientation[0].rewritten
-                              ? set.orientation[0].source
-                              : set.frames[0];
-  const CameraIntrinsics k =
-      StartingIntrinsics(options, first, detections.size, set.sensor_turn, result);
+  const FrameCameras k = StartingCameras(options, set, detections, result);
 
   t0 = Clock::now();
   std::vector<PairMatches> pairs;
@@ -634,7 +696,7 @@ ReconstructResult RunReconstruct(const ReconstructOptions& options) {
 
   t0 = Clock::now();
   const Reconstruction& rec = model.rec;
-  result.intrinsics = rec.intrinsics;
+  result.cameras = rec.cameras;
   result.frames = set.frames;
   result.orientation = set.orientation;
   result.cam_from_world = rec.cam_from_world;

@@ -36,7 +36,9 @@ struct ReconstructOptions {
   // oriented here (OrientFrames: frames held either way up, turned into out_dir/frames).
   std::optional<OrientedFrames> oriented_frames;
   std::filesystem::path out_dir;               // created if missing
-  std::optional<CameraIntrinsics> intrinsics;  // none: guessed, focal and k1, k2 refined
+  // none: from EXIF or guessed, focal and k1, k2 refined. Given, they describe the one camera
+  // of every frame (refused when the frames come from several).
+  std::optional<CameraIntrinsics> intrinsics;
   bool refine_given_intrinsics = false;        // also refine focal and k1, k2 of given intrinsics
   double marker_mm = 0;                        // > 0: AprilTag tag36h11 side (black square) in mm
   std::map<int, double> marker_mm_by_id;       // per-id sides (override marker_mm)
@@ -110,8 +112,11 @@ struct ReconstructResult {
   int points = 0;
   int observations = 0;  // used observations of the triangulated points
   double mean_reprojection_px = 0;
-  CameraIntrinsics intrinsics;    // refined, full resolution
-  std::string intrinsics_source;  // "given", "guessed" or "exif: ..."
+  // The cameras, refined (full resolution); camera_of_frame is parallel to `frames`. One camera
+  // unless the frames came from several (docs/reconstruct.md, "Frames from more than one camera").
+  FrameCameras cameras;
+  // "given", "guessed" or "exif: ..."; with several cameras "camera 1: ...; camera 2: ...".
+  std::string intrinsics_source;
   std::string scale_source;       // "markers", "assumed-length" or "none"
   double mm_per_unit = 0;         // mm per SfM model unit; 0 when not metric
   double scale_relative_uncertainty = 0;
@@ -137,6 +142,8 @@ struct ReconstructResult {
   std::map<std::string, double> seconds;  // per step, and "total"
 
   [[nodiscard]] bool Metric() const { return mm_per_unit > 0; }
+  // The first camera's intrinsics (the only one's, for a video or one phone's photos).
+  [[nodiscard]] const CameraIntrinsics& FirstCamera() const { return cameras.cameras.at(0); }
 };
 
 // cameras.json (format jointdq-cameras) and recon.json (jointdq-recon) in `dir`, atomically.

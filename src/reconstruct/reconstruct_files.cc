@@ -1,4 +1,6 @@
 // cameras.json and recon.json: ReconstructResult on disk (docs/reconstruct.md).
+#include <fmt/core.h>
+
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -43,16 +45,37 @@ FrameOrientation OrientationFromJson(const nlohmann::json& j) {
   return o;
 }
 
+nlohmann::json CamerasListJson(const FrameCameras& cameras) {
+  nlohmann::json list = nlohmann::json::array();
+  for (const CameraIntrinsics& k : cameras.cameras) list.push_back(nlohmann::json(IntrinsicsToJson(k)));
+  return list;
+}
+
+// The cameras of recon.json: its "cameras" list, or (one camera) its "intrinsics".
+std::vector<CameraIntrinsics> CamerasFromJson(const nlohmann::json& j) {
+  std::vector<CameraIntrinsics> cameras;
+  if (j.contains("cameras")) {
+    for (const nlohmann::json& k : j.at("cameras")) cameras.push_back(IntrinsicsFromJson(k));
+  } else {
+    cameras.push_back(IntrinsicsFromJson(j.at("intrinsics")));
+  }
+  if (cameras.empty()) throw std::runtime_error("no camera");
+  return cameras;
+}
+
 nlohmann::json CamerasJson(const ReconstructResult& r) {
   nlohmann::json cams;
   cams["format"] = "jointdq-cameras";
   cams["version"] = 1;
   cams["units"] = r.Metric() ? "mm" : "arbitrary";
-  cams["intrinsics"] = IntrinsicsToJson(r.intrinsics);
+  // "intrinsics": the first camera, for readers of one camera (--intrinsics cameras.json).
+  cams["intrinsics"] = IntrinsicsToJson(r.FirstCamera());
+  cams["cameras"] = CamerasListJson(r.cameras);
   cams["frames"] = nlohmann::json::array();
   for (size_t f = 0; f < r.frames.size() && f < r.cam_from_world.size(); ++f) {
     if (!r.cam_from_world[f]) continue;
     nlohmann::json frame = {{"image", r.frames[f].string()},
+                            {"camera", r.cameras.camera_of_frame.at(f)},
                             {"cam_from_world", PoseToJson(*r.cam_from_world[f])}};
     if (f < r.orientation.size()) frame["orientation"] = OrientationJson(r.orientation[f]);
     cams["frames"].push_back(std::move(frame));
@@ -112,7 +135,8 @@ nlohmann::json ReconJson(const ReconstructResult& r) {
   j["points"] = r.points;
   j["observations"] = r.observations;
   j["mean_reprojection_error_px"] = r.mean_reprojection_px;
-  j["intrinsics"] = IntrinsicsToJson(r.intrinsics);
+  j["intrinsics"] = IntrinsicsToJson(r.FirstCamera());
+  j["cameras"] = CamerasListJson(r.cameras);
   j["intrinsics_source"] = r.intrinsics_source;
   j["scale"] = {{"source", r.scale_source},
                 {"mm_per_model_unit", r.mm_per_unit},
@@ -160,7 +184,7 @@ void FillFromRecon(const nlohmann::json& j, ReconstructResult& r) {
   r.points = JsonInteger(j.at("points"));
   r.observations = JsonInteger(j.at("observations"));
   r.mean_reprojection_px = j.at("mean_reprojection_error_px").get<double>();
-  r.intrinsics = IntrinsicsFromJson(j.at("intrinsics"));
+  r.cameras.cameras = CamerasFromJson(j);
   r.intrinsics_source = j.at("intrinsics_source").get<std::string>();
   const nlohmann::json& scale = j.at("scale");
   r.scale_source = scale.at("source").get<std::string>();
@@ -236,6 +260,13 @@ ReconstructResult ReadReconstructResult(const std::filesystem::path& dir) {
   try {
     for (const nlohmann::json& f : cams.at("frames")) {
       r.frames.emplace_back(f.at("image").get<std::string>());
+      const int camera = f.contains("camera") ? JsonInteger(f["camera"]) : 0;
+      if (camera < 0 || camera >= r.cameras.NumCameras()) {
+        throw std::runtime_error(fmt::format("frame {} names camera {}, there are {}",
+                                             f.at("image").get<std::string>(), camera,
+                                             r.cameras.NumCameras()));
+      }
+      r.cameras.camera_of_frame.push_back(camera);
       r.cam_from_world.emplace_back(PoseFromJson(f.at("cam_from_world")));
       if (f.contains("orientation")) r.orientation.push_back(OrientationFromJson(f["orientation"]));
     }

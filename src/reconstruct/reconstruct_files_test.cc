@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <nlohmann/json.hpp>
+#include <vector>
 
 #include "core/error.h"
 #include "reconstruct/reconstruct.h"
@@ -21,7 +23,8 @@ ReconstructResult Sample() {
   r.points = 1234;
   r.observations = 5678;
   r.mean_reprojection_px = 0.4123456789012345;
-  r.intrinsics = {1920, 1080, 1543.25, 1543.5, 959.5, 539.5, -0.0123, 0.00456};
+  r.cameras.cameras = {{1920, 1080, 1543.25, 1543.5, 959.5, 539.5, -0.0123, 0.00456},
+                       {4032, 3024, 3200.5, 3200.5, 2015.5, 1511.5, 0.01, -0.002}};
   r.intrinsics_source = "exif: FocalLengthIn35mmFilm";
   r.scale_source = "markers";
   r.mm_per_unit = 123.45678901234567;
@@ -64,6 +67,7 @@ ReconstructResult Sample() {
   p.linear() = Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
   p.translation() = Eigen::Vector3d(-12.5, 3.25, 401.125);
   r.cam_from_world = {p, std::nullopt, Pose::Identity()};
+  r.cameras.camera_of_frame = {0, 0, 1};
   r.starting_pair_i = 0;
   r.starting_pair_j = 2;
   r.bundle_adjustments = 4;
@@ -94,9 +98,12 @@ TEST_F(ReconstructFiles, WhatIsWrittenIsReadBackExactly) {
   EXPECT_EQ(b.points, r.points);
   EXPECT_EQ(b.observations, r.observations);
   EXPECT_EQ(b.mean_reprojection_px, r.mean_reprojection_px);
-  EXPECT_EQ(b.intrinsics.fx, r.intrinsics.fx);
-  EXPECT_EQ(b.intrinsics.k2, r.intrinsics.k2);
-  EXPECT_EQ(b.intrinsics.width, 1920);
+  ASSERT_EQ(b.cameras.NumCameras(), 2);
+  EXPECT_EQ(b.FirstCamera().fx, r.FirstCamera().fx);
+  EXPECT_EQ(b.FirstCamera().k2, r.FirstCamera().k2);
+  EXPECT_EQ(b.FirstCamera().width, 1920);
+  EXPECT_EQ(b.cameras.cameras[1].fx, 3200.5);
+  EXPECT_EQ(b.cameras.cameras[1].height, 3024);
   EXPECT_EQ(b.intrinsics_source, r.intrinsics_source);
   EXPECT_EQ(b.scale_source, "markers");
   EXPECT_EQ(b.mm_per_unit, r.mm_per_unit);  // bit for bit
@@ -127,11 +134,40 @@ TEST_F(ReconstructFiles, WhatIsWrittenIsReadBackExactly) {
   EXPECT_EQ(b.frames[1], r.frames[2]);
   ASSERT_TRUE(b.cam_from_world[0] && b.cam_from_world[1]);
   EXPECT_EQ(b.cam_from_world[0]->matrix(), r.cam_from_world[0]->matrix());
+  EXPECT_EQ(b.cameras.camera_of_frame, (std::vector<int>{0, 1}));
   EXPECT_EQ(b.starting_pair_i, 0);
   EXPECT_EQ(b.starting_pair_j, 2);
   EXPECT_EQ(b.bundle_adjustments, 4);
   EXPECT_EQ(b.warnings, r.warnings);
   EXPECT_EQ(b.seconds, r.seconds);
+}
+
+// Files written before a reconstruction could have several cameras name none: one camera, the
+// "intrinsics", took every frame. A frame naming a camera that is not listed is refused.
+TEST_F(ReconstructFiles, FilesWithoutACameraListHaveOneCamera) {
+  ReconstructResult r = Sample();
+  WriteReconstructResult(dir_, r);
+  for (const char* name : {"recon.json", "cameras.json"}) {
+    nlohmann::json j = nlohmann::json::parse(std::ifstream(dir_ / name));
+    j.erase("cameras");
+    for (auto& f : j["frames"]) f.erase("camera");
+    std::ofstream(dir_ / name) << j.dump(2);
+  }
+  const ReconstructResult b = ReadReconstructResult(dir_);
+  ASSERT_EQ(b.cameras.NumCameras(), 1);
+  EXPECT_EQ(b.FirstCamera().fx, r.FirstCamera().fx);
+  EXPECT_EQ(b.cameras.camera_of_frame, (std::vector<int>{0, 0}));
+
+  nlohmann::json cams = nlohmann::json::parse(std::ifstream(dir_ / "cameras.json"));
+  cams["frames"][1]["camera"] = 1;
+  std::ofstream(dir_ / "cameras.json") << cams.dump(2);
+  try {
+    (void)ReadReconstructResult(dir_);
+    FAIL() << "a frame of an unlisted camera was read";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("names camera 1, there are 1"), std::string::npos)
+        << e.what();
+  }
 }
 
 TEST_F(ReconstructFiles, WithoutADenseSurfaceThereIsNoneToReadBack) {

@@ -319,8 +319,8 @@ TEST(Reconstruct, FramesHeldEitherWayUpAreOneCamera) {
       plain_error.rms_mm, 100 * plain_error.scale_error, phone_error.rms_mm,
       100 * phone_error.scale_error, turned_error.rms_mm, 100 * turned_error.scale_error,
       upright_error.rms_mm, 100 * upright_error.scale_error);
-  EXPECT_EQ(upright.intrinsics.width, 540);
-  EXPECT_NEAR(upright.intrinsics.cx, 539 - plain.intrinsics.cy, 3.0);
+  EXPECT_EQ(upright.FirstCamera().width, 540);
+  EXPECT_NEAR(upright.FirstCamera().cx, 539 - plain.FirstCamera().cy, 3.0);
   for (const FrameOrientation& f : upright.orientation) {
     EXPECT_FALSE(f.rewritten);
     EXPECT_EQ(f.turn, (PixelTurn{90, false}));
@@ -336,13 +336,13 @@ TEST(Reconstruct, FramesHeldEitherWayUpAreOneCamera) {
   }
   // The phone's frames were all written as stored into its frames folder (a reader honouring
   // EXIF would turn two thirds); the turned ones were read in place.
-  EXPECT_EQ(phone.intrinsics.width, 960);
+  EXPECT_EQ(phone.FirstCamera().width, 960);
   for (const FrameOrientation& f : phone.orientation) {
     EXPECT_TRUE(f.rewritten);
     EXPECT_TRUE(f.turn.Identity());
   }
   for (const FrameOrientation& f : turned.orientation) EXPECT_FALSE(f.rewritten);
-  EXPECT_EQ(turned.intrinsics.width, 960);
+  EXPECT_EQ(turned.FirstCamera().width, 960);
   // cameras.json records each frame's orientation, and reads back.
   const ReconstructResult back =
       ReadReconstructResult(fs::temp_directory_path() / "jointdq_reconstruct_test_phone_out");

@@ -35,7 +35,7 @@ double Reconstruction::MeanReprojectionError(int* count) const {
       const Observation& ob = t.observations[o];
       if (t.rejected[o] || !cam_from_world[ob.frame]) continue;
       const Eigen::Vector3d pc = *cam_from_world[ob.frame] * t.xyz;
-      sum += (intrinsics.Project(pc) - keypoints[ob.frame][ob.keypoint]).norm();
+      sum += (cameras.ForFrame(ob.frame).Project(pc) - keypoints[ob.frame][ob.keypoint]).norm();
       ++n;
     }
   }
@@ -115,9 +115,9 @@ std::vector<Track> BuildTracks(const std::vector<FrameFeatures>& features,
 class Mapper {
  public:
   Mapper(const std::vector<FrameFeatures>& features, const std::vector<PairMatches>& pairs,
-         const CameraIntrinsics& intrinsics, const SfmOptions& options, SfmStats* stats)
+         const FrameCameras& cameras, const SfmOptions& options, SfmStats* stats)
       : features_(features), pairs_(pairs), options_(options), stats_(stats) {
-    rec_.intrinsics = intrinsics;
+    rec_.cameras = cameras;
     rec_.cam_from_world.resize(features.size());
     for (const FrameFeatures& f : features) rec_.keypoints.push_back(f.keypoints);
     rec_.tracks = BuildTracks(features, pairs);
@@ -171,7 +171,7 @@ class Mapper {
 
  private:
   Eigen::Vector2d Normalised(int frame, int kp) const {
-    return rec_.intrinsics.Unproject(rec_.keypoints[frame][kp]);
+    return rec_.cameras.ForFrame(frame).Unproject(rec_.keypoints[frame][kp]);
   }
 
   // Reprojection error (px) of observation o of track t under the current poses.
@@ -179,7 +179,8 @@ class Mapper {
     const Observation& ob = t.observations[o];
     const Eigen::Vector3d pc = *rec_.cam_from_world[ob.frame] * t.xyz;
     if (pc.z() <= 0) return 1e9;
-    return (rec_.intrinsics.Project(pc) - rec_.keypoints[ob.frame][ob.keypoint]).norm();
+    return (rec_.cameras.ForFrame(ob.frame).Project(pc) - rec_.keypoints[ob.frame][ob.keypoint])
+        .norm();
   }
 
   // Triangulates track t from its registered, non-rejected observations; true on success.
@@ -284,16 +285,18 @@ class Mapper {
     std::sort(order.begin(), order.end(),
               [&](int a, int b) { return pairs_[a].matches.size() > pairs_[b].matches.size(); });
     if (order.size() > 30) order.resize(30);
-    const CameraIntrinsics& k = rec_.intrinsics;
-    const cv::Mat km = (cv::Mat_<double>(3, 3) << k.fx, 0, k.cx, 0, k.fy, k.cy, 0, 0, 1);
     int best_pair = -1, best_count = 0;
     Pose best_pose;
     for (int pi : order) {
       const PairMatches& p = pairs_[pi];
+      // Both frames' points as frame i's camera, without distortion, would see them.
+      const CameraIntrinsics& k = rec_.cameras.ForFrame(p.i);
+      const CameraIntrinsics& kj = rec_.cameras.ForFrame(p.j);
+      const cv::Mat km = (cv::Mat_<double>(3, 3) << k.fx, 0, k.cx, 0, k.fy, k.cy, 0, 0, 1);
       std::vector<cv::Point2d> a, b;
       for (const auto& [ka, kb] : p.matches) {
         const Eigen::Vector2d ua = k.Undistort(rec_.keypoints[p.i][ka]);
-        const Eigen::Vector2d ub = k.Undistort(rec_.keypoints[p.j][kb]);
+        const Eigen::Vector2d ub = UndistortInto(kj, k, rec_.keypoints[p.j][kb]);
         a.emplace_back(ua.x(), ua.y());
         b.emplace_back(ub.x(), ub.y());
       }
@@ -323,7 +326,7 @@ class Mapper {
           continue;
         }
         if ((k.Project(x) - rec_.keypoints[p.i][ka]).norm() > options_.max_reprojection_px ||
-            (k.Project(xc) - rec_.keypoints[p.j][kb]).norm() > options_.max_reprojection_px) {
+            (kj.Project(xc) - rec_.keypoints[p.j][kb]).norm() > options_.max_reprojection_px) {
           continue;
         }
         ++good;
@@ -361,14 +364,15 @@ class Mapper {
       if (!t.triangulated) continue;
       for (const Observation& o : t.observations) {
         if (o.frame != frame) continue;
-        const Eigen::Vector2d u = rec_.intrinsics.Undistort(rec_.keypoints[frame][o.keypoint]);
+        const Eigen::Vector2d u =
+            rec_.cameras.ForFrame(frame).Undistort(rec_.keypoints[frame][o.keypoint]);
         object.emplace_back(t.xyz.x(), t.xyz.y(), t.xyz.z());
         image.emplace_back(u.x(), u.y());
         track_ids.push_back(ti);
       }
     }
     if (static_cast<int>(object.size()) < options_.min_pnp_inliers) return false;
-    const CameraIntrinsics& k = rec_.intrinsics;
+    const CameraIntrinsics& k = rec_.cameras.ForFrame(frame);
     const cv::Mat km = (cv::Mat_<double>(3, 3) << k.fx, 0, k.cx, 0, k.fy, k.cy, 0, 0, 1);
     cv::Mat rvec, tvec;
     std::vector<int> inliers;
@@ -419,10 +423,13 @@ void SfmOptions::Check() const {
 
 Reconstruction IncrementalSfm(const std::vector<FrameFeatures>& features,
                               const std::vector<PairMatches>& pairs,
-                              const CameraIntrinsics& intrinsics, const SfmOptions& options,
+                              const FrameCameras& cameras, const SfmOptions& options,
                               SfmStats* stats) {
   options.Check();
-  Mapper mapper(features, pairs, intrinsics, options, stats);
+  if (!cameras.Valid() || cameras.NumFrames() != static_cast<int>(features.size())) {
+    throw std::invalid_argument("IncrementalSfm: a camera for every frame");
+  }
+  Mapper mapper(features, pairs, cameras, options, stats);
   return mapper.Run();
 }
 

@@ -31,7 +31,7 @@ struct Track {
 };
 
 struct Reconstruction {
-  CameraIntrinsics intrinsics;                      // shared by all frames (full resolution)
+  FrameCameras cameras;  // the intrinsics of each frame's camera (full resolution)
   std::vector<std::optional<Pose>> cam_from_world;  // per input frame; empty if unregistered
   std::vector<Track> tracks;
   std::vector<std::vector<Eigen::Vector2d>> keypoints;  // per frame, full-resolution pixels
@@ -50,7 +50,8 @@ struct SfmOptions {
   double max_reprojection_px = 3.0;    // observations above this after BA are rejected
   double min_triangulation_deg = 1.0;  // a new point needs rays this far apart
   int min_init_points = 50;            // the starting pair must triangulate this many points
-  bool refine_focal = true;            // in the final bundle adjustments
+  bool refine_focal = true;            // in the final bundle adjustments (a camera's intrinsics
+                                       // are refined only when it took 3 or more of the frames)
   bool refine_distortion = true;       // k1, k2 in the final bundle adjustments
   int threads = 2;
   std::function<void(int registered)> on_registered;  // progress; may be empty
@@ -67,7 +68,7 @@ struct SfmStats {
 // Throws InputError when no pair of frames overlaps enough to start.
 [[nodiscard]] Reconstruction IncrementalSfm(const std::vector<FrameFeatures>& features,
                                             const std::vector<PairMatches>& pairs,
-                                            const CameraIntrinsics& intrinsics,
+                                            const FrameCameras& cameras,
                                             const SfmOptions& options, SfmStats* stats);
 
 }  // namespace jointdq::reconstruct

@@ -2,6 +2,9 @@
 // correspondences: known points seen through known poses must be recovered up to a similarity.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <opencv2/core.hpp>
+#include <optional>
 #include <random>
 
 #include "core/error.h"
@@ -18,9 +21,11 @@ namespace {
 
 struct SyntheticScene {
   CameraIntrinsics k{960, 540, 750, 750, 479.5, 269.5, 0, 0};
+  FrameCameras cameras;  // k for every frame, or every third frame by a second camera
   std::vector<Pose> poses;
   std::vector<Eigen::Vector3d> points;
   std::vector<FrameFeatures> features;
+  std::vector<std::vector<int>> point_of_keypoint;  // per frame
   std::vector<PairMatches> pairs;
 };
 
@@ -35,9 +40,16 @@ Pose LookDown(const Eigen::Vector3d& center, double yaw, double tilt) {
   return p;
 }
 
-// A slab at z = 0 with a groove along x (points down to -30 mm), filmed by a sweep along x.
-SyntheticScene MakeScene(int frames, double noise_px, unsigned seed) {
+// A slab at z = 0 with a groove along x (points down to -30 mm), filmed by a sweep along x;
+// with `second`, every third frame (1, 4, 7, ...) by that camera.
+SyntheticScene MakeScene(int frames, double noise_px, unsigned seed,
+                         const std::optional<CameraIntrinsics>& second = std::nullopt) {
   SyntheticScene s;
+  s.cameras = FrameCameras::One(s.k, frames);
+  if (second) {
+    s.cameras.cameras.push_back(*second);
+    for (int f = 1; f < frames; f += 3) s.cameras.camera_of_frame[static_cast<size_t>(f)] = 1;
+  }
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> ux(-150, 650), uy(-250, 250), u01(0, 1);
   std::normal_distribution<double> noise(0, noise_px);
@@ -54,18 +66,22 @@ SyntheticScene MakeScene(int frames, double noise_px, unsigned seed) {
   std::vector<std::vector<int>> kp_of_point(frames, std::vector<int>(s.points.size(), -1));
   for (int f = 0; f < frames; ++f) {
     FrameFeatures ff;
-    ff.width = s.k.width;
-    ff.height = s.k.height;
+    std::vector<int> points_seen;
+    const CameraIntrinsics& k = s.cameras.ForFrame(f);
+    ff.width = k.width;
+    ff.height = k.height;
     for (size_t p = 0; p < s.points.size(); ++p) {
       const Eigen::Vector3d c = s.poses[f] * s.points[p];
       if (c.z() <= 0) continue;
-      const Eigen::Vector2d uv = s.k.Project(c) + Eigen::Vector2d(noise(rng), noise(rng));
-      if (uv.x() < 0 || uv.y() < 0 || uv.x() > s.k.width - 1 || uv.y() > s.k.height - 1) continue;
+      const Eigen::Vector2d uv = k.Project(c) + Eigen::Vector2d(noise(rng), noise(rng));
+      if (uv.x() < 0 || uv.y() < 0 || uv.x() > k.width - 1 || uv.y() > k.height - 1) continue;
       kp_of_point[f][p] = static_cast<int>(ff.keypoints.size());
       ff.keypoints.push_back(uv);
+      points_seen.push_back(static_cast<int>(p));
       ff.colors.push_back(Rgb8{128, 128, 128});
     }
     s.features.push_back(ff);
+    s.point_of_keypoint.push_back(points_seen);
   }
   for (int i = 0; i < frames; ++i) {
     for (int j = i + 1; j < std::min(frames, i + 5); ++j) {
@@ -115,7 +131,7 @@ TEST(IncrementalSfm, RecoversExactPosesUpToASimilarity) {
   o.refine_focal = false;
   o.refine_distortion = false;
   SfmStats stats;
-  const Reconstruction rec = IncrementalSfm(s.features, s.pairs, s.k, o, &stats);
+  const Reconstruction rec = IncrementalSfm(s.features, s.pairs, s.cameras, o, &stats);
   EXPECT_EQ(rec.NumRegistered(), 12);
   EXPECT_GT(rec.NumPoints(), 1000);
   EXPECT_LT(rec.MeanReprojectionError(), 1e-3);
@@ -126,31 +142,97 @@ TEST(IncrementalSfm, RecoversExactPosesUpToASimilarity) {
 
 TEST(IncrementalSfm, NoisyObservationsWithWrongFocalAreRefined) {
   const SyntheticScene s = MakeScene(14, 0.5, 2);
-  CameraIntrinsics guess = s.k;
-  guess.fx = guess.fy = 800;  // 6.7% too long
+  FrameCameras guess = s.cameras;
+  guess.cameras[0].fx = guess.cameras[0].fy = 800;  // 6.7% too long
   SfmOptions o;
   SfmStats stats;
   const Reconstruction rec = IncrementalSfm(s.features, s.pairs, guess, o, &stats);
   EXPECT_EQ(rec.NumRegistered(), 14);
   EXPECT_LT(rec.MeanReprojectionError(), 0.8);
-  EXPECT_NEAR(rec.intrinsics.fx, 750, 10);
+  EXPECT_NEAR(rec.cameras.cameras[0].fx, 750, 10);
   const PoseErrors e = Compare(rec, s.poses);
   EXPECT_LT(e.position_rms, 1.0);
   EXPECT_LT(e.max_rotation_deg, 0.3);
+}
+
+// A third of the frames by another phone (another sensor size and focal length): one set of
+// intrinsics per camera, both refined from wrong starts, the poses as good as with one camera.
+TEST(IncrementalSfm, FramesOfTwoCamerasEachKeepTheirOwnIntrinsics) {
+  const CameraIntrinsics other{1280, 720, 1100, 1100, 639.5, 359.5, 0, 0};
+  const SyntheticScene s = MakeScene(15, 0.5, 2, other);
+  ASSERT_EQ(s.cameras.NumCameras(), 2);
+  FrameCameras guess = s.cameras;
+  guess.cameras[0].fx = guess.cameras[0].fy = 800;   // 6.7% too long
+  guess.cameras[1].fx = guess.cameras[1].fy = 1030;  // 6.4% too short
+  SfmOptions o;
+  SfmStats stats;
+  const Reconstruction rec = IncrementalSfm(s.features, s.pairs, guess, o, &stats);
+  EXPECT_EQ(rec.NumRegistered(), 15);
+  ASSERT_EQ(rec.cameras.NumCameras(), 2);
+  EXPECT_EQ(rec.cameras.camera_of_frame, s.cameras.camera_of_frame);
+  EXPECT_LT(rec.MeanReprojectionError(), 0.8);
+  EXPECT_NEAR(rec.cameras.cameras[0].fx, 750, 10);
+  EXPECT_NEAR(rec.cameras.cameras[1].fx, 1100, 15);
+  EXPECT_EQ(rec.cameras.cameras[1].width, 1280);
+  const PoseErrors e = Compare(rec, s.poses);
+  EXPECT_LT(e.position_rms, 1.0);
+  EXPECT_LT(e.max_rotation_deg, 0.3);
+}
+
+// Pairs across the two cameras are verified with both cameras' intrinsics: the same matches
+// survive as when every frame is taken by one camera.
+TEST(MatchFrames, VerifiesPairsAcrossTwoCameras) {
+  const CameraIntrinsics other{1280, 720, 1100, 1100, 639.5, 359.5, -0.05, 0.01};
+  const SyntheticScene s = MakeScene(9, 0.3, 5, other);
+  // Descriptors that name each keypoint's point, so that ratio matching finds exactly the true
+  // correspondences.
+  std::vector<FrameFeatures> features = s.features;
+  for (size_t f = 0; f < features.size(); ++f) {
+    FrameFeatures& ff = features[f];
+    ff.working_scale = 1;
+    ff.descriptors = cv::Mat::zeros(static_cast<int>(ff.keypoints.size()), 128, CV_32F);
+    for (int kp = 0; kp < ff.descriptors.rows; ++kp) {
+      std::mt19937 rng(static_cast<unsigned>(s.point_of_keypoint[f][static_cast<size_t>(kp)]));
+      std::normal_distribution<float> n(0, 1);
+      for (int d = 0; d < 128; ++d) ff.descriptors.at<float>(kp, d) = n(rng);
+      cv::normalize(ff.descriptors.row(kp), ff.descriptors.row(kp));
+    }
+  }
+  MatchOptions mo;
+  mo.window = 3;
+  const std::vector<PairMatches> pairs = MatchFrames(features, s.cameras, mo, 2);
+  // The share of each pair's true matches that pass the essential-matrix check, by whether the
+  // pair's frames share a camera (RANSAC at 1 px drops a few true matches of any pair).
+  double kept[2] = {0, 0};
+  int count[2] = {0, 0};
+  for (const PairMatches& p : pairs) {
+    const auto truth = std::find_if(s.pairs.begin(), s.pairs.end(), [&](const PairMatches& t) {
+      return t.i == p.i && t.j == p.j;
+    });
+    ASSERT_NE(truth, s.pairs.end());
+    const double share = static_cast<double>(p.matches.size()) / truth->matches.size();
+    const int across = s.cameras.Shared(p.i, p.j) ? 0 : 1;
+    kept[across] += share;
+    ++count[across];
+    EXPECT_GT(share, 0.75) << p.i << "-" << p.j;
+  }
+  ASSERT_GE(count[0], 6);
+  ASSERT_GE(count[1], 8);
+  EXPECT_GT(kept[1] / count[1], 0.97 * kept[0] / count[0]);
 }
 
 TEST(IncrementalSfm, RefusesFramesThatDoNotOverlap) {
   SyntheticScene s = MakeScene(6, 0.0, 3);
   s.pairs.clear();
   SfmOptions o;
-  EXPECT_THROW((void)IncrementalSfm(s.features, s.pairs, s.k, o, nullptr), InputError);
+  EXPECT_THROW((void)IncrementalSfm(s.features, s.pairs, s.cameras, o, nullptr), InputError);
 }
 
 TEST(SlabAlignment, PutsTheSlabAtZeroAndXAlongThePath) {
   const SyntheticScene s = MakeScene(12, 0.0, 4);
   SfmOptions o;
   o.refine_focal = o.refine_distortion = false;
-  Reconstruction rec = IncrementalSfm(s.features, s.pairs, s.k, o, nullptr);
+  Reconstruction rec = IncrementalSfm(s.features, s.pairs, s.cameras, o, nullptr);
   // Scale to mm with the truth, then align.
   const PoseErrors e = Compare(rec, s.poses);
   rec.Transform(Similarity3{e.scale, Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero()});

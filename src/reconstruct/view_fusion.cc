@@ -83,7 +83,7 @@ bool Visible(const HeightField& f, const Eigen::Vector3d& p, const Eigen::Vector
   return true;
 }
 
-// A colour frame (BGR), which must have the frames' size.
+// A colour frame (BGR), which must have the size of its camera's frames.
 cv::Mat ReadColorFrame(const std::filesystem::path& path, const CameraIntrinsics& intrinsics) {
   cv::Mat bgr = cv::imread(path.string(), cv::IMREAD_COLOR);
   if (bgr.empty()) throw FileError(path, "cannot read the image");
@@ -129,8 +129,8 @@ ViewSamples SampleViews(const DenseInput& in, const std::vector<int>& color_ids,
   const HeightField field = FieldOf(r);
   ParallelFor(static_cast<int>(nc), threads, [&](int ci) {
     const size_t f = static_cast<size_t>(color_ids[static_cast<size_t>(ci)]);
-    const cv::Mat bgr =
-        ReadColorFrame(in.colors.empty() ? in.frames[f] : in.colors[f], in.intrinsics);
+    const CameraIntrinsics& k = in.cameras.ForFrame(static_cast<int>(f));
+    const cv::Mat bgr = ReadColorFrame(in.colors.empty() ? in.frames[f] : in.colors[f], k);
     const cv::Mat prob =
         in.probability.empty() ? cv::Mat() : ReadProbabilityMap(in.probability[f], bgr.size());
     const Pose& pose = *in.cam_from_world[f];
@@ -139,7 +139,7 @@ ViewSamples SampleViews(const DenseInput& in, const std::vector<int>& color_ids,
       const Eigen::Vector3d& p = positions[v];
       const Eigen::Vector3d pc = pose * p;
       if (pc.z() <= 0) continue;
-      const Eigen::Vector2d uv = in.intrinsics.Project(pc);
+      const Eigen::Vector2d uv = k.Project(pc);
       if (!(uv.x() >= 0 && uv.y() >= 0 && uv.x() <= bgr.cols - 1 && uv.y() <= bgr.rows - 1)) {
         continue;
       }
