@@ -184,7 +184,9 @@ TEST_F(RunCliTest, ReportReuseHistoryAndManifest) {
 
 // Phone photos held either way up: two thirds upright (EXIF orientation 6), a third sideways
 // (1), the sensor's pixels stored alike. They are one camera, used as the sensor stored them,
-// and give the JDI of the same photos all held one way.
+// and give the JDI of the same photos all held one way. So do pictures of which a third were
+// stored turned by a quarter either way (90 or 270 degrees) with the EXIF orientation that
+// shows them upright, when they are stored losslessly (PNG): nothing is lost in turning them.
 TEST_F(RunCliTest, PhotosHeldEitherWayUpGiveTheSameJdi) {
   const CommandResult r = Jointdq("synth --out " + P("joint") +
                                   " --seed 11 --surface parking --frames 10 --width 640 "
@@ -196,39 +198,60 @@ TEST_F(RunCliTest, PhotosHeldEitherWayUpGiveTheSameJdi) {
     sizes += " --marker-size " + std::to_string(m["id"].get<int>()) + ":" +
              std::to_string(m["size_mm"].get<double>());
   }
-  for (const std::string held : {"plain", "phone"}) {
+  const std::vector<std::string> helds = {"plain", "phone", "plain_png", "turned_png"};
+  for (const std::string& held : helds) {
+    const bool png = held.find("png") != std::string::npos;
     fs::create_directories(dir_ / held);
     for (const auto& f : scene["frames"]) {
       const fs::path image = dir_ / "joint" / f["image"].get<std::string>();
-      const fs::path jpg = dir_ / held / (image.stem().string() + ".jpg");
-      cv::imwrite(jpg.string(), cv::imread(image.string()), {cv::IMWRITE_JPEG_QUALITY, 95});
-      if (held == "plain") continue;
-      auto file = Exiv2::ImageFactory::open(jpg.string());
+      const fs::path out = dir_ / held / (image.stem().string() + (png ? ".png" : ".jpg"));
+      const int index = std::stoi(image.stem().string());
+      cv::Mat pixels = cv::imread(image.string());
+      int tag = 0;
+      if (held == "phone") tag = index % 3 ? 6 : 1;
+      if (held == "turned_png" && index % 3 == 0) {
+        // Stored a quarter counter-clockwise (shown by 6) or clockwise (shown by 8).
+        const bool ccw = index % 6 == 0;
+        cv::rotate(pixels, pixels, ccw ? cv::ROTATE_90_COUNTERCLOCKWISE : cv::ROTATE_90_CLOCKWISE);
+        tag = ccw ? 6 : 8;
+      }
+      if (png) {
+        cv::imwrite(out.string(), pixels);
+      } else {
+        cv::imwrite(out.string(), pixels, {cv::IMWRITE_JPEG_QUALITY, 95});
+      }
+      if (tag == 0) continue;
+      auto file = Exiv2::ImageFactory::open(out.string());
       file->readMetadata();
       Exiv2::ExifData exif;
-      exif["Exif.Image.Orientation"] =
-          static_cast<uint16_t>(std::stoi(image.stem().string()) % 3 ? 6 : 1);
+      exif["Exif.Image.Orientation"] = static_cast<uint16_t>(tag);
       file->setExifData(exif);
       file->writeMetadata();
     }
   }
-  double jdi[2] = {0, 0};
-  for (int i = 0; i < 2; ++i) {
-    const std::string held = i == 0 ? "plain" : "phone";
+  std::vector<double> jdi;
+  for (const std::string& held : helds) {
     const CommandResult run =
         Jointdq("run " + P(held) + " --out " + P(held + "_report") + sizes + " -q");
     ASSERT_EQ(run.exit_code, 0) << run.output;
-    jdi[i] = ReadJson(dir_ / (held + "_report") / "report.json")["jdi_percent"].get<double>();
+    jdi.push_back(
+        ReadJson(dir_ / (held + "_report") / "report.json")["jdi_percent"].get<double>());
   }
-  std::printf("JDI: held one way %.3f %%, either way up %.3f %%\n", jdi[0], jdi[1]);
-  // Not identical: the photos held one way are JPEGs read in place, whose grey the plane sweep
-  // takes from the JPEG decoder; the turned copies are PNGs, made grey from their colour, a grey
-  // level off on about a third of the pixels. Decoding every frame alike gave the same JDI here
-  // but moved validation joint 7204 by 4.4 points (docs/reconstruct.md, "Frames held either way
-  // up"), so the sweep reads frames as before. Measured: 10.630 % and 10.752 % with model v8,
-  // 10.357 % and 10.613 % with v9 (its masks differ, the grey does not): a one-grey-level
-  // difference moves the 3D stage's result by up to a quarter point here.
-  EXPECT_NEAR(jdi[1], jdi[0], 0.35);
+  std::printf("JDI: JPEG held one way %.3f %%, either way up %.3f %%; PNG held one way %.3f %%, "
+              "a third stored turned %.3f %%\n",
+              jdi[0], jdi[1], jdi[2], jdi[3]);
+  // Either way up, the frames are the same stored pixels as held one way. The plane sweep reads
+  // the grey of the turned copies from the photos themselves, as it reads the photos held one
+  // way, so every step sees the same pixels (before, the copies' grey made from their colour
+  // was a grey level off on a third of the pixels and moved the JDI by 0.26 points).
+  EXPECT_NEAR(jdi[1], jdi[0], 1e-9);
+  // Turned back, the PNGs stored turned are the pixels of those stored upright. (JPEGs stored
+  // turned are other pixels, compressed the other way up: 11.35 % against 10.36 %, as much as
+  // the same JPEG noise without any turn moves it; docs/reconstruct.md.)
+  EXPECT_NEAR(jdi[3], jdi[2], 1e-9);
+  EXPECT_EQ(ReadJson(dir_ / "turned_png_report" / "reconstruction" / "cameras.json")["frames"][0]
+                    ["orientation"]["exif_orientation"],
+            6);
   // Held either way, the frames were written as the sensor stored them into the report's
   // frames folder (a viewer would turn two thirds of them), and what was seen in them (the
   // colour-masked frames) is in the same orientation.

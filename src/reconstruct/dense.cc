@@ -86,6 +86,12 @@ std::vector<int> RegisteredFrames(const DenseInput& in) {
   if (!in.probability.empty() && in.probability.size() != n) {
     throw InputError("dense: probability maps per frame");
   }
+  if (!in.orientation.empty() && in.orientation.size() != n) {
+    throw InputError("dense: orientation records per frame");
+  }
+  if (in.cameras.NumFrames() != static_cast<int>(n) || !in.cameras.Valid()) {
+    throw InputError("dense: a valid camera for every frame");
+  }
   std::vector<int> registered;
   for (size_t f = 0; f < n; ++f) {
     if (in.cam_from_world[f]) registered.push_back(static_cast<int>(f));

@@ -18,6 +18,7 @@
 #include "reconstruct/camera_model.h"
 #include "reconstruct/geometry.h"
 #include "reconstruct/height_map.h"
+#include "reconstruct/orientation.h"
 #include "reconstruct/plane_sweep.h"
 #include "reconstruct/view_fusion.h"
 
@@ -64,6 +65,12 @@ struct DenseInput {
   // probability maps (8- or 16-bit grey), the same size as the frames.
   std::vector<std::filesystem::path> colors;
   std::vector<std::filesystem::path> probability;
+  // Optional, per frame: how each frame was oriented. The sweep takes the grey of a frame that
+  // was written turned (`rewritten`) from its input picture, decoded grey and turned alike, as
+  // it would for the same picture read in place: a JPEG decoder's own luma differs from the
+  // grey of its colour by a grey level on about a third of the pixels, and the sweep's result
+  // with it (docs/reconstruct.md, "Frames held either way up").
+  std::vector<FrameOrientation> orientation;
 };
 
 struct DenseResult {

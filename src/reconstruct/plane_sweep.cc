@@ -44,9 +44,20 @@ struct SweepView {
   Pose pose;
 };
 
-SweepView LoadSweepView(const std::filesystem::path& path, const CameraIntrinsics& full,
-                        const Pose& pose, int max_size) {
-  const cv::Mat img = cv::imread(path.string(), cv::IMREAD_GRAYSCALE);
+// The grey of frame `path`; of a frame written turned, its input picture's grey turned alike.
+cv::Mat ReadSweepGrey(const std::filesystem::path& path, const FrameOrientation* orientation) {
+  if (orientation == nullptr || !orientation->rewritten) {
+    return cv::imread(path.string(), cv::IMREAD_GRAYSCALE);
+  }
+  const cv::Mat stored = cv::imread(orientation->source.string(),
+                                    cv::IMREAD_GRAYSCALE | cv::IMREAD_IGNORE_ORIENTATION);
+  if (stored.empty()) throw FileError(orientation->source, "cannot read the image");
+  return ApplyTurn(stored, orientation->turn);
+}
+
+SweepView LoadSweepView(const std::filesystem::path& path, const FrameOrientation* orientation,
+                        const CameraIntrinsics& full, const Pose& pose, int max_size) {
+  const cv::Mat img = ReadSweepGrey(path, orientation);
   if (img.empty()) throw FileError(path, "cannot read the image");
   if (img.cols != full.width || img.rows != full.height) {
     throw FileError(path, "has another size than the reconstruction's frames");
@@ -159,7 +170,9 @@ std::vector<SweepView> LoadSweepViews(const DenseInput& in, const std::vector<in
   ParallelFor(static_cast<int>(ids.size()), o.threads, [&](int i) {
     const int f = ids[static_cast<size_t>(i)];
     views[static_cast<size_t>(i)] =
-        LoadSweepView(in.frames[static_cast<size_t>(f)], in.cameras.ForFrame(f),
+        LoadSweepView(in.frames[static_cast<size_t>(f)],
+                      in.orientation.empty() ? nullptr : &in.orientation[static_cast<size_t>(f)],
+                      in.cameras.ForFrame(f),
                       *in.cam_from_world[static_cast<size_t>(f)], o.sweep_image_size);
   });
   return views;

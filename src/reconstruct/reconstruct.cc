@@ -574,6 +574,7 @@ DenseResult BuildDense(const ReconstructOptions& options, const FrameSet& set, S
   }
   di.colors = set.colors;
   di.probability = set.probability;
+  di.orientation = set.orientation;
   DenseOptions dopt = options.dense_options;
   dopt.threads = options.threads;
   // The sweep covers a wider band: the groove line found in it turns the frame a little.

@@ -352,6 +352,118 @@ TEST(Reconstruct, FramesHeldEitherWayUpAreOneCamera) {
   EXPECT_TRUE(back.orientation[0].turn.Identity());
 }
 
+// How the second phone of TwoPhonePhotos sees the slab.
+enum class SecondPhone {
+  kFinerSensor,  // the same view at 1280x720 (1000 px; 35 mm equivalent 29 mm, as the first)
+  kNarrower,     // the centre 80 % at 1280x720 (1250 px: 37 mm), a longer lens or a zoom
+};
+
+// Photos from two phones: the frames as JPEGs with EXIF FocalLength and FocalLengthIn35mmFilm
+// of the synthetic camera (750 px at 960x540: 29 mm) and, where `second(i)`, as the second
+// phone takes them.
+fs::path TwoPhonePhotos(const std::string& name, const std::function<bool(int)>& second,
+                        SecondPhone phone = SecondPhone::kFinerSensor) {
+  const bool narrower = phone == SecondPhone::kNarrower;
+  const fs::path dir = TempDir(name);
+  fs::create_directories(dir);
+  int n = 0;
+  for (const auto& e : fs::directory_iterator(SynthDir() / "images")) (void)e, ++n;
+  for (int f = 0; f < n; ++f) {
+    cv::Mat image = cv::imread((SynthDir() / "images" / fmt::format("{:04d}.png", f)).string());
+    if (second(f)) {
+      const cv::Mat view = narrower ? image(cv::Rect(96, 54, 768, 432)).clone() : image;
+      cv::resize(view, image, cv::Size(1280, 720), 0, 0, cv::INTER_LINEAR);
+    }
+    const fs::path p = dir / fmt::format("{:04d}.jpg", f);
+    cv::imwrite(p.string(), image, {cv::IMWRITE_JPEG_QUALITY, 95});
+    auto file = Exiv2::ImageFactory::open(p.string());
+    file->readMetadata();
+    Exiv2::ExifData exif;
+    exif["Exif.Image.Make"] = "Test";
+    exif["Exif.Image.Model"] = second(f) ? "Phone B" : "Phone A";
+    exif["Exif.Photo.FocalLength"] = second(f) ? Exiv2::URational(50, 10) : Exiv2::URational(40, 10);
+    exif["Exif.Photo.FocalLengthIn35mmFilm"] =
+        static_cast<uint16_t>(second(f) && narrower ? 37 : 29);
+    file->setExifData(exif);
+    file->writeMetadata();
+  }
+  return dir;
+}
+
+// A folder mixing two phones (another sensor size and focal length for a third of the frames)
+// reconstructs with one set of intrinsics per camera, each refined from its EXIF focal length:
+// every frame registered, both focal lengths within 3 %, the cameras within 1.5 mm and the
+// scale within 1.5 %. (Against one phone, the second camera's own focal length is one more
+// unknown that trades off with distance over a nearly flat slab: on this 10-frame sweep the
+// camera-position RMS goes from 0.20 to 0.94 mm and the scale error from 0.48 to 0.86 %;
+// docs/reconstruct.md, "Frames from more than one camera".)
+TEST(Reconstruct, FramesOfTwoCamerasRegisterWithTheirOwnIntrinsics) {
+  const nlohmann::json scene = nlohmann::json::parse(std::ifstream(SynthDir() / "scene.json"));
+  auto run = [&](const fs::path& input, const std::string& name) {
+    ReconstructOptions o;
+    o.input = input;
+    o.out_dir = TempDir(name + "_out");
+    for (const auto& m : scene["markers"]) {
+      o.marker_mm_by_id[m["id"].get<int>()] = m["size_mm"].get<double>();
+    }
+    o.quiet = true;
+    o.exhaustive_up_to = 0;
+    o.dense = false;
+    const ReconstructResult r = RunReconstruct(o);
+    return std::make_pair(r, CameraErrorOf(r, scene));
+  };
+  const auto [one, one_error] = run(TwoPhonePhotos("one_phone", [](int) { return false; }), "one");
+  ASSERT_GE(one_error.registered, 9);
+  ASSERT_EQ(one.cameras.NumCameras(), 1);
+  const fs::path two_phones = TwoPhonePhotos("two_phones", [](int f) { return f % 3 == 1; });
+  const auto [two, two_error] = run(two_phones, "two");
+  std::printf("camera RMS / scale error: one phone %.3f mm / %.4f %%, two phones %.3f mm / %.4f "
+              "%%; focal lengths %.1f px, %.1f and %.1f px (true 750, 1000)\n",
+              one_error.rms_mm, 100 * one_error.scale_error, two_error.rms_mm,
+              100 * two_error.scale_error, one.FirstCamera().fx, two.cameras.cameras.at(0).fx,
+              two.cameras.cameras.at(1).fx);
+  ASSERT_EQ(two.cameras.NumCameras(), 2);
+  EXPECT_EQ(two_error.registered, one_error.registered);
+  EXPECT_EQ(two.cameras.cameras[1].width, 1280);
+  EXPECT_NEAR(two.cameras.cameras[0].fx, 750, 0.03 * 750);
+  EXPECT_NEAR(two.cameras.cameras[1].fx, 1000, 0.03 * 1000);
+  for (size_t f = 0; f < two.frames.size(); ++f) {
+    EXPECT_EQ(two.cameras.camera_of_frame[f], f % 3 == 1 ? 1 : 0) << f;
+  }
+  EXPECT_NE(two.intrinsics_source.find("camera 2: exif"), std::string::npos)
+      << two.intrinsics_source;
+  EXPECT_LT(two_error.rms_mm, 1.5);
+  EXPECT_LT(two_error.scale_error, 0.015);
+  const auto [narrow, narrow_error] =
+      run(TwoPhonePhotos(
+              "narrow_phone", [](int f) { return f % 3 == 1; }, SecondPhone::kNarrower),
+          "narrow");
+  std::printf("narrower second phone: %.3f mm / %.4f %%, focal lengths %.1f and %.1f px (true "
+              "750, 1250)\n",
+              narrow_error.rms_mm, 100 * narrow_error.scale_error,
+              narrow.cameras.cameras.at(0).fx, narrow.cameras.cameras.at(1).fx);
+  EXPECT_EQ(narrow_error.registered, one_error.registered);
+  EXPECT_NEAR(narrow.cameras.cameras[0].fx, 750, 0.03 * 750);
+  EXPECT_NEAR(narrow.cameras.cameras[1].fx, 1250, 0.03 * 1250);
+  EXPECT_LT(narrow_error.rms_mm, 1.5);
+  EXPECT_LT(narrow_error.scale_error, 0.015);
+  // Given intrinsics describe one camera: refused for the two phones' folder, by name.
+  ReconstructOptions given;
+  given.input = two_phones;
+  given.out_dir = TempDir("two_given_out");
+  given.intrinsics = ReadIntrinsicsFile(SynthDir() / "scene.json");
+  given.quiet = true;
+  try {
+    (void)RunReconstruct(given);
+    ADD_FAILURE() << "--intrinsics were applied to two cameras";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("the frames come from 2"), std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("Phone B"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(fs::exists(given.out_dir));
+}
+
 TEST(Reconstruct, ReRunIsRepeatable) {
   const nlohmann::json scene = nlohmann::json::parse(std::ifstream(SynthDir() / "scene.json"));
   ReconstructOptions o;
