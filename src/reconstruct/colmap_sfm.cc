@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
+#include <stdexcept>
 
 #include "core/error.h"
 
@@ -33,7 +34,11 @@ void RunStep(const std::string& name, const std::string& args, const ColmapOptio
 }  // namespace
 
 Reconstruction ReadColmapTextModel(const std::filesystem::path& model_dir,
-                                   const std::vector<std::filesystem::path>& frames) {
+                                   const std::vector<std::filesystem::path>& frames,
+                                   const FrameCameras* cameras) {
+  if (cameras && (cameras->NumFrames() != static_cast<int>(frames.size()) || !cameras->Valid())) {
+    throw std::invalid_argument("ReadColmapTextModel: a camera for every frame");
+  }
   Reconstruction rec;
   rec.cam_from_world.resize(frames.size());
   rec.keypoints.resize(frames.size());
@@ -47,6 +52,8 @@ Reconstruction ReadColmapTextModel(const std::filesystem::path& model_dir,
     return in;
   };
   std::string line;
+  std::map<int, CameraIntrinsics> colmap_cameras;
+  int first_camera = -1;
   {
     std::ifstream in = open("cameras.txt");
     while (std::getline(in, line)) {
@@ -78,13 +85,17 @@ Reconstruction ReadColmapTextModel(const std::filesystem::path& model_dir,
       } else {
         throw FileError(model_dir / "cameras.txt", "unsupported COLMAP camera model " + model);
       }
-      rec.cameras = FrameCameras::One(k, static_cast<int>(frames.size()));
-      break;  // one shared camera
+      colmap_cameras[id] = k;
+      if (first_camera < 0) first_camera = id;
     }
   }
-  if (rec.cameras.cameras.empty()) {
+  if (colmap_cameras.empty()) {
     throw FileError(model_dir / "cameras.txt", "the COLMAP model has no camera");
   }
+  rec.cameras = cameras ? *cameras
+                        : FrameCameras::One(colmap_cameras.at(first_camera),
+                                            static_cast<int>(frames.size()));
+  std::vector<char> camera_set(rec.cameras.cameras.size(), cameras ? 0 : 1);
   std::map<int, int> frame_of_image;
   {
     std::ifstream in = open("images.txt");
@@ -104,6 +115,11 @@ Reconstruction ReadColmapTextModel(const std::filesystem::path& model_dir,
       p.translation() = Eigen::Vector3d(tx, ty, tz);
       rec.cam_from_world[it->second] = p;
       frame_of_image[image_id] = it->second;
+      const auto c = static_cast<size_t>(rec.cameras.camera_of_frame.at(it->second));
+      if (!camera_set[c] && colmap_cameras.count(camera_id)) {
+        rec.cameras.cameras[c] = colmap_cameras.at(camera_id);
+        camera_set[c] = 1;
+      }
       std::istringstream ps(points);
       double x, y;
       long long pid;
@@ -151,7 +167,7 @@ void ColmapOptions::Check() const {
 Reconstruction RunColmapSfm(const std::vector<std::filesystem::path>& frames,
                             const std::optional<CameraIntrinsics>& intrinsics,
                             const std::filesystem::path& work_dir, const ColmapOptions& options,
-                            std::map<std::string, double>* seconds) {
+                            std::map<std::string, double>* seconds, const FrameCameras* cameras) {
   options.Check();
   if (frames.empty()) throw InputError("--sfm colmap: no frames");
   if (std::system((options.executable + " help > /dev/null 2>&1").c_str()) != 0) {
@@ -160,9 +176,23 @@ Reconstruction RunColmapSfm(const std::vector<std::filesystem::path>& frames,
   std::filesystem::remove_all(work_dir);
   std::filesystem::create_directories(work_dir / "sparse");
   std::filesystem::create_directories(work_dir / "text");
-  const std::string image_path = frames.front().parent_path().string();
+  std::string image_path = frames.front().parent_path().string();
   const std::string db = (work_dir / "database.db").string();
   std::string camera = "--ImageReader.single_camera 1";
+  if (cameras && cameras->NumCameras() > 1) {
+    if (intrinsics) throw InputError("--sfm colmap: given intrinsics describe one camera");
+    // One folder per camera, of links to its frames.
+    const std::filesystem::path linked = work_dir / "images";
+    for (size_t f = 0; f < frames.size(); ++f) {
+      const std::filesystem::path dir =
+          linked / fmt::format("camera{}", cameras->camera_of_frame.at(f) + 1);
+      std::filesystem::create_directories(dir);
+      std::filesystem::create_symlink(std::filesystem::absolute(frames[f]),
+                                      dir / frames[f].filename());
+    }
+    image_path = linked.string();
+    camera = "--ImageReader.single_camera_per_folder 1";
+  }
   std::string mapper_fixed;
   if (intrinsics) {
     const CameraIntrinsics& k = *intrinsics;
@@ -208,7 +238,7 @@ Reconstruction RunColmapSfm(const std::vector<std::filesystem::path>& frames,
           fmt::format("--input_path '{}' --output_path '{}' --output_type TXT",
                       (work_dir / "sparse" / "0").string(), (work_dir / "text").string()),
           options, work_dir, seconds);
-  Reconstruction rec = ReadColmapTextModel(work_dir / "text", frames);
+  Reconstruction rec = ReadColmapTextModel(work_dir / "text", frames, cameras);
   if (rec.NumRegistered() < 2) throw InputError("--sfm colmap: fewer than 2 frames registered");
   return rec;
 }

@@ -25,17 +25,23 @@ struct ColmapOptions {
 };
 
 // Runs COLMAP on `frames` (all in one folder) inside `work_dir` and imports model 0. Given
-// intrinsics are passed to COLMAP and held fixed. Adds the time per COLMAP step to `seconds`.
-// Throws InputError when colmap is missing or fails, or reconstructs nothing.
+// intrinsics are passed to COLMAP and held fixed. Frames of several cameras (`cameras`, when
+// given) are linked into one folder per camera, which COLMAP gives one camera each
+// (ImageReader.single_camera_per_folder). Adds the time per COLMAP step to `seconds`. Throws
+// InputError when colmap is missing or fails, or reconstructs nothing.
 [[nodiscard]] Reconstruction RunColmapSfm(const std::vector<std::filesystem::path>& frames,
                                           const std::optional<CameraIntrinsics>& intrinsics,
                                           const std::filesystem::path& work_dir,
                                           const ColmapOptions& options,
-                                          std::map<std::string, double>* seconds);
+                                          std::map<std::string, double>* seconds,
+                                          const FrameCameras* cameras = nullptr);
 
 // Reads cameras.txt, images.txt and points3D.txt of `model_dir`; images are matched to
-// `frames` by file name.
+// `frames` by file name. Without `cameras`, the frames are one camera (cameras.txt's first);
+// with them, each of their cameras takes the COLMAP camera of its registered frames (a camera
+// with none keeps the intrinsics given).
 [[nodiscard]] Reconstruction ReadColmapTextModel(const std::filesystem::path& model_dir,
-                                                 const std::vector<std::filesystem::path>& frames);
+                                                 const std::vector<std::filesystem::path>& frames,
+                                                 const FrameCameras* cameras = nullptr);
 
 }  // namespace jointdq::reconstruct

@@ -46,6 +46,33 @@ TEST(ColmapModel, ReadsTextModelIntoOpenCvConventions) {
   EXPECT_THROW((void)ReadColmapTextModel(dir, {"/x/a.png"}), InputError);
 }
 
+// Frames of two cameras: each takes the COLMAP camera of its registered frames; a camera with
+// no registered frame keeps the intrinsics it started from.
+TEST(ColmapModel, EachCameraTakesTheColmapCameraOfItsFrames) {
+  const fs::path dir = fs::temp_directory_path() / "jointdq_colmap_model_cameras_test";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::ofstream(dir / "cameras.txt") << "1 RADIAL 960 540 750 480 270 -0.1 0.02\n"
+                                     << "2 RADIAL 1280 720 1100 640 360 0.01 0\n";
+  std::ofstream(dir / "images.txt") << "7 1 0 0 0 1 2 3 2 camera2/b.png\n\n"
+                                    << "9 1 0 0 0 0 0 0 1 camera1/a.png\n\n";
+  std::ofstream(dir / "points3D.txt") << "";
+  FrameCameras start;
+  start.cameras = {CameraIntrinsics{960, 540, 700, 700, 479.5, 269.5, 0, 0},
+                   CameraIntrinsics{1280, 720, 1000, 1000, 639.5, 359.5, 0, 0},
+                   CameraIntrinsics{640, 480, 500, 500, 319.5, 239.5, 0, 0}};
+  start.camera_of_frame = {0, 1, 2};
+  const Reconstruction rec =
+      ReadColmapTextModel(dir, {"/x/a.png", "/x/b.png", "/x/c.png"}, &start);
+  ASSERT_EQ(rec.cameras.NumCameras(), 3);
+  EXPECT_EQ(rec.cameras.camera_of_frame, start.camera_of_frame);
+  EXPECT_DOUBLE_EQ(rec.cameras.cameras[0].fx, 750);
+  EXPECT_DOUBLE_EQ(rec.cameras.cameras[1].fx, 1100);
+  EXPECT_DOUBLE_EQ(rec.cameras.cameras[1].cx, 639.5);
+  EXPECT_DOUBLE_EQ(rec.cameras.cameras[2].fx, 500);  // not registered: as it started
+  EXPECT_EQ(rec.NumRegistered(), 2);
+}
+
 TEST(ColmapModel, MissingColmapProgramIsAnInputError) {
   ColmapOptions o;
   o.executable = "/nonexistent/colmap";

@@ -339,15 +339,9 @@ Reconstruction RunSfmOnce(const ReconstructOptions& options, const Plan& plan,
     co.overlap = plan.matching.window;
     co.max_image_size = options.features.max_image_size;
     co.threads = options.threads;
-    if (k.NumCameras() > 1) {
-      throw InputError(fmt::format(
-          "--sfm colmap: the frames come from {} cameras, and jointdq hands COLMAP one; use the "
-          "built-in structure from motion (leave --sfm out)",
-          k.NumCameras()));
-    }
     std::optional<CameraIntrinsics> given;
     if (options.intrinsics) given = k.cameras[0];  // COLMAP has one start: the given intrinsics
-    rec = RunColmapSfm(frames, given, options.out_dir / "colmap", co, &result.seconds);
+    rec = RunColmapSfm(frames, given, options.out_dir / "colmap", co, &result.seconds, &k);
   } else {
     rec = IncrementalSfm(detections.features, pairs, k_start, so, &stats);
   }
