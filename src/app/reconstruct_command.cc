@@ -46,11 +46,10 @@ void RunReconstructCommand(ReconstructArgs& args) {
   for (size_t c = 0; c < cameras.size(); ++c) {
     int frames = 0;
     for (int f : r.cameras.camera_of_frame) frames += f == static_cast<int>(c);
-    const std::string which =
-        cameras.size() == 1
-            ? "focal      "
-            : fmt::format("camera {}    {}x{}, {} frames, focal", c + 1, cameras[c].width,
-                          cameras[c].height, frames);
+    const std::string which = cameras.size() == 1
+                                  ? "focal      "
+                                  : fmt::format("camera {}    {}x{}, {} frames, focal", c + 1,
+                                                cameras[c].width, cameras[c].height, frames);
     fmt::print("  {} {:.1f} px, k1 {:.4f}, k2 {:.4f}\n", which, cameras[c].fx, cameras[c].k1,
                cameras[c].k2);
   }
@@ -85,8 +84,9 @@ void AddReconstructCommand(CLI::App& app) {
       "cameras.json, sparse.ply and recon.json.");
   cmd->add_option("INPUT", o.input,
                   "A video (keyframes are chosen by sharpness; a portrait video is turned "
-                  "upright) or a folder of images in name order (photos of one camera held "
-                  "either way up are brought to one orientation from their EXIF tags)")
+                  "upright) or a folder of images in name order (photos held either way up are "
+                  "brought to one orientation from their EXIF tags; photos of several phones, "
+                  "lenses or zooms get one camera each, by size and EXIF focal length)")
       ->required();
   cmd->add_option("--out", o.out_dir, "Output folder (created if missing)")->required();
   cmd->add_option("--marker-mm", o.marker_mm,
@@ -96,9 +96,10 @@ void AddReconstructCommand(CLI::App& app) {
   cmd->add_option("--assume-length-mm", o.assume_length_mm,
                   "Without markers: scale so that the observed joint length is this (mm)");
   cmd->add_option("--intrinsics", args->intrinsics,
-                  "Camera intrinsics: K.txt (3x3 matrix) or JSON with fx, fy, cx, cy[, k1, k2] "
-                  "(e.g. a scene.json or cameras.json). Without it the focal length is guessed "
-                  "and refined");
+                  "Intrinsics of the one camera of all frames: K.txt (3x3 matrix) or JSON with fx, "
+                  "fy, cx, cy[, k1, k2] "
+                  "(e.g. a scene.json or cameras.json). Without it: each camera's EXIF focal "
+                  "length, else a guess, refined in bundle adjustment");
   cmd->add_flag("--refine-intrinsics", o.refine_given_intrinsics,
                 "Also refine the focal length and k1, k2 of --intrinsics");
   cmd->add_option("--max-image-size", o.features.max_image_size,

@@ -234,12 +234,12 @@ TEST_F(RunCliTest, PhotosHeldEitherWayUpGiveTheSameJdi) {
     const CommandResult run =
         Jointdq("run " + P(held) + " --out " + P(held + "_report") + sizes + " -q");
     ASSERT_EQ(run.exit_code, 0) << run.output;
-    jdi.push_back(
-        ReadJson(dir_ / (held + "_report") / "report.json")["jdi_percent"].get<double>());
+    jdi.push_back(ReadJson(dir_ / (held + "_report") / "report.json")["jdi_percent"].get<double>());
   }
-  std::printf("JDI: JPEG held one way %.3f %%, either way up %.3f %%; PNG held one way %.3f %%, "
-              "a third stored turned %.3f %%\n",
-              jdi[0], jdi[1], jdi[2], jdi[3]);
+  std::printf(
+      "JDI: JPEG held one way %.3f %%, either way up %.3f %%; PNG held one way %.3f %%, "
+      "a third stored turned %.3f %%\n",
+      jdi[0], jdi[1], jdi[2], jdi[3]);
   // Either way up, the frames are the same stored pixels as held one way. The plane sweep reads
   // the grey of the turned copies from the photos themselves, as it reads the photos held one
   // way, so every step sees the same pixels (before, the copies' grey made from their colour
@@ -249,8 +249,8 @@ TEST_F(RunCliTest, PhotosHeldEitherWayUpGiveTheSameJdi) {
   // turned are other pixels, compressed the other way up: 11.35 % against 10.36 %, as much as
   // the same JPEG noise without any turn moves it; docs/reconstruct.md.)
   EXPECT_NEAR(jdi[3], jdi[2], 1e-9);
-  EXPECT_EQ(ReadJson(dir_ / "turned_png_report" / "reconstruction" / "cameras.json")["frames"][0]
-                    ["orientation"]["exif_orientation"],
+  EXPECT_EQ(ReadJson(dir_ / "turned_png_report" / "reconstruction" /
+                     "cameras.json")["frames"][0]["orientation"]["exif_orientation"],
             6);
   // Held either way, the frames were written as the sensor stored them into the report's
   // frames folder (a viewer would turn two thirds of them), and what was seen in them (the

@@ -105,7 +105,8 @@ void AddRunCommand(CLI::App& app) {
       "With --joint-id the inspection is added to the joint's history (`jointdq history`).");
   cmd->add_option("INPUT", o.input,
                   "Video of the joint, or a folder of its frames or photos (held either way up: "
-                  "brought to one orientation from their EXIF tags)");
+                  "brought to one orientation from their EXIF tags; of several phones, lenses "
+                  "or zooms: one camera each, by size and EXIF focal length)");
   cmd->add_option("-o,--out", o.report_dir, "Report folder (new, empty, or an earlier report)");
   cmd->add_option("--manifest", args->manifest,
                   "CSV with one joint per line (columns input, report_dir, and optionally "
@@ -148,7 +149,8 @@ void AddRunCommand(CLI::App& app) {
   scale->add_option("--assume-length-mm", o.assume_length_mm,
                     "Without markers: the observed joint length in mm");
   cmd->add_option("--intrinsics", o.intrinsics,
-                  "Camera intrinsics (K.txt or JSON); default: EXIF, else guessed and refined");
+                  "Intrinsics of the one camera of all frames (K.txt or JSON); default: each "
+                  "camera's EXIF, else guessed, and refined");
   cmd->add_option("--joint-id", o.joint_id, "Joint id: record this inspection in its history");
   cmd->add_option("--site", o.site, "Site name (free text)");
   cmd->add_option("--date", o.date, "Inspection date YYYY-MM-DD (default: today)");

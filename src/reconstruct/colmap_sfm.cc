@@ -92,9 +92,9 @@ Reconstruction ReadColmapTextModel(const std::filesystem::path& model_dir,
   if (colmap_cameras.empty()) {
     throw FileError(model_dir / "cameras.txt", "the COLMAP model has no camera");
   }
-  rec.cameras = cameras ? *cameras
-                        : FrameCameras::One(colmap_cameras.at(first_camera),
-                                            static_cast<int>(frames.size()));
+  rec.cameras =
+      cameras ? *cameras
+              : FrameCameras::One(colmap_cameras.at(first_camera), static_cast<int>(frames.size()));
   std::vector<char> camera_set(rec.cameras.cameras.size(), cameras ? 0 : 1);
   std::map<int, int> frame_of_image;
   {

@@ -62,8 +62,7 @@ TEST(ColmapModel, EachCameraTakesTheColmapCameraOfItsFrames) {
                    CameraIntrinsics{1280, 720, 1000, 1000, 639.5, 359.5, 0, 0},
                    CameraIntrinsics{640, 480, 500, 500, 319.5, 239.5, 0, 0}};
   start.camera_of_frame = {0, 1, 2};
-  const Reconstruction rec =
-      ReadColmapTextModel(dir, {"/x/a.png", "/x/b.png", "/x/c.png"}, &start);
+  const Reconstruction rec = ReadColmapTextModel(dir, {"/x/a.png", "/x/b.png", "/x/c.png"}, &start);
   ASSERT_EQ(rec.cameras.NumCameras(), 3);
   EXPECT_EQ(rec.cameras.camera_of_frame, start.camera_of_frame);
   EXPECT_DOUBLE_EQ(rec.cameras.cameras[0].fx, 750);

@@ -103,8 +103,8 @@ std::vector<int> RatioMatches(cv::flann::Index& train_index, const cv::Mat& quer
 }  // namespace
 
 std::vector<PairMatches> MatchFrames(const std::vector<FrameFeatures>& features,
-                                     const FrameCameras& cameras,
-                                     const MatchOptions& options, int threads) {
+                                     const FrameCameras& cameras, const MatchOptions& options,
+                                     int threads) {
   options.Check();
   const int n = static_cast<int>(features.size());
   if (!cameras.Valid() || cameras.NumFrames() != n) {

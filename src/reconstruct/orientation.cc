@@ -79,7 +79,8 @@ std::optional<long> ReadExif(const fs::path& image, PictureFacts& facts) {
     const auto focal = exif.findKey(Exiv2::ExifKey("Exif.Photo.FocalLength"));
     if (focal != exif.end() && focal->count() > 0) {
       const float mm = focal->toFloat(0);
-      if (std::isfinite(mm) && mm > 0) facts.focal = fmt::format("{:g}", std::round(mm * 100) / 100);
+      if (std::isfinite(mm) && mm > 0)
+        facts.focal = fmt::format("{:g}", std::round(mm * 100) / 100);
     }
     const std::string make = ExifText(exif, "Exif.Image.Make");
     const std::string model = ExifText(exif, "Exif.Image.Model");
@@ -129,7 +130,6 @@ Key MostCommon(const std::vector<Key>& keys) {
 }
 
 std::string SizeText(int w, int h) { return fmt::format("{}x{}", w, h); }
-
 
 // One camera per sensor size (either way up) and EXIF focal length, numbered in the order of
 // their first frames. A frame without an EXIF focal length joins the camera of its size with

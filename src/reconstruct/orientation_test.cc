@@ -80,7 +80,8 @@ class OrientFramesTest : public ::testing::Test {
     Exiv2::ExifData exif;
     exif["Exif.Image.Make"] = "Test";
     exif["Exif.Image.Model"] = "Phone";
-    if (focal > 0) exif["Exif.Photo.FocalLength"] = Exiv2::URational(static_cast<int>(focal * 10), 10);
+    if (focal > 0)
+      exif["Exif.Photo.FocalLength"] = Exiv2::URational(static_cast<int>(focal * 10), 10);
     if (orientation != 0) exif["Exif.Image.Orientation"] = static_cast<uint16_t>(orientation);
     file->setExifData(exif);
     file->writeMetadata();
@@ -157,12 +158,12 @@ TEST_F(OrientFramesTest, FramesOfSeveralCamerasAreToldApart) {
   cv::Mat turned;
   cv::rotate(sensor, turned, cv::ROTATE_90_CLOCKWISE);
   const std::vector<fs::path> photos = {
-      Photo("a", sensor, 1, 4.0),               // camera 0
-      Photo("b", Asymmetric(50, 30), 6, 6.0),   // camera 1: another phone, held upright
-      Photo("c", sensor, 1, 12.0),              // camera 2: the same size, zoomed
-      Photo("d", sensor, 0, 0),                 // camera 0: no EXIF focal length, its size
-      Photo("e", Asymmetric(50, 30), 6, 6.0),   // camera 1
-      Photo("f", turned, 6, 4.0),               // camera 0: stored turned, tag upright
+      Photo("a", sensor, 1, 4.0),              // camera 0
+      Photo("b", Asymmetric(50, 30), 6, 6.0),  // camera 1: another phone, held upright
+      Photo("c", sensor, 1, 12.0),             // camera 2: the same size, zoomed
+      Photo("d", sensor, 0, 0),                // camera 0: no EXIF focal length, its size
+      Photo("e", Asymmetric(50, 30), 6, 6.0),  // camera 1
+      Photo("f", turned, 6, 4.0),              // camera 0: stored turned, tag upright
   };
   const OrientedFrames o = OrientFrames(photos, dir_ / "frames");
   EXPECT_EQ(o.NumCameras(), 3);

@@ -169,11 +169,10 @@ std::vector<SweepView> LoadSweepViews(const DenseInput& in, const std::vector<in
   std::vector<SweepView> views(ids.size());
   ParallelFor(static_cast<int>(ids.size()), o.threads, [&](int i) {
     const int f = ids[static_cast<size_t>(i)];
-    views[static_cast<size_t>(i)] =
-        LoadSweepView(in.frames[static_cast<size_t>(f)],
-                      in.orientation.empty() ? nullptr : &in.orientation[static_cast<size_t>(f)],
-                      in.cameras.ForFrame(f),
-                      *in.cam_from_world[static_cast<size_t>(f)], o.sweep_image_size);
+    views[static_cast<size_t>(i)] = LoadSweepView(
+        in.frames[static_cast<size_t>(f)],
+        in.orientation.empty() ? nullptr : &in.orientation[static_cast<size_t>(f)],
+        in.cameras.ForFrame(f), *in.cam_from_world[static_cast<size_t>(f)], o.sweep_image_size);
   });
   return views;
 }

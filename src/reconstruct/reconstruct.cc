@@ -86,7 +86,7 @@ struct FrameSet {
   std::vector<FrameOrientation> orientation;  // parallel to frames
   std::vector<int> camera_of_frame;           // parallel to frames
   std::vector<std::string> camera_labels;     // per camera
-  PixelTurn sensor_turn;  // from the first camera's stored pixels to the frames
+  PixelTurn sensor_turn;                      // from the first camera's stored pixels to the frames
 };
 
 FrameSet ListFrames(const ReconstructOptions& options) {
@@ -274,14 +274,14 @@ FrameCameras StartingCameras(const ReconstructOptions& options, const FrameSet& 
   fc.camera_of_frame = set.camera_of_frame;
   result.intrinsics_source.clear();
   for (int c = 0; c < cameras; ++c) {
-    const auto first_frame = static_cast<size_t>(
-        std::find(set.camera_of_frame.begin(), set.camera_of_frame.end(), c) -
-        set.camera_of_frame.begin());
+    const auto first_frame =
+        static_cast<size_t>(std::find(set.camera_of_frame.begin(), set.camera_of_frame.end(), c) -
+                            set.camera_of_frame.begin());
     // EXIF is read from the input picture (a turned copy has none).
-    const fs::path& first = first_frame < set.orientation.size() &&
-                                    set.orientation[first_frame].rewritten
-                                ? set.orientation[first_frame].source
-                                : set.frames[first_frame];
+    const fs::path& first =
+        first_frame < set.orientation.size() && set.orientation[first_frame].rewritten
+            ? set.orientation[first_frame].source
+            : set.frames[first_frame];
     const std::string name =
         cameras > 1 ? fmt::format("camera {}: {}", c + 1, set.camera_labels[static_cast<size_t>(c)])
                     : "";

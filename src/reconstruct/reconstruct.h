@@ -35,19 +35,19 @@ struct ReconstructOptions {
   // read as listed with their orientation recorded as given; none: listed from `input` and
   // oriented here (OrientFrames: frames held either way up, turned into out_dir/frames).
   std::optional<OrientedFrames> oriented_frames;
-  std::filesystem::path out_dir;               // created if missing
+  std::filesystem::path out_dir;  // created if missing
   // none: from EXIF or guessed, focal and k1, k2 refined. Given, they describe the one camera
   // of every frame (refused when the frames come from several).
   std::optional<CameraIntrinsics> intrinsics;
-  bool refine_given_intrinsics = false;        // also refine focal and k1, k2 of given intrinsics
-  double marker_mm = 0;                        // > 0: AprilTag tag36h11 side (black square) in mm
-  std::map<int, double> marker_mm_by_id;       // per-id sides (override marker_mm)
-  double marker_max_spread = 0.03;  // markers disagreeing on the scale by more are refused
-  double assume_length_mm = 0;      // > 0: scale the observed joint length to this
-  int min_frames = 3;               // fewer input frames are refused
-  int exhaustive_up_to = 30;        // image folders of at most this many frames: match all pairs
-  int exhaustive_features = 8000;   // features per frame when all pairs are matched (photo
-                                    // sets have wide baselines); 0: features.max_features
+  bool refine_given_intrinsics = false;   // also refine focal and k1, k2 of given intrinsics
+  double marker_mm = 0;                   // > 0: AprilTag tag36h11 side (black square) in mm
+  std::map<int, double> marker_mm_by_id;  // per-id sides (override marker_mm)
+  double marker_max_spread = 0.03;        // markers disagreeing on the scale by more are refused
+  double assume_length_mm = 0;            // > 0: scale the observed joint length to this
+  int min_frames = 3;                     // fewer input frames are refused
+  int exhaustive_up_to = 30;       // image folders of at most this many frames: match all pairs
+  int exhaustive_features = 8000;  // features per frame when all pairs are matched (photo
+                                   // sets have wide baselines); 0: features.max_features
   FeatureOptions features;
   MatchOptions matching;
   SfmOptions sfm;
@@ -117,8 +117,8 @@ struct ReconstructResult {
   FrameCameras cameras;
   // "given", "guessed" or "exif: ..."; with several cameras "camera 1: ...; camera 2: ...".
   std::string intrinsics_source;
-  std::string scale_source;       // "markers", "assumed-length" or "none"
-  double mm_per_unit = 0;         // mm per SfM model unit; 0 when not metric
+  std::string scale_source;  // "markers", "assumed-length" or "none"
+  double mm_per_unit = 0;    // mm per SfM model unit; 0 when not metric
   double scale_relative_uncertainty = 0;
   std::vector<ReconstructedMarker> markers;
   // Slab alignment: plane inliers and rms (world units), and how x was chosen.

@@ -47,7 +47,8 @@ FrameOrientation OrientationFromJson(const nlohmann::json& j) {
 
 nlohmann::json CamerasListJson(const FrameCameras& cameras) {
   nlohmann::json list = nlohmann::json::array();
-  for (const CameraIntrinsics& k : cameras.cameras) list.push_back(nlohmann::json(IntrinsicsToJson(k)));
+  for (const CameraIntrinsics& k : cameras.cameras)
+    list.push_back(nlohmann::json(IntrinsicsToJson(k)));
   return list;
 }
 

@@ -381,7 +381,8 @@ fs::path TwoPhonePhotos(const std::string& name, const std::function<bool(int)>&
     Exiv2::ExifData exif;
     exif["Exif.Image.Make"] = "Test";
     exif["Exif.Image.Model"] = second(f) ? "Phone B" : "Phone A";
-    exif["Exif.Photo.FocalLength"] = second(f) ? Exiv2::URational(50, 10) : Exiv2::URational(40, 10);
+    exif["Exif.Photo.FocalLength"] =
+        second(f) ? Exiv2::URational(50, 10) : Exiv2::URational(40, 10);
     exif["Exif.Photo.FocalLengthIn35mmFilm"] =
         static_cast<uint16_t>(second(f) && narrower ? 37 : 29);
     file->setExifData(exif);
@@ -417,11 +418,11 @@ TEST(Reconstruct, FramesOfTwoCamerasRegisterWithTheirOwnIntrinsics) {
   ASSERT_EQ(one.cameras.NumCameras(), 1);
   const fs::path two_phones = TwoPhonePhotos("two_phones", [](int f) { return f % 3 == 1; });
   const auto [two, two_error] = run(two_phones, "two");
-  std::printf("camera RMS / scale error: one phone %.3f mm / %.4f %%, two phones %.3f mm / %.4f "
-              "%%; focal lengths %.1f px, %.1f and %.1f px (true 750, 1000)\n",
-              one_error.rms_mm, 100 * one_error.scale_error, two_error.rms_mm,
-              100 * two_error.scale_error, one.FirstCamera().fx, two.cameras.cameras.at(0).fx,
-              two.cameras.cameras.at(1).fx);
+  std::printf(
+      "camera RMS / scale error: one phone %.3f mm / %.4f %%, two phones %.3f mm / %.4f "
+      "%%; focal lengths %.1f px, %.1f and %.1f px (true 750, 1000)\n",
+      one_error.rms_mm, 100 * one_error.scale_error, two_error.rms_mm, 100 * two_error.scale_error,
+      one.FirstCamera().fx, two.cameras.cameras.at(0).fx, two.cameras.cameras.at(1).fx);
   ASSERT_EQ(two.cameras.NumCameras(), 2);
   EXPECT_EQ(two_error.registered, one_error.registered);
   EXPECT_EQ(two.cameras.cameras[1].width, 1280);
@@ -438,10 +439,11 @@ TEST(Reconstruct, FramesOfTwoCamerasRegisterWithTheirOwnIntrinsics) {
       run(TwoPhonePhotos(
               "narrow_phone", [](int f) { return f % 3 == 1; }, SecondPhone::kNarrower),
           "narrow");
-  std::printf("narrower second phone: %.3f mm / %.4f %%, focal lengths %.1f and %.1f px (true "
-              "750, 1250)\n",
-              narrow_error.rms_mm, 100 * narrow_error.scale_error,
-              narrow.cameras.cameras.at(0).fx, narrow.cameras.cameras.at(1).fx);
+  std::printf(
+      "narrower second phone: %.3f mm / %.4f %%, focal lengths %.1f and %.1f px (true "
+      "750, 1250)\n",
+      narrow_error.rms_mm, 100 * narrow_error.scale_error, narrow.cameras.cameras.at(0).fx,
+      narrow.cameras.cameras.at(1).fx);
   EXPECT_EQ(narrow_error.registered, one_error.registered);
   EXPECT_NEAR(narrow.cameras.cameras[0].fx, 750, 0.03 * 750);
   EXPECT_NEAR(narrow.cameras.cameras[1].fx, 1250, 0.03 * 1250);
@@ -457,8 +459,7 @@ TEST(Reconstruct, FramesOfTwoCamerasRegisterWithTheirOwnIntrinsics) {
     (void)RunReconstruct(given);
     ADD_FAILURE() << "--intrinsics were applied to two cameras";
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("the frames come from 2"), std::string::npos)
-        << e.what();
+    EXPECT_NE(std::string(e.what()).find("the frames come from 2"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("Phone B"), std::string::npos) << e.what();
   }
   EXPECT_FALSE(fs::exists(given.out_dir));

@@ -422,9 +422,8 @@ void SfmOptions::Check() const {
 }
 
 Reconstruction IncrementalSfm(const std::vector<FrameFeatures>& features,
-                              const std::vector<PairMatches>& pairs,
-                              const FrameCameras& cameras, const SfmOptions& options,
-                              SfmStats* stats) {
+                              const std::vector<PairMatches>& pairs, const FrameCameras& cameras,
+                              const SfmOptions& options, SfmStats* stats) {
   options.Check();
   if (!cameras.Valid() || cameras.NumFrames() != static_cast<int>(features.size())) {
     throw std::invalid_argument("IncrementalSfm: a camera for every frame");

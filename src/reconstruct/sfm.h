@@ -68,7 +68,7 @@ struct SfmStats {
 // Throws InputError when no pair of frames overlaps enough to start.
 [[nodiscard]] Reconstruction IncrementalSfm(const std::vector<FrameFeatures>& features,
                                             const std::vector<PairMatches>& pairs,
-                                            const FrameCameras& cameras,
-                                            const SfmOptions& options, SfmStats* stats);
+                                            const FrameCameras& cameras, const SfmOptions& options,
+                                            SfmStats* stats);
 
 }  // namespace jointdq::reconstruct

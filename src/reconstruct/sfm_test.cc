@@ -206,9 +206,8 @@ TEST(MatchFrames, VerifiesPairsAcrossTwoCameras) {
   double kept[2] = {0, 0};
   int count[2] = {0, 0};
   for (const PairMatches& p : pairs) {
-    const auto truth = std::find_if(s.pairs.begin(), s.pairs.end(), [&](const PairMatches& t) {
-      return t.i == p.i && t.j == p.j;
-    });
+    const auto truth = std::find_if(s.pairs.begin(), s.pairs.end(),
+                                    [&](const PairMatches& t) { return t.i == p.i && t.j == p.j; });
     ASSERT_NE(truth, s.pairs.end());
     const double share = static_cast<double>(p.matches.size()) / truth->matches.size();
     const int across = s.cameras.Shared(p.i, p.j) ? 0 : 1;
