@@ -77,6 +77,10 @@ void AddSynthCommand(CLI::App& app) {
   cmd->add_option("--weave-mm", o.weave_mm,
                   "The sweep also weaves across the joint, +- this far, four times (0: along it)")
       ->capture_default_str();
+  cmd->add_option("--side-mm", o.side_mm,
+                  "The camera walks this far to one side of the joint (+y or -y) and looks back "
+                  "at it, tilted towards it (a one-sided sweep; 0: above it)")
+      ->capture_default_str();
   cmd->add_option("--max-tilt-deg", o.max_tilt_deg, "Largest tilt of the camera from vertical")
       ->capture_default_str();
   cmd->add_option("--cell-mm", o.cell_mm,

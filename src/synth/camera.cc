@@ -53,6 +53,7 @@ void TrajectoryOptions::Check() const {
   if (!(weave_mm >= 0) || !(jitter_mm >= 0) || !(jitter_deg >= 0)) {
     throw InputError("--weave-mm and the hand shake must be >= 0");
   }
+  if (!(std::abs(side_mm) <= 400)) throw InputError("--side-mm must be between -400 and 400");
 }
 
 std::vector<Pose> HandheldTrajectory(std::uint64_t seed, const TrajectoryOptions& o) {
@@ -80,11 +81,16 @@ std::vector<Pose> HandheldTrajectory(std::uint64_t seed, const TrajectoryOptions
         lateral + 0.05 * height * std::sin(w * 0.7 + ph[1]) +
             o.weave_mm * std::sin(2 * std::numbers::pi * 4 * t) + rng.Normal(0, o.jitter_mm),
         0.0);
-    const double tk =
-        std::clamp(tilt * (1 + 0.25 * std::sin(w + ph[2])), 0.0, o.max_tilt_deg * kDeg) +
-        rng.Normal(0, o.jitter_deg * kDeg);
+    double tk = std::clamp(tilt * (1 + 0.25 * std::sin(w + ph[2])), 0.0, o.max_tilt_deg * kDeg) +
+                rng.Normal(0, o.jitter_deg * kDeg);
+    double azimuth = tilt_azimuth + 0.3 * std::sin(w * 0.5 + ph[3]);
+    if (o.side_mm != 0) {
+      // Standing beside the joint: the camera displaced towards +y or -y, looking back at it.
+      tk = std::atan(std::abs(o.side_mm) / h) * (1 + 0.05 * std::sin(w + ph[2]));
+      azimuth = (o.side_mm > 0 ? 0.5 : -0.5) * std::numbers::pi + 0.1 * std::sin(w * 0.5 + ph[3]);
+    }
     poses.push_back(LookAtPose(
-        target, h, tk, tilt_azimuth + 0.3 * std::sin(w * 0.5 + ph[3]),
+        target, h, tk, azimuth,
         yaw + 3 * kDeg * std::sin(w + ph[4]) + rng.Normal(0, o.jitter_deg * kDeg),
         roll + 3 * kDeg * std::sin(w * 0.8 + ph[5]) + rng.Normal(0, o.jitter_deg * kDeg)));
   }

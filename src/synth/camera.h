@@ -24,6 +24,10 @@ struct TrajectoryOptions {
   // > 0: the look-at point also weaves across the joint, +-weave_mm, four times over the sweep
   // (a sweep that sees the groove's rims from either side, not only along them)
   double weave_mm = 0;
+  // != 0: the camera walks beside the joint, this far to one side (+y or -y), and looks back at
+  // it, tilted atan(|side_mm| / height) from the vertical (a one-sided sweep: one wall of the
+  // groove in view, the other hidden). Replaces the random tilt; max_tilt_deg does not apply.
+  double side_mm = 0;
   double jitter_mm = 2.0;  // hand shake, per frame
   double jitter_deg = 0.4;
   void Check() const;  // throws InputError

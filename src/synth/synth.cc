@@ -408,6 +408,9 @@ void SynthOptions::Check() const {
   if (!std::isfinite(weave_mm) || weave_mm < 0 || weave_mm > 300) {
     throw InputError("--weave-mm must be between 0 and 300");
   }
+  if (!std::isfinite(side_mm) || std::abs(side_mm) > 400) {
+    throw InputError("--side-mm must be between -400 and 400");
+  }
   if (!std::isfinite(max_tilt_deg) || max_tilt_deg < 0 || max_tilt_deg > 50) {
     throw InputError("--max-tilt-deg must be between 0 and 50");
   }
@@ -434,6 +437,7 @@ SweepSetup MakeSweep(const SynthOptions& o) {
   t.max_height_mm = o.max_height_mm;
   t.max_tilt_deg = o.max_tilt_deg;
   t.weave_mm = o.weave_mm;
+  t.side_mm = o.side_mm;
   setup.poses = HandheldTrajectory(rng.Seed64(), t);
   SceneRandomOptions so;
   so.surface = FixedSurface(o.surface);

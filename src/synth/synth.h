@@ -46,9 +46,10 @@ struct SynthOptions {
   double max_height_mm = 800;
   double max_tilt_deg = 25;  // optical axis from the vertical
   double weave_mm = 0;       // > 0: the sweep weaves across the joint, +-weave_mm (four times)
-  double cell_mm = 0;        // heightfield spacing; 0 picks it from the pixel size
-  int extra_stains = 0;      // more stains per scene, for training data with hard negatives
-  int threads = 0;           // 0: all cores
+  double side_mm = 0;    // != 0: the camera walks this far to one side of the joint, looking back
+  double cell_mm = 0;    // heightfield spacing; 0 picks it from the pixel size
+  int extra_stains = 0;  // more stains per scene, for training data with hard negatives
+  int threads = 0;       // 0: all cores
 
   // Throws InputError naming the offending option.
   void Check() const;

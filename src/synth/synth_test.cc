@@ -84,6 +84,27 @@ TEST(SynthCamera, AWeavingSweepCrossesTheJoint) {
   EXPECT_NEAR(lo, -150, 5);
 }
 
+// A one-sided sweep: every camera stands the given distance to one side of the joint and its
+// optical axis still meets the slab near the joint.
+TEST(SynthCamera, AOneSidedSweepLooksBackAtTheJoint) {
+  for (double side : {250.0, -250.0}) {
+    TrajectoryOptions o;
+    o.side_mm = side;
+    for (const Pose& pose : HandheldTrajectory(7210, o)) {
+      const Pose world_from_cam = pose.inverse();
+      const Eigen::Vector3d c = world_from_cam.translation();
+      const Eigen::Vector3d forward = world_from_cam.linear().col(2);
+      const Eigen::Vector3d hit = c - forward * (c.z() / forward.z());
+      EXPECT_GT(c.y() * side, 0) << side;                      // on its side
+      EXPECT_NEAR(c.y() - hit.y(), side, 0.12 * 250) << side;  // about side_mm away
+      EXPECT_LT(std::abs(hit.y()), 0.2 * o.max_height_mm);     // looking at the joint
+    }
+  }
+  TrajectoryOptions bad;
+  bad.side_mm = 500;
+  EXPECT_THROW((void)HandheldTrajectory(1, bad), InputError);
+}
+
 TEST(SynthRenderer, RayHitsFlatSlabWhereThePlaneIs) {
   SceneRandomOptions so;
   so.surface = Surface::kSidewalk;
