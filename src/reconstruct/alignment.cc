@@ -132,4 +132,21 @@ double ObservedJointLength(const Reconstruction& aligned, double plane_threshold
   return Percentile(xs, 0.98) - Percentile(xs, 0.02);
 }
 
+SweepSide MeasureSweepSide(const std::vector<Eigen::Vector3d>& camera_centres) {
+  std::vector<double> across;
+  int positive = 0, negative = 0;
+  for (const Eigen::Vector3d& c : camera_centres) {
+    if (!(c.z() > 0) || !c.allFinite()) continue;
+    across.push_back(std::atan2(std::abs(c.y()), c.z()) * 180 / M_PI);
+    positive += c.y() > 0;
+    negative += c.y() < 0;
+  }
+  SweepSide side;
+  if (across.empty()) return side;
+  std::nth_element(across.begin(), across.begin() + across.size() / 2, across.end());
+  side.median_across_deg = across[across.size() / 2];
+  side.one_side_share = static_cast<double>(std::max(positive, negative)) / across.size();
+  return side;
+}
+
 }  // namespace jointdq::reconstruct

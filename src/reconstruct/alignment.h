@@ -8,8 +8,10 @@
 // origin in x is the smallest x of the slab inliers' 2nd percentile.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "reconstruct/geometry.h"
 #include "reconstruct/sfm.h"
@@ -39,5 +41,22 @@ struct SlabAlignment {
 // `band` of y = 0, after the alignment (model units).
 [[nodiscard]] double ObservedJointLength(const Reconstruction& aligned, double plane_threshold,
                                          double band);
+
+// Where the cameras looked at the sawcut groove from, in the groove-aligned world (x along the
+// groove, y = 0 on it, z up from the slab).
+struct SweepSide {
+  // Median over the cameras of the angle from the vertical at which each sees the groove across
+  // the joint, atan(|y| / z) (degrees): about 0 for a camera over the sawcut.
+  double median_across_deg = 0;
+  double one_side_share = 0;  // the larger share of the cameras on one side (y > 0 or y < 0)
+  // More than `max_across_deg` from the vertical and 90 % or more of the cameras on one side:
+  // every view looks across the groove from the same side and none sees into it.
+  [[nodiscard]] bool OneSided(double max_across_deg) const {
+    return median_across_deg > max_across_deg && one_side_share >= 0.9;
+  }
+};
+
+// Of camera centres above the slab (z > 0; others are left out). All zero without any.
+[[nodiscard]] SweepSide MeasureSweepSide(const std::vector<Eigen::Vector3d>& camera_centres);
 
 }  // namespace jointdq::reconstruct

@@ -48,6 +48,9 @@ void ReconstructOptions::Check() const {
     throw InputError("--band-mm and --max-depth-mm must be >= 0");
   }
   if (!(max_camera_height_mm >= 0)) throw InputError("the camera height limit must be >= 0 mm");
+  if (!(max_across_deg >= 0 && max_across_deg < 90)) {
+    throw InputError("the one-sided sweep limit must be in [0, 90) degrees");
+  }
   if (!dense && (!colors_dir.empty() || !probability_dir.empty())) {
     throw InputError("--colors and --probability need the dense surface (drop --no-dense)");
   }
@@ -518,6 +521,25 @@ void MeasureCameraHeights(const ReconstructOptions& options, const Reconstructio
   }
 }
 
+// Warns when every view looked across the sawcut groove (y = 0) from the same side.
+void WarnOneSidedSweep(const ReconstructOptions& options, const Reconstruction& rec,
+                       ReconstructResult& result) {
+  if (options.max_across_deg <= 0) return;
+  std::vector<Eigen::Vector3d> centres;
+  for (const auto& pose : rec.cam_from_world) {
+    if (pose) centres.push_back(CameraCenter(*pose));
+  }
+  const SweepSide side = MeasureSweepSide(centres);
+  if (!side.OneSided(options.max_across_deg)) return;
+  Warn(result,
+       fmt::format("the camera looked at the sawcut groove from one side ({:.0f} % of the frames, "
+                   "a median {:.0f} degrees from the vertical): no view sees into the groove, "
+                   "whose middle is then built as a ridge and whose walls may count as damage, "
+                   "so the JDI may read high (docs/validation.md, \"The 3D stage alone on twelve "
+                   "joints\"). Film again with the camera over the sawcut, pointing down",
+                   100 * side.one_side_share, side.median_across_deg));
+}
+
 // Turns the world about z so that x runs along the sawcut groove found in the dense surface and
 // y = 0 is on it.
 void AlignToGroove(const JointLine& line, ScaledModel& model, DenseResult& dense,
@@ -590,7 +612,10 @@ DenseResult BuildDense(const ReconstructOptions& options, const FrameSet& set, S
                                : DetectJointLine(dense, 6 * dense.cell, 24 * dense.cell);
     if (line.found) {
       AlignToGroove(line, model, dense, result);
-      if (model.mm_per_unit > 0) result.groove_width_mm = line.width;
+      if (model.mm_per_unit > 0) {
+        result.groove_width_mm = line.width;
+        WarnOneSidedSweep(options, model.rec, result);
+      }
     } else {
       Warn(result,
            "no sawcut groove found in the dense surface: x follows the camera path instead, and "

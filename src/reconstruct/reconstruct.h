@@ -63,6 +63,13 @@ struct ReconstructOptions {
   // From higher up each spall is fewer pixels and the damage beside the sawcut groove is lost
   // (docs/validation.md, "The camera's height": joints filmed from 330-470 mm against 0.6-0.8 m).
   double max_camera_height_mm = 550;
+  // Metric runs whose sawcut groove was found warn when the cameras looked at it from one side,
+  // a median more than this from the vertical across the joint (SweepSide::OneSided; 0: never).
+  // All the views then look across the groove from the same side: its middle is built as a
+  // ridge and its walls count as damage (docs/validation.md, "The 3D stage alone on twelve
+  // joints": a one-sided sweep at 24 degrees read 1.95 points high with perfect masks; the
+  // sweeps along the joint lay at 2-15 degrees).
+  double max_across_deg = 20;
   // true: no metric scale is refused (NoMetricScale) as soon as the cameras are solved, before
   // the dense surface is built; false: the outputs are written in arbitrary units, with a warning.
   bool require_metric = false;

@@ -227,6 +227,29 @@ TEST(IncrementalSfm, RefusesFramesThatDoNotOverlap) {
   EXPECT_THROW((void)IncrementalSfm(s.features, s.pairs, s.cameras, o, nullptr), InputError);
 }
 
+// A sweep that looks at the groove (y = 0) from one side, far from the vertical, is told apart
+// from sweeps along it, tilted ones and weaving ones.
+TEST(SweepSide, OneSidedSweepsAreToldApart) {
+  auto sweep = [](auto y_of) {
+    std::vector<Eigen::Vector3d> c;
+    for (int k = 0; k < 40; ++k) c.emplace_back(12.5 * k, y_of(k), 600);
+    return c;
+  };
+  const SweepSide beside = MeasureSweepSide(sweep([](int) { return 250.0; }));
+  EXPECT_NEAR(beside.median_across_deg, std::atan2(250, 600) * 180 / M_PI, 1e-9);  // 22.6
+  EXPECT_EQ(beside.one_side_share, 1.0);
+  EXPECT_TRUE(beside.OneSided(20));
+  EXPECT_FALSE(beside.OneSided(25));
+  // Along the joint, a little to one side (the validation sweeps: 2-15 degrees).
+  EXPECT_FALSE(MeasureSweepSide(sweep([](int) { return -150.0; })).OneSided(20));
+  // Weaving across it, as far out: half the views from each side.
+  const SweepSide weave = MeasureSweepSide(sweep([](int k) { return k % 2 ? 250.0 : -250.0; }));
+  EXPECT_EQ(weave.one_side_share, 0.5);
+  EXPECT_FALSE(weave.OneSided(20));
+  // Cameras below the slab are left out; none at all give zeros.
+  EXPECT_EQ(MeasureSweepSide({Eigen::Vector3d(0, 300, -10)}).median_across_deg, 0);
+}
+
 TEST(SlabAlignment, PutsTheSlabAtZeroAndXAlongThePath) {
   const SyntheticScene s = MakeScene(12, 0.0, 4);
   SfmOptions o;
