@@ -28,4 +28,10 @@ bool KeepFreedMemoryForReuse() {
 #endif
 }
 
+void ReturnFreedMemory() {
+#if defined(JOINTDQ_TUNE_GLIBC_MALLOC)
+  malloc_trim(0);
+#endif
+}
+
 }  // namespace jointdq

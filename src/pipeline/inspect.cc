@@ -13,6 +13,7 @@
 #include <sstream>
 #include <system_error>
 
+#include "core/allocator.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/folder_lock.h"
@@ -235,6 +236,7 @@ Prepared RunCachedStages(const InspectOptions& o, const fs::path& model,
                       so.model_turn = p.oriented.sensor_turn.Inverse();
                       const segment::SegmentSummary s =
                           segment::SegmentImages(p.frames, so, std::move(loaded_model));
+                      ReturnFreedMemory();  // the network's buffers: the 3D stage needs others
                       return StageOutcome{fmt::format("{:.2f} s per frame", s.seconds_per_image),
                                           {{"seconds_per_image", s.seconds_per_image},
                                            {"mean_damage_fraction", s.mean_damage_fraction}}};

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <utility>
 
+#include "core/allocator.h"
 #include "core/error.h"
 #include "io/image_files.h"
 #include "reconstruct/dense_internal.h"
@@ -130,6 +131,7 @@ DenseResult BuildDenseSurface(const DenseInput& in, const DenseOptions& o) {
   // smoothing and the mesh (step 2, height_map.cc).
   t0 = Clock::now();
   detail::SurfaceHeights(std::move(cost), o, r);
+  ReturnFreedMemory();  // the cost volumes: the colours' peak is then the stage's own
   detail::HeightGridMesh(r);
   r.seconds["surface"] = Since(t0);
   if (r.mesh.triangles.empty()) {

@@ -15,6 +15,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <optional>
 
+#include "core/allocator.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/parallel.h"
@@ -677,7 +678,7 @@ ReconstructResult RunReconstruct(const ReconstructOptions& options) {
 
   t0 = Clock::now();
   const Plan plan = MakePlan(options, n);
-  const Detections detections = DetectInFrames(options, plan, set);
+  Detections detections = DetectInFrames(options, plan, set);
   result.seconds["features"] = Since(t0);
   const FrameCameras k = StartingCameras(options, set, detections, result);
 
@@ -694,6 +695,10 @@ ReconstructResult RunReconstruct(const ReconstructOptions& options) {
 
   t0 = Clock::now();
   ScaledModel model = SolveScaledModel(options, plan, set.frames, detections, pairs, k, result);
+  // The features and matches are done with: the dense surface's peak is the run's.
+  detections = Detections{};
+  pairs = std::vector<PairMatches>{};
+  ReturnFreedMemory();
   result.seconds["sfm"] = Since(t0) - model.scale_seconds;
   result.seconds["bundle_adjustment"] = model.stats.bundle_seconds;
   result.frames_registered = model.rec.NumRegistered();
