@@ -297,6 +297,7 @@ struct JointResult {
   bool truth_ok = true, decided_ok = true;
   double decided_jdi = 0;
   std::map<std::string, double> timings;
+  double peak_memory_mb = 0;  // of the last `jointdq run` into the report; 0: not recorded
   int frames = 0, registered = 0;
 };
 
@@ -354,6 +355,7 @@ JointResult ReportFacts(const std::string& name, const JointFiles& f) {
   r.decided_ok = f.report["acceptable"].get<bool>();
   r.decided_jdi = f.report["jdi_percent"].get<double>();
   for (const auto& [k, v] : f.report["timings_s"].items()) r.timings[k] = v.get<double>();
+  r.peak_memory_mb = f.report.value("run_peak_memory_mb", 0.0);
   r.frames = f.report["frames_used"].get<int>();
   r.registered = f.report["frames_registered"].get<int>();
   return r;
@@ -1283,21 +1285,29 @@ void PrintAreas(const std::vector<JointResult>& results) {
   }
 }
 
-// Table 3: the report's time per stage, per joint and mean.
+// Table 3: the report's time per stage and the run's peak memory, per joint and mean (the
+// peak is that of the last `jointdq run` into the report, which may have reused stages).
 void PrintTable3(const std::vector<JointResult>& results) {
-  std::printf("\nTable 3: time per stage (s)\n%-14s %7s %7s %8s %12s %9s %7s %8s %6s\n", "joint",
-              "frames", "frames", "segment", "reconstruct", "quantify", "report", "total", "reg.");
+  std::printf(
+      "\nTable 3: time per stage (s), peak memory (GB)\n%-14s %7s %7s %8s %12s %9s %7s %8s "
+      "%6s %7s\n",
+      "joint", "frames", "frames", "segment", "reconstruct", "quantify", "report", "total", "reg.",
+      "peak");
   std::map<std::string, double> mean;
+  double peak_sum = 0, peak_max = 0;
   for (const JointResult& r : results) {
     auto t = [&](const char* k) { return r.timings.count(k) ? r.timings.at(k) : 0.0; };
-    std::printf("%-14s %7d %7.1f %8.1f %12.1f %9.1f %7.1f %8.1f %3d/%d\n", r.name.c_str(), r.frames,
-                t("frames"), t("segment"), t("reconstruct"), t("quantify"), t("report"), t("total"),
-                r.registered, r.frames);
+    std::printf("%-14s %7d %7.1f %8.1f %12.1f %9.1f %7.1f %8.1f %3d/%-2d %7.2f\n", r.name.c_str(),
+                r.frames, t("frames"), t("segment"), t("reconstruct"), t("quantify"), t("report"),
+                t("total"), r.registered, r.frames, r.peak_memory_mb / 1024);
     for (const auto& [k, v] : r.timings) mean[k] += v / results.size();
+    peak_sum += r.peak_memory_mb / 1024;
+    peak_max = std::max(peak_max, r.peak_memory_mb / 1024);
   }
   auto m = [&](const char* k) { return mean.count(k) ? mean.at(k) : 0.0; };
-  std::printf("%-14s %7s %7.1f %8.1f %12.1f %9.1f %7.1f %8.1f\n", "mean", "", m("frames"),
-              m("segment"), m("reconstruct"), m("quantify"), m("report"), m("total"));
+  std::printf("%-14s %7s %7.1f %8.1f %12.1f %9.1f %7.1f %8.1f %6s %7.2f (largest %.2f)\n", "mean",
+              "", m("frames"), m("segment"), m("reconstruct"), m("quantify"), m("report"),
+              m("total"), "", peak_sum / results.size(), peak_max);
 }
 
 void WriteResultsJson(const std::vector<JointResult>& results, const fs::path& path) {
@@ -1320,7 +1330,8 @@ void WriteResultsJson(const std::vector<JointResult>& results, const fs::path& p
                  {"report_jdi_percent", r.decided_jdi},
                  {"verdict_agrees", r.truth_ok == r.decided_ok},
                  {"rules", rules_json},
-                 {"timings_s", r.timings}});
+                 {"timings_s", r.timings},
+                 {"peak_memory_mb", r.peak_memory_mb}});
   }
   std::ofstream(path) << j.dump(2) << "\n";
 }

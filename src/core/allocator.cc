@@ -1,5 +1,7 @@
 #include "core/allocator.h"
 
+#include <sys/resource.h>
+
 #include <cstdlib>  // defines __GLIBC__ where the C library is glibc
 
 // AddressSanitizer replaces malloc with its own allocator, which ignores these settings.
@@ -32,6 +34,12 @@ void ReturnFreedMemory() {
 #if defined(JOINTDQ_TUNE_GLIBC_MALLOC)
   malloc_trim(0);
 #endif
+}
+
+double PeakResidentMegabytes() {
+  rusage usage{};
+  if (getrusage(RUSAGE_SELF, &usage) != 0) return 0;
+  return static_cast<double>(usage.ru_maxrss) / 1024.0;  // kB on Linux
 }
 
 }  // namespace jointdq

@@ -22,4 +22,8 @@ bool KeepFreedMemoryForReuse();
 // KeepFreedMemoryForReuse is.
 void ReturnFreedMemory();
 
+// The most memory the process has held resident so far, in MB (getrusage's ru_maxrss); 0 where
+// it cannot be read.
+double PeakResidentMegabytes();
+
 }  // namespace jointdq

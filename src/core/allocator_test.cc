@@ -49,6 +49,7 @@ TEST(Allocator, FreedMemoryIsKeptUntilReturned) {
     }
   }
   const double kept = ResidentMb();
+  EXPECT_GE(PeakResidentMegabytes(), kept - 1);
   EXPECT_GT(kept, before + 250) << "freed memory was handed back at once";
   ReturnFreedMemory();
   EXPECT_LT(ResidentMb(), before + 50) << "ReturnFreedMemory kept " << ResidentMb() - before;

@@ -468,6 +468,7 @@ InspectResult RunInspection(const InspectOptions& o) {
     result.report["timings_s"]["report"] = result.timings_s["report"];
     result.report["timings_s"]["total"] = total;
     result.report["run_wall_s"] = result.run_wall_s;
+    result.report["run_peak_memory_mb"] = PeakResidentMegabytes();
     result.report_html = dir / "report.html";
     result.report_json = dir / "report.json";
     report::WriteReportHtml(result.report_html, result.report, assets);
