@@ -245,29 +245,61 @@ CameraError CameraErrorOf(const ReconstructResult& r, const nlohmann::json& scen
   return e;
 }
 
+// The synthetic frames as JPEG photos in TempDir(name): frame f's pixels changed by
+// `pixels(f, image)` and its EXIF set by `exif(f, tags)` (no EXIF written when it sets none).
+fs::path SynthPhotos(const std::string& name, const std::function<void(int, cv::Mat&)>& pixels,
+                     const std::function<void(int, Exiv2::ExifData&)>& exif) {
+  const fs::path dir = TempDir(name);
+  fs::create_directories(dir);
+  int n = 0;
+  for (const auto& e : fs::directory_iterator(SynthDir() / "images")) (void)e, ++n;
+  for (int f = 0; f < n; ++f) {
+    cv::Mat image = cv::imread((SynthDir() / "images" / fmt::format("{:04d}.png", f)).string());
+    pixels(f, image);
+    const fs::path p = dir / fmt::format("{:04d}.jpg", f);
+    cv::imwrite(p.string(), image, {cv::IMWRITE_JPEG_QUALITY, 95});
+    Exiv2::ExifData tags;
+    exif(f, tags);
+    if (tags.empty()) continue;
+    auto file = Exiv2::ImageFactory::open(p.string());
+    file->readMetadata();
+    file->setExifData(tags);
+    file->writeMetadata();
+  }
+  return dir;
+}
+
 // A phone's photos: the frames as JPEGs with EXIF Orientation `orientation(i)` (0: none) and,
 // where `turn_pixels(i)`, their pixels stored turned a quarter counter-clockwise (so that tag 6
 // shows them as the others).
 fs::path PhonePhotos(const std::string& name, const std::function<int(int)>& orientation,
                      const std::function<bool(int)>& turn_pixels) {
-  const fs::path dir = TempDir(name);
-  fs::create_directories(dir);
-  int i = 0;
-  for (const auto& e : fs::directory_iterator(SynthDir() / "images")) (void)e, ++i;
-  for (int f = 0; f < i; ++f) {
-    cv::Mat image = cv::imread((SynthDir() / "images" / fmt::format("{:04d}.png", f)).string());
-    if (turn_pixels(f)) cv::rotate(image, image, cv::ROTATE_90_COUNTERCLOCKWISE);
-    const fs::path p = dir / fmt::format("{:04d}.jpg", f);
-    cv::imwrite(p.string(), image, {cv::IMWRITE_JPEG_QUALITY, 95});
-    if (orientation(f) == 0) continue;
-    auto file = Exiv2::ImageFactory::open(p.string());
-    file->readMetadata();
-    Exiv2::ExifData exif;
-    exif["Exif.Image.Orientation"] = static_cast<uint16_t>(orientation(f));
-    file->setExifData(exif);
-    file->writeMetadata();
+  return SynthPhotos(
+      name,
+      [&](int f, cv::Mat& image) {
+        if (turn_pixels(f)) cv::rotate(image, image, cv::ROTATE_90_COUNTERCLOCKWISE);
+      },
+      [&](int f, Exiv2::ExifData& tags) {
+        if (orientation(f) != 0) {
+          tags["Exif.Image.Orientation"] = static_cast<uint16_t>(orientation(f));
+        }
+      });
+}
+
+// Options for a camera-position test on the synthetic frames' markers: no dense surface,
+// sequential matching as for a video.
+ReconstructOptions SynthPhotoOptions(const fs::path& input, const std::string& name,
+                                     const nlohmann::json& scene) {
+  ReconstructOptions o;
+  o.input = input;
+  o.out_dir = TempDir(name + "_out");
+  for (const auto& m : scene["markers"]) {
+    o.marker_mm_by_id[m["id"].get<int>()] = m["size_mm"].get<double>();
   }
-  return dir;
+  o.quiet = true;
+  o.exhaustive_up_to = 0;
+  o.dense = false;
+  return o;
 }
 
 // Frames held either way up (issue: mixed EXIF orientations) reconstruct as one camera, as
@@ -276,16 +308,8 @@ fs::path PhonePhotos(const std::string& name, const std::function<int(int)>& ori
 TEST(Reconstruct, FramesHeldEitherWayUpAreOneCamera) {
   const nlohmann::json scene = nlohmann::json::parse(std::ifstream(SynthDir() / "scene.json"));
   auto run = [&](const fs::path& input, const std::string& name) {
-    ReconstructOptions o;
-    o.input = input;
-    o.out_dir = TempDir(name + "_out");
+    ReconstructOptions o = SynthPhotoOptions(input, name, scene);
     o.intrinsics = ReadIntrinsicsFile(SynthDir() / "scene.json");  // for 960x540 pictures
-    for (const auto& m : scene["markers"]) {
-      o.marker_mm_by_id[m["id"].get<int>()] = m["size_mm"].get<double>();
-    }
-    o.quiet = true;
-    o.exhaustive_up_to = 0;
-    o.dense = false;
     const ReconstructResult r = RunReconstruct(o);
     EXPECT_EQ(r.orientation.size(), r.frames.size()) << name;
     return std::make_pair(r, CameraErrorOf(r, scene));
@@ -364,31 +388,21 @@ enum class SecondPhone {
 fs::path TwoPhonePhotos(const std::string& name, const std::function<bool(int)>& second,
                         SecondPhone phone = SecondPhone::kFinerSensor) {
   const bool narrower = phone == SecondPhone::kNarrower;
-  const fs::path dir = TempDir(name);
-  fs::create_directories(dir);
-  int n = 0;
-  for (const auto& e : fs::directory_iterator(SynthDir() / "images")) (void)e, ++n;
-  for (int f = 0; f < n; ++f) {
-    cv::Mat image = cv::imread((SynthDir() / "images" / fmt::format("{:04d}.png", f)).string());
-    if (second(f)) {
-      const cv::Mat view = narrower ? image(cv::Rect(96, 54, 768, 432)).clone() : image;
-      cv::resize(view, image, cv::Size(1280, 720), 0, 0, cv::INTER_LINEAR);
-    }
-    const fs::path p = dir / fmt::format("{:04d}.jpg", f);
-    cv::imwrite(p.string(), image, {cv::IMWRITE_JPEG_QUALITY, 95});
-    auto file = Exiv2::ImageFactory::open(p.string());
-    file->readMetadata();
-    Exiv2::ExifData exif;
-    exif["Exif.Image.Make"] = "Test";
-    exif["Exif.Image.Model"] = second(f) ? "Phone B" : "Phone A";
-    exif["Exif.Photo.FocalLength"] =
-        second(f) ? Exiv2::URational(50, 10) : Exiv2::URational(40, 10);
-    exif["Exif.Photo.FocalLengthIn35mmFilm"] =
-        static_cast<uint16_t>(second(f) && narrower ? 37 : 29);
-    file->setExifData(exif);
-    file->writeMetadata();
-  }
-  return dir;
+  return SynthPhotos(
+      name,
+      [&](int f, cv::Mat& image) {
+        if (!second(f)) return;
+        const cv::Mat view = narrower ? image(cv::Rect(96, 54, 768, 432)).clone() : image;
+        cv::resize(view, image, cv::Size(1280, 720), 0, 0, cv::INTER_LINEAR);
+      },
+      [&](int f, Exiv2::ExifData& tags) {
+        tags["Exif.Image.Make"] = "Test";
+        tags["Exif.Image.Model"] = second(f) ? "Phone B" : "Phone A";
+        tags["Exif.Photo.FocalLength"] =
+            second(f) ? Exiv2::URational(50, 10) : Exiv2::URational(40, 10);
+        tags["Exif.Photo.FocalLengthIn35mmFilm"] =
+            static_cast<uint16_t>(second(f) && narrower ? 37 : 29);
+      });
 }
 
 // A folder mixing two phones (another sensor size and focal length for a third of the frames)
@@ -401,16 +415,7 @@ fs::path TwoPhonePhotos(const std::string& name, const std::function<bool(int)>&
 TEST(Reconstruct, FramesOfTwoCamerasRegisterWithTheirOwnIntrinsics) {
   const nlohmann::json scene = nlohmann::json::parse(std::ifstream(SynthDir() / "scene.json"));
   auto run = [&](const fs::path& input, const std::string& name) {
-    ReconstructOptions o;
-    o.input = input;
-    o.out_dir = TempDir(name + "_out");
-    for (const auto& m : scene["markers"]) {
-      o.marker_mm_by_id[m["id"].get<int>()] = m["size_mm"].get<double>();
-    }
-    o.quiet = true;
-    o.exhaustive_up_to = 0;
-    o.dense = false;
-    const ReconstructResult r = RunReconstruct(o);
+    const ReconstructResult r = RunReconstruct(SynthPhotoOptions(input, name, scene));
     return std::make_pair(r, CameraErrorOf(r, scene));
   };
   const auto [one, one_error] = run(TwoPhonePhotos("one_phone", [](int) { return false; }), "one");
