@@ -121,8 +121,8 @@ seq_csv=$out/sequential.csv
 slurm_csv=$out/slurm.csv
 echo "input,report_dir,joint_id,marker_sizes" >"$seq_csv"
 echo "input,report_dir,joint_id,marker_sizes" >"$slurm_csv"
-# Seeds 8601, 8602, ...; 8611 is left out: its video is refused by jointdq (its four markers
-# disagree on the scale by 41 %), which would leave 19 reports of 20 whatever the scheduler does.
+# Seeds 8601, 8602, ...; 8611 is left out, as when docs/fleet.md's figures were measured (jointdq
+# then refused it: docs/fleet.md).
 seeds=()
 for ((seed = 8601; ${#seeds[@]} < n; seed++)); do
   [ $seed -ne 8611 ] && seeds+=($seed)

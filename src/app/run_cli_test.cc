@@ -95,6 +95,10 @@ TEST_F(RunCliTest, ReportReuseHistoryAndManifest) {
   EXPECT_EQ(j["dmax_mm"], 25.0);
   EXPECT_EQ(j["frames_used"], 16);
   EXPECT_GE(j["frames_registered"].get<int>(), 12);
+  EXPECT_GT(j["run_peak_memory_mb"].get<double>(), 10);
+  // The keyframes are reconstructed as the video's, matched in their order as `jointdq
+  // reconstruct VIDEO` matches them (not all with all, as a folder of 16 photos would be).
+  EXPECT_EQ(ReadJson(dir_ / "report" / "reconstruction" / "recon.json")["input"], video);
   const double jdi = j["jdi_percent"].get<double>();
   EXPECT_GE(jdi, 0.0);
   EXPECT_LT(jdi, 100.0);

@@ -254,7 +254,9 @@ Prepared RunCachedStages(const InspectOptions& o, const fs::path& model,
   const bool reused = stages.RunCached(
       {"reconstruct", key, {recon_dir}, {recon_dir / "mesh.ply"}, [&] {
          reconstruct::ReconstructOptions ro;
-         ro.input = frames_dir;
+         // The input as given: a video's keyframes are matched in their order, as `jointdq
+         // reconstruct VIDEO` matches them, and a folder's photos (up to 30) all with all.
+         ro.input = o.input;
          ro.oriented_frames = p.oriented;
          ro.out_dir = recon_dir;
          ro.marker_mm = o.marker_mm;
