@@ -125,12 +125,12 @@ echo "input,report_dir,joint_id,marker_sizes" >"$slurm_csv"
 # then refused it: docs/fleet.md).
 seeds=()
 for ((seed = 8601; ${#seeds[@]} < n; seed++)); do
-  [ $seed -ne 8611 ] && seeds+=($seed)
+  [ "$seed" -ne 8611 ] && seeds+=("$seed")
 done
 for seed in "${seeds[@]}"; do
   j=$out/joints/j$seed
   if [ ! -f "$j/video.mp4" ]; then
-    "$jointdq" synth --out "$j" --seed $seed --surface "${surfaces[$(((seed - 8601) % 4))]}" \
+    "$jointdq" synth --out "$j" --seed "$seed" --surface "${surfaces[$(((seed - 8601) % 4))]}" \
       --frames "$frames" --width "${size%x*}" --height "${size#*x}" --markers --video -q
   fi
   sizes=$(grep -o '"id": *[0-9]*\|"size_mm": *[0-9.e+-]*' "$j/scene.json" | paste - - |
@@ -198,7 +198,7 @@ for _ in $(seq 1 600); do
   grep -q '"segment"' "$out/$killed_dir/.jointdq/stages.json" 2>/dev/null && break
   sleep 0.5
 done
-pkill -KILL -f -- "--manifest-task 1 " && killed_at=$(date +%s.%N)
+pkill -KILL -f -- "--manifest-task 1 "
 wait $waiter
 kill_rc=$?
 set -e
