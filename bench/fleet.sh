@@ -198,7 +198,7 @@ for _ in $(seq 1 600); do
   grep -q '"segment"' "$out/$killed_dir/.jointdq/stages.json" 2>/dev/null && break
   sleep 0.5
 done
-pkill -KILL -f -- "--manifest-task 1 "
+pkill -KILL -f -- "--manifest-task 1 " || true
 wait $waiter
 kill_rc=$?
 set -e
