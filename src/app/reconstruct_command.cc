@@ -46,10 +46,11 @@ void RunReconstructCommand(ReconstructArgs& args) {
   for (size_t c = 0; c < cameras.size(); ++c) {
     int frames = 0;
     for (int f : r.cameras.camera_of_frame) frames += f == static_cast<int>(c);
-    const std::string which = cameras.size() == 1
-                                  ? "focal      "
-                                  : fmt::format("camera {}    {}x{}, {} frames, focal", c + 1,
-                                                cameras[c].width, cameras[c].height, frames);
+    const std::string which =
+        cameras.size() == 1
+            ? "focal      "
+            : fmt::format("camera {}    {}x{}, {} frame{}, focal", c + 1, cameras[c].width,
+                          cameras[c].height, frames, frames == 1 ? "" : "s");
     fmt::print("  {} {:.1f} px, k1 {:.4f}, k2 {:.4f}\n", which, cameras[c].fx, cameras[c].k1,
                cameras[c].k2);
   }

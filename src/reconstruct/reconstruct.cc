@@ -259,21 +259,26 @@ CameraIntrinsics StartingIntrinsics(const ReconstructOptions& options, const fs:
   return k;
 }
 
+// Given intrinsics describe one camera: refused for frames of several, before any feature is
+// computed.
+void CheckGivenIntrinsics(const ReconstructOptions& options, const FrameSet& set) {
+  const int cameras = static_cast<int>(set.camera_labels.size());
+  if (!options.intrinsics || cameras <= 1) return;
+  std::string names;
+  for (int c = 0; c < cameras; ++c) {
+    names += fmt::format("{}{}", c ? "; " : "", set.camera_labels[static_cast<size_t>(c)]);
+  }
+  throw InputError(fmt::format(
+      "--intrinsics: they describe one camera, and the frames come from {} ({}): leave "
+      "--intrinsics out (each camera's EXIF focal length is used), or give the frames of one "
+      "camera",
+      cameras, names));
+}
+
 // Every camera's starting intrinsics; result.intrinsics_source says where they came from.
 FrameCameras StartingCameras(const ReconstructOptions& options, const FrameSet& set,
                              const Detections& detections, ReconstructResult& result) {
   const int cameras = static_cast<int>(set.camera_labels.size());
-  if (options.intrinsics && cameras > 1) {
-    std::string names;
-    for (int c = 0; c < cameras; ++c) {
-      names += fmt::format("{}{}", c ? "; " : "", set.camera_labels[static_cast<size_t>(c)]);
-    }
-    throw InputError(fmt::format(
-        "--intrinsics: they describe one camera, and the frames come from {} ({}): leave "
-        "--intrinsics out (each camera's EXIF focal length is used), or give the frames of one "
-        "camera",
-        cameras, names));
-  }
   FrameCameras fc;
   fc.camera_of_frame = set.camera_of_frame;
   result.intrinsics_source.clear();
@@ -672,6 +677,7 @@ ReconstructResult RunReconstruct(const ReconstructOptions& options) {
 
   auto t0 = Clock::now();
   const FrameSet set = ListFrames(options);
+  CheckGivenIntrinsics(options, set);
   const int n = static_cast<int>(set.frames.size());
   result.frames_in = n;
   result.seconds["frames"] = Since(t0);
