@@ -117,7 +117,7 @@ std::vector<int> EvenlySpread(const std::vector<int>& items, int count) {
 
 }  // namespace
 
-DenseResult BuildDenseSurface(const DenseInput& in, const DenseOptions& o) {
+DenseResult BuildDenseGeometry(const DenseInput& in, const DenseOptions& o) {
   o.Check();
   const std::vector<int> registered = RegisteredFrames(in);
   DenseResult r;
@@ -140,13 +140,23 @@ DenseResult BuildDenseSurface(const DenseInput& in, const DenseOptions& o) {
         "texture or overlap?); no mesh.ply written. Film the joint again in one straight, slow "
         "pass along it, 300-500 mm above the slab, so that each part of it is in several frames";
     r.mesh = ColoredMesh{};
-    return r;
   }
+  return r;
+}
 
+void ColorDenseSurface(const DenseInput& in, const DenseOptions& o, const std::vector<char>& keep,
+                       DenseResult& r) {
+  o.Check();
+  if (r.mesh.positions.empty()) return;
   // Step 3: colours and damage from the frames where each vertex is visible (view_fusion.cc).
-  t0 = Clock::now();
-  detail::FuseViews(in, EvenlySpread(registered, o.color_views), o, r);
+  const auto t0 = Clock::now();
+  detail::FuseViews(in, EvenlySpread(RegisteredFrames(in), o.color_views), o, keep, r);
   r.seconds["colors"] = Since(t0);
+}
+
+DenseResult BuildDenseSurface(const DenseInput& in, const DenseOptions& o) {
+  DenseResult r = BuildDenseGeometry(in, o);
+  ColorDenseSurface(in, o, {}, r);
   return r;
 }
 

@@ -3,7 +3,8 @@
 //   2. height_map.h: its median, hole filling and smoothing, and the mesh of its valid cells;
 //   3. view_fusion.h: each vertex's colour and damage voted by the views that see it;
 //   4. joint_line.h: the sawcut groove in the height map (DetectJointLine, run by the caller).
-// BuildDenseSurface runs steps 1 to 3. The steps' internals are in dense_internal.h.
+// BuildDenseSurface runs steps 1 to 3 (or BuildDenseGeometry 1-2 and ColorDenseSurface 3). The
+// steps' internals are in dense_internal.h.
 #pragma once
 
 #include <Eigen/Core>
@@ -95,6 +96,15 @@ struct DenseResult {
 // colour or probability picture is unreadable or has the wrong size (naming it). When no cell
 // is matched well enough the mesh is empty and `warning` says so.
 [[nodiscard]] DenseResult BuildDenseSurface(const DenseInput& input, const DenseOptions& options);
+
+// BuildDenseSurface in two parts, for a caller that keeps only some of the vertices: steps 1-2
+// (the mesh, without colours; empty with `warning` set when nothing matched), then step 3 for
+// the vertices `keep` marks (one flag per vertex of r.mesh; all when empty). The others stay
+// grey, with damage 0. The vertex positions must still be those BuildDenseGeometry made (the
+// frame of `input`'s poses and of r.height).
+[[nodiscard]] DenseResult BuildDenseGeometry(const DenseInput& input, const DenseOptions& options);
+void ColorDenseSurface(const DenseInput& input, const DenseOptions& options,
+                       const std::vector<char>& keep, DenseResult& r);
 
 // Colour and probability pictures for `frames` in `dir`, matched by file stem (any image
 // extension: <stem>.png, .jpg, ...). Throws FileError naming the first frame without one.

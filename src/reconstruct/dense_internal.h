@@ -39,9 +39,10 @@ int FilterHeights(cv::Mat& height, double cell, const DenseOptions& o);
 void HeightGridMesh(DenseResult& r);
 
 // Step 3 (view_fusion.cc): the colour (and with probability maps the damage) of every vertex of
-// r.mesh, voted by the frames `color_ids` that see it; sets r.color_views. Throws FileError for
-// an unreadable or wrongly sized colour or probability picture.
+// r.mesh that `keep` marks (all when empty; the others stay grey and 0), voted by the frames
+// `color_ids` that see it; sets r.color_views. Throws FileError for an unreadable or wrongly
+// sized colour or probability picture.
 void FuseViews(const DenseInput& in, const std::vector<int>& color_ids, const DenseOptions& o,
-               DenseResult& r);
+               const std::vector<char>& keep, DenseResult& r);
 
 }  // namespace jointdq::reconstruct::detail

@@ -548,12 +548,18 @@ void WarnOneSidedSweep(const ReconstructOptions& options, const Reconstruction& 
 
 // Turns the world about z so that x runs along the sawcut groove found in the dense surface and
 // y = 0 is on it.
-void AlignToGroove(const JointLine& line, ScaledModel& model, DenseResult& dense,
-                   ReconstructResult& result) {
+// The turn about z that puts x along the groove `line` and y = 0 on it.
+Similarity3 GrooveTurn(const JointLine& line) {
   const double angle = std::atan(line.slope);
   const Eigen::Matrix3d R = Eigen::AngleAxisd(-angle, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   const Eigen::Vector3d on_line = R * Eigen::Vector3d(0, line.offset, 0);
-  const Similarity3 turn{1.0, R, Eigen::Vector3d(0, -on_line.y(), 0)};
+  return {1.0, R, Eigen::Vector3d(0, -on_line.y(), 0)};
+}
+
+void AlignToGroove(const JointLine& line, ScaledModel& model, DenseResult& dense,
+                   ReconstructResult& result) {
+  const double angle = std::atan(line.slope);
+  const Similarity3 turn = GrooveTurn(line);
   TransformModel(model, turn);
   for (auto& p : dense.mesh.positions) p = turn.Apply(p);
   result.joint_direction = fmt::format(
@@ -608,7 +614,7 @@ DenseResult BuildDense(const ReconstructOptions& options, const FrameSet& set, S
   }
   std::optional<Progress> progress;
   if (!options.quiet) progress.emplace("dense surface", 1);
-  DenseResult dense = BuildDenseSurface(di, dopt);
+  DenseResult dense = BuildDenseGeometry(di, dopt);
   if (!dense.warning.empty()) Warn(result, dense.warning);
   if (!dense.mesh.triangles.empty()) {
     // x along the sawcut groove, y = 0 on it (groove: 5 mm below the slab when metric).
@@ -616,6 +622,17 @@ DenseResult BuildDense(const ReconstructOptions& options, const FrameSet& set, S
     const JointLine line = model.mm_per_unit > 0
                                ? DetectJointLine(dense, 3.0, 12.0)
                                : DetectJointLine(dense, 6 * dense.cell, 24 * dense.cell);
+    // Colours and damage only for the vertices the band keeps (a quarter of the sweep's are
+    // outside it), voted while the mesh is still in the frame of the sweep's height field.
+    std::vector<char> keep;
+    if (band > 0) {
+      const Similarity3 turn = line.found ? GrooveTurn(line) : Similarity3{};
+      keep.reserve(dense.mesh.positions.size());
+      for (const Eigen::Vector3d& p : dense.mesh.positions) {
+        keep.push_back(std::abs(turn.Apply(p).y()) <= band ? 1 : 0);
+      }
+    }
+    ColorDenseSurface(di, dopt, keep, dense);
     if (line.found) {
       AlignToGroove(line, model, dense, result);
       if (model.mm_per_unit > 0) {

@@ -23,6 +23,7 @@
 #include "io/ply_reader.h"
 #include "metrics/surface_distance.h"
 #include "quantify/quantify.h"
+#include "reconstruct/dense.h"
 #include "reconstruct/geometry.h"
 #include "synth/synth.h"
 
@@ -468,6 +469,54 @@ TEST(Reconstruct, FramesOfTwoCamerasRegisterWithTheirOwnIntrinsics) {
     EXPECT_NE(std::string(e.what()).find("Phone B"), std::string::npos) << e.what();
   }
   EXPECT_FALSE(fs::exists(given.out_dir));
+}
+
+// The 3D stage colours only the vertices the band keeps: those get exactly the colours and
+// damage of colouring them all, the others stay grey with no damage. The true poses of the
+// synthetic frames and points on the slab stand in for the structure from motion.
+TEST(Reconstruct, DenseColoursOnlyTheVerticesKept) {
+  const nlohmann::json scene = nlohmann::json::parse(std::ifstream(SynthDir() / "scene.json"));
+  DenseInput in;
+  const CameraIntrinsics k = ReadIntrinsicsFile(SynthDir() / "scene.json");
+  for (const auto& f : scene["frames"]) {
+    in.frames.push_back(SynthDir() / f["image"].get<std::string>());
+    in.cam_from_world.emplace_back(PoseFromJson(f["cam_from_world"]));
+    in.probability.push_back(SynthDir() / f["mask"].get<std::string>());
+  }
+  in.cameras = FrameCameras::One(k, static_cast<int>(in.frames.size()));
+  for (double x = 0; x <= 500; x += 25) {
+    for (double y = -60; y <= 60; y += 20) in.sparse_points.emplace_back(x, y, 0);
+  }
+  DenseOptions o;
+  o.band = 60;
+  o.sweep_views = 6;
+  o.sweep_image_size = 480;
+  const DenseResult all = BuildDenseSurface(in, o);
+  ASSERT_GT(all.mesh.num_vertices(), 1000u);
+  DenseResult some = BuildDenseGeometry(in, o);
+  ASSERT_EQ(some.mesh.positions, all.mesh.positions);
+  std::vector<char> keep;
+  for (size_t v = 0; v < some.mesh.positions.size(); ++v) keep.push_back(v % 3 != 0 ? 1 : 0);
+  ColorDenseSurface(in, o, keep, some);
+  EXPECT_EQ(some.color_views, all.color_views);
+  int kept = 0, damaged = 0;
+  for (size_t v = 0; v < keep.size(); ++v) {
+    if (keep[v]) {
+      ++kept;
+      damaged += all.mesh.damage[v] > 0.5 ? 1 : 0;
+      EXPECT_EQ(some.mesh.colors[v].r, all.mesh.colors[v].r) << v;
+      EXPECT_EQ(some.mesh.colors[v].g, all.mesh.colors[v].g) << v;
+      EXPECT_EQ(some.mesh.colors[v].b, all.mesh.colors[v].b) << v;
+      EXPECT_EQ(some.mesh.damage[v], all.mesh.damage[v]) << v;
+    } else {
+      EXPECT_EQ(some.mesh.colors[v].r, 128) << v;
+      EXPECT_EQ(some.mesh.damage[v], 0.f) << v;
+    }
+  }
+  EXPECT_GT(kept, 1000);
+  EXPECT_GT(damaged, 100);  // the kept vertices hold some of the true damage
+  keep.pop_back();
+  EXPECT_THROW(ColorDenseSurface(in, o, keep, some), std::invalid_argument);
 }
 
 TEST(Reconstruct, ReRunIsRepeatable) {

@@ -60,6 +60,10 @@ HeightField FieldOf(const DenseResult& r) {
   return {r.height, r.x0, r.y0, r.cell, top};
 }
 
+// The nearest integer, halves away from zero: std::lround without its library call, which was a
+// fifth of the colours' time (a vertex and a view take several).
+inline int RoundToInt(double v) { return static_cast<int>(v < 0 ? v - 0.5 : v + 0.5); }
+
 // Whether the camera at `center` sees the surface point p: a march from p towards it, one cell
 // of horizontal travel at a time, until the ray is above the whole surface or leaves the grid;
 // a cell more than half a cell above the ray hides p.
@@ -70,15 +74,18 @@ bool Visible(const HeightField& f, const Eigen::Vector3d& p, const Eigen::Vector
   if (d.z() <= 0) return false;
   if (horizontal < cell) return true;
   const double rise = d.z() / horizontal;  // height gained per unit of horizontal travel
+  const double inv_cell = 1.0 / cell;
+  // Grid coordinates of p and of a unit of horizontal travel.
+  const double gx0 = (p.x() - f.x0) * inv_cell, gy0 = (p.y() - f.y0) * inv_cell;
+  const double ux = d.x() / horizontal * inv_cell, uy = d.y() / horizontal * inv_cell;
+  const double above = f.top + cell, half = 0.5 * cell;
   for (double s = cell; s < horizontal; s += cell) {
     const double ray_z = p.z() + rise * s;
-    if (ray_z > f.top + cell) return true;
-    const double x = p.x() + d.x() * s / horizontal, y = p.y() + d.y() * s / horizontal;
-    const int gx = static_cast<int>(std::lround((x - f.x0) / cell));
-    const int gy = static_cast<int>(std::lround((y - f.y0) / cell));
+    if (ray_z > above) return true;
+    const int gx = RoundToInt(gx0 + ux * s), gy = RoundToInt(gy0 + uy * s);
     if (gx < 0 || gy < 0 || gx >= f.height.cols || gy >= f.height.rows) return true;
     const float h = f.height.at<float>(gy, gx);
-    if (!std::isnan(h) && h > ray_z + 0.5 * cell) return false;
+    if (!std::isnan(h) && h > ray_z + half) return false;
   }
   return true;
 }
@@ -108,21 +115,25 @@ cv::Mat ReadProbabilityMap(const std::filesystem::path& path, const cv::Size& si
   return prob;
 }
 
-// What each colour view sees of each vertex, at v * views + (the view's index).
+// What each colour view sees of each fused vertex, at k * views + (the view's index) for the
+// k-th of `vertices`.
 struct ViewSamples {
   size_t views = 0;
+  std::vector<std::uint32_t> vertices;  // the mesh vertices fused, in order
   std::vector<Rgb8> color;
   std::vector<std::uint16_t> probability;  // x 65535; empty without probability maps
   std::vector<std::uint8_t> seen;          // 1 where the view sees the vertex
 };
 
-// Samples the frames `color_ids` at every vertex of r.mesh that they see, a frame per work item.
+// Samples the frames `color_ids` at every vertex of `vertices` that they see, a frame per work
+// item.
 ViewSamples SampleViews(const DenseInput& in, const std::vector<int>& color_ids, int threads,
-                        const DenseResult& r) {
+                        const DenseResult& r, std::vector<std::uint32_t> vertices) {
   const std::vector<Eigen::Vector3d>& positions = r.mesh.positions;
-  const size_t nv = positions.size(), nc = color_ids.size();
+  const size_t nv = vertices.size(), nc = color_ids.size();
   ViewSamples samples;
   samples.views = nc;
+  samples.vertices = std::move(vertices);
   samples.color.resize(nv * nc);
   samples.probability.resize(in.probability.empty() ? 0 : nv * nc);
   samples.seen.assign(nv * nc, 0);
@@ -135,8 +146,8 @@ ViewSamples SampleViews(const DenseInput& in, const std::vector<int>& color_ids,
         in.probability.empty() ? cv::Mat() : ReadProbabilityMap(in.probability[f], bgr.size());
     const Pose& pose = *in.cam_from_world[f];
     const Eigen::Vector3d center = CameraCenter(pose);
-    for (size_t v = 0; v < nv; ++v) {
-      const Eigen::Vector3d& p = positions[v];
+    for (size_t kv = 0; kv < nv; ++kv) {
+      const Eigen::Vector3d& p = positions[samples.vertices[kv]];
       const Eigen::Vector3d pc = pose * p;
       if (pc.z() <= 0) continue;
       const Eigen::Vector2d uv = k.Project(pc);
@@ -146,13 +157,12 @@ ViewSamples SampleViews(const DenseInput& in, const std::vector<int>& color_ids,
       if (!Visible(field, p, center)) continue;
       // Nearest pixel: the colour-masked frames' red is categorical, a blend with the
       // neighbouring grey would be neither damage nor surface.
-      const cv::Vec3b c = bgr.at<cv::Vec3b>(static_cast<int>(std::lround(uv.y())),
-                                            static_cast<int>(std::lround(uv.x())));
-      const size_t s = v * nc + static_cast<size_t>(ci);
+      const cv::Vec3b c = bgr.at<cv::Vec3b>(RoundToInt(uv.y()), RoundToInt(uv.x()));
+      const size_t s = kv * nc + static_cast<size_t>(ci);
       samples.color[s] = Rgb8{c[2], c[1], c[0]};
       if (!prob.empty()) {
         samples.probability[s] = static_cast<std::uint16_t>(
-            std::lround(std::clamp(SampleGrey(prob, uv.x(), uv.y()), 0.f, 1.f) * 65535.f));
+            RoundToInt(std::clamp(SampleGrey(prob, uv.x(), uv.y()), 0.f, 1.f) * 65535.f));
       }
       samples.seen[s] = 1;
     }
@@ -160,52 +170,67 @@ ViewSamples SampleViews(const DenseInput& in, const std::vector<int>& color_ids,
   return samples;
 }
 
-// Each vertex's colour, the per-channel weighted median of the views that see it, and its
-// damage, their weighted mean probability (when `mesh.damage` is sized); unseen vertices stay
-// grey (and 0). `centers`: the views' camera centres.
+// Each sampled vertex's colour, the per-channel weighted median of the views that see it, and
+// its damage, their weighted mean probability (when `mesh.damage` is sized); unseen vertices stay
+// grey (and 0). `centers`: the views' camera centres. Vertices in blocks, a block per work item.
 void VoteVertices(const ViewSamples& samples, const std::vector<Eigen::Vector3d>& centers,
-                  bool weight_by_resolution, ColoredMesh& mesh) {
-  const size_t nc = samples.views;
-  std::vector<std::pair<std::uint8_t, double>> channel[3];
-  for (size_t v = 0; v < mesh.positions.size(); ++v) {
-    for (auto& c : channel) c.clear();
-    double prob_sum = 0, weight_sum = 0;
-    for (size_t ci = 0; ci < nc; ++ci) {
-      const size_t s = v * nc + ci;
-      if (!samples.seen[s]) continue;
-      const double w =
-          weight_by_resolution ? ViewResolutionWeight(centers[ci], mesh.positions[v]) : 1;
-      if (!(w > 0)) continue;
-      channel[0].emplace_back(samples.color[s].r, w);
-      channel[1].emplace_back(samples.color[s].g, w);
-      channel[2].emplace_back(samples.color[s].b, w);
-      weight_sum += w;
-      if (!samples.probability.empty()) prob_sum += w * samples.probability[s] / 65535.0;
+                  bool weight_by_resolution, int threads, ColoredMesh& mesh) {
+  const size_t nc = samples.views, nv = samples.vertices.size();
+  constexpr size_t kBlock = 4096;
+  const int blocks = static_cast<int>((nv + kBlock - 1) / kBlock);
+  ParallelFor(blocks, threads, [&](int b) {
+    std::vector<std::pair<std::uint8_t, double>> channel[3];
+    const size_t end = std::min(nv, (static_cast<size_t>(b) + 1) * kBlock);
+    for (size_t kv = static_cast<size_t>(b) * kBlock; kv < end; ++kv) {
+      const size_t v = samples.vertices[kv];
+      for (auto& c : channel) c.clear();
+      double prob_sum = 0, weight_sum = 0;
+      for (size_t ci = 0; ci < nc; ++ci) {
+        const size_t s = kv * nc + ci;
+        if (!samples.seen[s]) continue;
+        const double w =
+            weight_by_resolution ? ViewResolutionWeight(centers[ci], mesh.positions[v]) : 1;
+        if (!(w > 0)) continue;
+        channel[0].emplace_back(samples.color[s].r, w);
+        channel[1].emplace_back(samples.color[s].g, w);
+        channel[2].emplace_back(samples.color[s].b, w);
+        weight_sum += w;
+        if (!samples.probability.empty()) prob_sum += w * samples.probability[s] / 65535.0;
+      }
+      if (channel[0].empty() || !(weight_sum > 0)) continue;
+      std::uint8_t rgb[3];
+      for (int c = 0; c < 3; ++c) rgb[c] = WeightedMedian(channel[c]);
+      mesh.colors[v] = Rgb8{rgb[0], rgb[1], rgb[2]};
+      if (!mesh.damage.empty()) mesh.damage[v] = static_cast<float>(prob_sum / weight_sum);
     }
-    if (channel[0].empty() || !(weight_sum > 0)) continue;
-    std::uint8_t rgb[3];
-    for (int c = 0; c < 3; ++c) rgb[c] = WeightedMedian(channel[c]);
-    mesh.colors[v] = Rgb8{rgb[0], rgb[1], rgb[2]};
-    if (!mesh.damage.empty()) mesh.damage[v] = static_cast<float>(prob_sum / weight_sum);
-  }
+  });
 }
 
 }  // namespace
 
 void FuseViews(const DenseInput& in, const std::vector<int>& color_ids, const DenseOptions& o,
-               DenseResult& r) {
+               const std::vector<char>& keep, DenseResult& r) {
+  ColoredMesh& mesh = r.mesh;
+  const size_t nv = mesh.positions.size();
+  if (!keep.empty() && keep.size() != nv) {
+    throw std::invalid_argument("FuseViews: one keep flag per vertex");
+  }
   r.color_views = static_cast<int>(color_ids.size());
-  const ViewSamples samples = SampleViews(in, color_ids, o.threads, r);
+  std::vector<std::uint32_t> vertices;
+  vertices.reserve(nv);
+  for (size_t v = 0; v < nv; ++v) {
+    if (keep.empty() || keep[v]) vertices.push_back(static_cast<std::uint32_t>(v));
+  }
+  const ViewSamples samples = SampleViews(in, color_ids, o.threads, r, std::move(vertices));
   // Each view's vote is weighted by how finely it resolves the surface there when
   // `color_weight_by_resolution`: pixels per mm^2 of a horizontal surface, cos(incidence) / d^2.
   std::vector<Eigen::Vector3d> centers(color_ids.size());
   for (size_t ci = 0; ci < color_ids.size(); ++ci) {
     centers[ci] = CameraCenter(*in.cam_from_world[static_cast<size_t>(color_ids[ci])]);
   }
-  ColoredMesh& mesh = r.mesh;
-  mesh.colors.assign(mesh.positions.size(), Rgb8{128, 128, 128});
-  if (!in.probability.empty()) mesh.damage.assign(mesh.positions.size(), 0.f);
-  VoteVertices(samples, centers, o.color_weight_by_resolution, mesh);
+  mesh.colors.assign(nv, Rgb8{128, 128, 128});
+  if (!in.probability.empty()) mesh.damage.assign(nv, 0.f);
+  VoteVertices(samples, centers, o.color_weight_by_resolution, o.threads, mesh);
 }
 
 }  // namespace detail
