@@ -10,6 +10,7 @@
 #include "app/commands.h"
 #include "core/allocator.h"
 #include "core/error.h"
+#include "core/openmp_policy.h"
 
 namespace jointdq::app {
 namespace {
@@ -25,6 +26,7 @@ const std::vector<std::string>& Invocation() { return InvocationStore(); }
 }  // namespace jointdq::app
 
 int main(int argc, char** argv) {
+  jointdq::UseSleepingOpenMpThreads(argv);
   jointdq::KeepFreedMemoryForReuse();
   jointdq::app::SetInvocation(argc, argv);
   CLI::App app{

@@ -122,10 +122,14 @@ TEST_F(RunCliTest, ReportReuseHistoryAndManifest) {
     EXPECT_TRUE(j["timings_s"].contains(stage)) << stage;
   }
   const nlohmann::json& t = j["timings_s"];
+  // The segmentation ran beside the reconstruction: those seconds are counted once.
+  const double beside = j["segment_beside_reconstruct_s"].get<double>();
+  EXPECT_GT(beside, 0.0);
+  EXPECT_LE(beside, t["segment"].get<double>() + 1e-9);
   EXPECT_NEAR(t["total"].get<double>(),
               t["frames"].get<double>() + t["segment"].get<double>() +
                   t["reconstruct"].get<double>() + t["quantify"].get<double>() +
-                  t["report"].get<double>(),
+                  t["report"].get<double>() - beside,
               1e-9);
   EXPECT_GE(j["run_wall_s"].get<double>(), t["total"].get<double>() - 1.0);
 

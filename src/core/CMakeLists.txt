@@ -9,6 +9,7 @@ add_library(jointdq_core
   error.cc
   file_digest.cc
   folder_lock.cc
+  openmp_policy.cc
   parallel.cc
   progress.cc
   subprocess.cc

@@ -174,6 +174,8 @@ struct Prepared {
   std::vector<fs::path> frames;
   reconstruct::OrientedFrames oriented;  // the frames and how each was oriented
   reconstruct::ReconstructResult recon;
+  // Seconds the segmentation ran beside the reconstruction (0 when one ran after the other).
+  double segment_beside_reconstruct_s = 0;
 };
 
 Prepared RunCachedStages(const InspectOptions& o, const fs::path& model,
@@ -225,22 +227,25 @@ Prepared RunCachedStages(const InspectOptions& o, const fs::path& model,
   if (const PixelTurn t = p.oriented.sensor_turn; !t.Identity()) {
     key["predict"]["model_turn"] = {{"cw_degrees", t.cw_degrees}, {"mirrored", t.mirrored}};
   }
-  stages.RunCached({"segment", key, {dir / "masks", dir / "colored", dir / "probability"}, {}, [&] {
-                      segment::SegmentOptions so;
-                      so.model = model;
-                      so.out_dir = dir;
-                      so.threads = o.threads;
-                      so.quiet = o.quiet;
-                      so.predict = o.predict;
-                      // The model sees every frame as the camera stored it.
-                      so.model_turn = p.oriented.sensor_turn.Inverse();
-                      const segment::SegmentSummary s =
-                          segment::SegmentImages(p.frames, so, std::move(loaded_model));
-                      ReturnFreedMemory();  // the network's buffers: the 3D stage needs others
-                      return StageOutcome{fmt::format("{:.2f} s per frame", s.seconds_per_image),
-                                          {{"seconds_per_image", s.seconds_per_image},
-                                           {"mean_damage_fraction", s.mean_damage_fraction}}};
-                    }});
+  // Run quiet when beside the reconstruction: one progress line at a time.
+  bool segment_quiet = o.quiet;
+  const CachedStage segment_stage{
+      "segment", key, {dir / "masks", dir / "colored", dir / "probability"}, {}, [&] {
+        segment::SegmentOptions so;
+        so.model = model;
+        so.out_dir = dir;
+        so.threads = o.threads;
+        so.quiet = segment_quiet;
+        so.predict = o.predict;
+        // The model sees every frame as the camera stored it.
+        so.model_turn = p.oriented.sensor_turn.Inverse();
+        const segment::SegmentSummary s =
+            segment::SegmentImages(p.frames, so, std::move(loaded_model));
+        ReturnFreedMemory();  // the network's buffers: the 3D stage needs others
+        return StageOutcome{fmt::format("{:.2f} s per frame", s.seconds_per_image),
+                            {{"seconds_per_image", s.seconds_per_image},
+                             {"mean_damage_fraction", s.mean_damage_fraction}}};
+      }};
 
   // 3. Reconstruct: the metric mesh in the slab frame.
   nlohmann::json by_id = nlohmann::json::object();
@@ -251,35 +256,66 @@ Prepared RunCachedStages(const InspectOptions& o, const fs::path& model,
   key["intrinsics"] = o.intrinsics.empty() ? nlohmann::json() : FileStamp(o.intrinsics);
   const fs::path recon_dir = dir / "reconstruction";
   std::optional<reconstruct::ReconstructResult> ran;
-  const bool reused = stages.RunCached(
-      {"reconstruct", key, {recon_dir}, {recon_dir / "mesh.ply"}, [&] {
-         reconstruct::ReconstructOptions ro;
-         // The input as given: a video's keyframes are matched in their order, as `jointdq
-         // reconstruct VIDEO` matches them, and a folder's photos (up to 30) all with all.
-         ro.input = o.input;
-         ro.oriented_frames = p.oriented;
-         ro.out_dir = recon_dir;
-         ro.marker_mm = o.marker_mm;
-         ro.marker_mm_by_id = o.marker_mm_by_id;
-         ro.assume_length_mm = o.assume_length_mm;
-         if (!o.intrinsics.empty()) ro.intrinsics = reconstruct::ReadIntrinsicsFile(o.intrinsics);
-         ro.colors_dir = dir / "colored";
-         ro.probability_dir = dir / "probability";
-         ro.threads = o.threads;
-         ro.quiet = o.quiet;
-         ro.require_metric = true;  // no JDI without mm: refused before the dense surface
-         try {
-           ran = reconstruct::RunReconstruct(ro);
-         } catch (const reconstruct::NoMetricScale& e) {
-           throw InputError(o.input.string() + ": " + e.what());
-         }
-         if (ran->mesh_faces == 0) {
-           throw InputError(o.input.string() + ": the reconstruction produced no surface mesh");
-         }
-         return StageOutcome{fmt::format("{} of {} frames registered, {} faces",
-                                         ran->frames_registered, ran->frames_in, ran->mesh_faces),
-                             {{"steps", nlohmann::json(ran->seconds)}}};
-       }});
+  // Set when the segmentation runs beside the reconstruction.
+  StageRunner::Started* segmenting = nullptr;
+  std::chrono::steady_clock::time_point reconstruct_start;
+  const CachedStage reconstruct_stage{
+      "reconstruct", key, {recon_dir}, {recon_dir / "mesh.ply"}, [&] {
+        reconstruct::ReconstructOptions ro;
+        // The input as given: a video's keyframes are matched in their order, as `jointdq
+        // reconstruct VIDEO` matches them, and a folder's photos (up to 30) all with all.
+        ro.input = o.input;
+        ro.oriented_frames = p.oriented;
+        ro.out_dir = recon_dir;
+        ro.marker_mm = o.marker_mm;
+        ro.marker_mm_by_id = o.marker_mm_by_id;
+        ro.assume_length_mm = o.assume_length_mm;
+        if (!o.intrinsics.empty()) ro.intrinsics = reconstruct::ReadIntrinsicsFile(o.intrinsics);
+        ro.colors_dir = dir / "colored";
+        ro.probability_dir = dir / "probability";
+        if (segmenting) {
+          ro.await_colors = [&] {
+            stages.Finish(*segmenting, reconstruct_start, &p.segment_beside_reconstruct_s);
+          };
+        }
+        ro.threads = o.threads;
+        ro.quiet = o.quiet;
+        ro.require_metric = true;  // no JDI without mm: refused before the dense surface
+        try {
+          ran = reconstruct::RunReconstruct(ro);
+        } catch (const reconstruct::NoMetricScale& e) {
+          throw InputError(o.input.string() + ": " + e.what());
+        }
+        if (ran->mesh_faces == 0) {
+          throw InputError(o.input.string() + ": the reconstruction produced no surface mesh");
+        }
+        return StageOutcome{fmt::format("{} of {} frames registered, {} faces",
+                                        ran->frames_registered, ran->frames_in, ran->mesh_faces),
+                            {{"steps", nlohmann::json(ran->seconds)},
+                             {"segment_beside_s", p.segment_beside_reconstruct_s}}};
+      }};
+  bool reused = false;
+  if (!stages.WouldReuse(segment_stage) && !stages.WouldReuse(reconstruct_stage)) {
+    // Both run: the segmentation on threads of its own beside the structure from motion, whose
+    // bundle adjustment leaves a core idle; the reconstruction waits for it before it reads the
+    // colour-masked frames and probability maps. The outputs are those of one after the other.
+    segment_quiet = true;
+    StageRunner::Started segment = stages.Start(segment_stage);
+    segmenting = &segment;
+    reconstruct_start = std::chrono::steady_clock::now();
+    try {
+      reused = stages.RunCached(reconstruct_stage);
+    } catch (...) {
+      // As one after the other: the segmentation's own failure comes first; when it succeeded
+      // it is recorded (a re-run reuses it) before the reconstruction's error is reported.
+      stages.Finish(segment, reconstruct_start, &p.segment_beside_reconstruct_s);
+      throw;
+    }
+    stages.Finish(segment, reconstruct_start, &p.segment_beside_reconstruct_s);
+  } else {
+    stages.RunCached(segment_stage);
+    reused = stages.RunCached(reconstruct_stage);
+  }
   p.recon = reused ? reconstruct::ReadReconstructResult(recon_dir) : std::move(*ran);
   return p;
 }
@@ -463,7 +499,10 @@ InspectResult RunInspection(const InspectOptions& o) {
     // "total" is what the report cost, reused stages at the time they took when they ran; the
     // wall time of this invocation alone is run_wall_s.
     result.timings_s["report"] = Since(t0);
-    double total = 0;
+    // The segmentation's time beside the reconstruction is counted once.
+    const nlohmann::json recon_extra = stages.Extra("reconstruct");
+    const auto beside = recon_extra.find("segment_beside_s");
+    double total = beside != recon_extra.end() && beside->is_number() ? -beside->get<double>() : 0;
     for (const auto& [stage, seconds] : result.timings_s) total += seconds;
     result.timings_s["total"] = total;
     result.run_wall_s = Since(t_start);

@@ -139,6 +139,11 @@ void AddRunFacts(const ReportInputs& in, nlohmann::json& j) {
   if (in.reconstruct_extra.contains("steps")) {
     j["reconstruct_steps_s"] = in.reconstruct_extra["steps"];
   }
+  if (const auto it = in.reconstruct_extra.find("segment_beside_s");
+      it != in.reconstruct_extra.end() && it->is_number()) {
+    // Of the segment and reconstruct timings, the seconds they ran side by side.
+    j["segment_beside_reconstruct_s"] = *it;
+  }
   if (in.segment_extra.contains("seconds_per_image")) {
     j["segment_seconds_per_frame"] = in.segment_extra["seconds_per_image"];
   }

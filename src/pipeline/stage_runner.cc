@@ -60,18 +60,64 @@ StageRunner::StageRunner(fs::path report_dir, bool force, bool quiet, int stages
   }
 }
 
-bool StageRunner::RunCached(const CachedStage& stage) {
-  Begin(stage.name);
-  const auto t0 = Clock::now();
+bool StageRunner::WouldReuse(const CachedStage& stage) const {
   std::error_code ec;
   bool present = true;
   for (const fs::path& p : stage.required) present = present && fs::exists(p, ec);
-  if (present && state_.contains(stage.name) &&
-      state_[stage.name].value("key", nlohmann::json()) == stage.key) {
-    reused_.push_back(stage.name);
-    End(0, "reused");
+  return present && state_.contains(stage.name) &&
+         state_[stage.name].value("key", nlohmann::json()) == stage.key;
+}
+
+StageRunner::Started StageRunner::Start(const CachedStage& stage) {
+  Begin(stage.name);
+  Started s;
+  s.name = stage.name;
+  s.key = stage.key;
+  s.index = index_;
+  s.start = Clock::now();
+  if (WouldReuse(stage)) {
+    s.reused = true;
+    return s;
+  }
+  RemoveReport();
+  if (state_.erase(stage.name) > 0) Save();
+  std::error_code ec;
+  for (const fs::path& p : stage.outputs) fs::remove_all(p, ec);
+  s.run = std::async(std::launch::async, [run = stage.run] {
+    StageOutcome outcome = run();
+    return Started::Done{std::move(outcome), Clock::now()};
+  });
+  return s;
+}
+
+bool StageRunner::Finish(Started& s, Clock::time_point since, double* overlap_s) {
+  if (s.finished_) return s.reused;
+  s.finished_ = true;
+  if (overlap_s) *overlap_s = 0;
+  if (s.reused) {
+    reused_.push_back(s.name);
+    End(s.index, s.name, 0, "reused");
     return true;
   }
+  Started::Done done = s.run.get();  // rethrows the run's exception
+  const double seconds = std::chrono::duration<double>(done.end - s.start).count();
+  const double overlap = std::chrono::duration<double>(done.end - std::max(since, s.start)).count();
+  if (overlap_s) *overlap_s = std::max(0.0, overlap);
+  state_[s.name] = {{"key", s.key}, {"seconds", seconds}, {"extra", done.outcome.extra}};
+  Save();
+  End(s.index, s.name, seconds, done.outcome.note);
+  return false;
+}
+
+bool StageRunner::RunCached(const CachedStage& stage) {
+  Begin(stage.name);
+  const auto t0 = Clock::now();
+  if (WouldReuse(stage)) {
+    reused_.push_back(stage.name);
+    End(index_, name_, 0, "reused");
+    return true;
+  }
+  std::error_code ec;
   RemoveReport();
   if (state_.erase(stage.name) > 0) Save();
   for (const fs::path& p : stage.outputs) fs::remove_all(p, ec);
@@ -79,7 +125,7 @@ bool StageRunner::RunCached(const CachedStage& stage) {
   const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   state_[stage.name] = {{"key", stage.key}, {"seconds", seconds}, {"extra", outcome.extra}};
   Save();
-  End(seconds, outcome.note);
+  End(index_, name_, seconds, outcome.note);
   return false;
 }
 
@@ -89,7 +135,7 @@ void StageRunner::RunAlways(const std::string& name, const std::function<std::st
   const std::string note = run();
   const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   always_seconds_[name] = seconds;
-  End(seconds, note);
+  End(index_, name_, seconds, note);
 }
 
 double StageRunner::Seconds(const std::string& name) const {
@@ -114,9 +160,10 @@ void StageRunner::Begin(const std::string& name) {
   if (!quiet_) fmt::print(stderr, "[{}/{}] {}...\n", index_, total_, name);
 }
 
-void StageRunner::End(double seconds, const std::string& note) const {
+void StageRunner::End(int index, const std::string& name, double seconds,
+                      const std::string& note) const {
   if (!quiet_) {
-    fmt::print(stderr, "[{}/{}] {} {} ({:.1f} s)\n", index_, total_, name_,
+    fmt::print(stderr, "[{}/{}] {} {} ({:.1f} s)\n", index, total_, name,
                note.empty() ? "done" : note, seconds);
   }
 }

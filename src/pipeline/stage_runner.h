@@ -8,6 +8,7 @@
 #include <chrono>
 #include <filesystem>
 #include <functional>
+#include <future>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -44,6 +45,39 @@ class StageRunner {
   // hold), forgets the stage, removes its outputs, runs it and records it. A run that throws
   // is not recorded.
   bool RunCached(const CachedStage& stage);
+  // Whether RunCached or Start would reuse the stage now.
+  [[nodiscard]] bool WouldReuse(const CachedStage& stage) const;
+
+  // A cached stage that runs on another thread between Start and Finish, beside what the caller
+  // runs meanwhile (jointdq run's segmentation beside the reconstruction). Start decides reuse
+  // and removes the old outputs as RunCached does, and prints the stage's first line; Finish
+  // waits for it, records it and prints its last line. The stage's time is its own, from Start
+  // to the end of its run. Destroying a started stage that was not finished waits for its run.
+  class Started {
+   public:
+    [[nodiscard]] bool finished() const { return finished_; }
+
+   private:
+    friend class StageRunner;
+    struct Done {
+      StageOutcome outcome;
+      std::chrono::steady_clock::time_point end;
+    };
+    std::string name;
+    nlohmann::json key;
+    int index = 0;
+    bool reused = false;
+    bool finished_ = false;
+    std::chrono::steady_clock::time_point start;
+    std::future<Done> run;
+  };
+  [[nodiscard]] Started Start(const CachedStage& stage);
+  // Returns whether the stage was reused, and the seconds by which its run overlapped
+  // `since` (the start of what ran beside it) in *overlap_s. Rethrows the run's exception (the
+  // stage is then not recorded). Finishing twice does nothing.
+  bool Finish(Started& stage, std::chrono::steady_clock::time_point since,
+              double* overlap_s = nullptr);
+
   // A stage that always runs (nothing to reuse); its note comes from `run`.
   void RunAlways(const std::string& name, const std::function<std::string()>& run);
 
@@ -60,7 +94,7 @@ class StageRunner {
  private:
   using Clock = std::chrono::steady_clock;
   void Begin(const std::string& name);
-  void End(double seconds, const std::string& note) const;
+  void End(int index, const std::string& name, double seconds, const std::string& note) const;
   void Save() const;
 
   std::filesystem::path dir_, path_;

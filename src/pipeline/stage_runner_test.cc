@@ -2,7 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <chrono>
 #include <fstream>
+#include <future>
 #include <stdexcept>
 
 namespace fs = std::filesystem;
@@ -102,6 +105,62 @@ TEST_F(StageRunnerTest, AnUnreadableRecordRunsEveryStage) {
     EXPECT_TRUE(odd.Extra("a").empty()) << record;
     EXPECT_FALSE(odd.RunCached(Stage({{"a", 1}}, out, runs))) << record;
   }
+}
+
+// A stage started in the background runs beside another one run meanwhile: the background run
+// goes on while the foreground one waits for it, is recorded when finished, and is reused next
+// time. Its failure is rethrown by Finish and not recorded, and its old outputs are gone.
+TEST_F(StageRunnerTest, AStartedStageRunsBesideAnotherAndIsRecordedWhenFinished) {
+  const fs::path out = dir_ / "out.txt", other = dir_ / "other.txt";
+  std::promise<void> release;
+  std::shared_future<void> released = release.get_future().share();
+  std::atomic<int> runs{0};
+  const CachedStage background{"background", {{"a", 1}}, {out}, {}, [&] {
+                                 released.wait();  // until the other stage lets it go on
+                                 ++runs;
+                                 Touch(out);
+                                 return StageOutcome{"made", {{"runs", runs.load()}}};
+                               }};
+  {
+    StageRunner stages(dir_, false, true, 2);
+    EXPECT_FALSE(stages.WouldReuse(background));
+    StageRunner::Started started = stages.Start(background);
+    EXPECT_FALSE(started.finished());
+    int other_runs = 0;
+    const auto since = std::chrono::steady_clock::now();
+    double overlap = -1;
+    EXPECT_FALSE(stages.RunCached({"other", {{"b", 1}}, {other}, {}, [&] {
+                                     ++other_runs;
+                                     release.set_value();
+                                     EXPECT_FALSE(stages.Finish(started, since, &overlap));
+                                     EXPECT_TRUE(fs::exists(out));  // finished, written
+                                     Touch(other);
+                                     return StageOutcome{};
+                                   }}));
+    EXPECT_TRUE(started.finished());
+    EXPECT_GE(overlap, 0.0);
+    EXPECT_FALSE(stages.Finish(started, since));  // a second Finish does nothing
+    EXPECT_EQ(runs.load(), 1);
+    EXPECT_EQ(other_runs, 1);
+    EXPECT_EQ(stages.Extra("background").value("runs", 0), 1);
+    EXPECT_GE(stages.Seconds("background"), 0.0);
+  }
+  {
+    StageRunner again(dir_, false, true, 2);
+    EXPECT_TRUE(again.WouldReuse(background));
+    StageRunner::Started reused = again.Start(background);
+    EXPECT_TRUE(again.Finish(reused, std::chrono::steady_clock::now()));
+    EXPECT_EQ(runs.load(), 1);
+    EXPECT_EQ(again.reused(), std::vector<std::string>{"background"});
+  }
+  StageRunner failing(dir_, false, true, 1);
+  StageRunner::Started bad =
+      failing.Start({"background", {{"a", 2}}, {out}, {}, []() -> StageOutcome {
+                       throw std::runtime_error("bad input");
+                     }});
+  EXPECT_FALSE(fs::exists(out));  // removed before the run
+  EXPECT_THROW(failing.Finish(bad, std::chrono::steady_clock::now()), std::runtime_error);
+  EXPECT_FALSE(StageRunner(dir_, false, true, 1).WouldReuse(background));
 }
 
 TEST_F(StageRunnerTest, SecondsOfAStageThatAlwaysRuns) {

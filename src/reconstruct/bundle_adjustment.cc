@@ -34,6 +34,18 @@ struct ReprojectionCost {
   }
 };
 
+// The same residual for a camera whose intrinsics stay fixed: they are constants, not a
+// parameter block, so automatic differentiation carries 9 derivatives instead of 12 (the values
+// are the same to the last bit: a constant block's derivatives were zeros).
+struct FixedCameraReprojectionCost {
+  double u, v, cx, cy, aspect, f, k1, k2;
+  template <typename T>
+  bool operator()(const T* pose, const T* point, T* residual) const {
+    const T intr[3] = {T(f), T(k1), T(k2)};
+    return ReprojectionCost{u, v, cx, cy, aspect}(pose, intr, point, residual);
+  }
+};
+
 }  // namespace
 
 void BundleOptions::Check() const {
@@ -61,10 +73,30 @@ void BundleAdjust(Reconstruction& rec, const BundleOptions& options) {
     aspect[static_cast<size_t>(c)] = k.fy / k.fx;
   }
 
+  // The frames with observations, and each camera's count of them.
+  std::vector<char> used_frame(n, 0);
+  for (const Track& t : rec.tracks) {
+    if (!t.triangulated) continue;
+    for (size_t o = 0; o < t.observations.size(); ++o) {
+      const Observation& ob = t.observations[o];
+      if (!t.rejected[o] && rec.cam_from_world[ob.frame]) used_frame[ob.frame] = 1;
+    }
+  }
+  std::vector<int> frames_of_camera(static_cast<size_t>(cameras), 0);
+  for (int f = 0; f < n; ++f) {
+    if (used_frame[f]) ++frames_of_camera[static_cast<size_t>(rec.cameras.camera_of_frame[f])];
+  }
+  // Beside other cameras, one that took only one or two of the frames keeps its intrinsics: so
+  // few views cannot separate its focal length from their distance.
+  std::vector<char> fixed_camera(static_cast<size_t>(cameras), 0);
+  for (int c = 0; c < cameras; ++c) {
+    fixed_camera[static_cast<size_t>(c)] =
+        (!options.refine_focal && !options.refine_distortion) ||
+        (cameras > 1 && frames_of_camera[static_cast<size_t>(c)] < kMinFramesToRefineCamera);
+  }
+
   ceres::Problem problem;
   ceres::LossFunction* loss = new ceres::HuberLoss(options.huber_px);
-  std::vector<char> used_frame(n, 0);
-  std::vector<int> frames_of_camera(static_cast<size_t>(cameras), 0);
   for (Track& t : rec.tracks) {
     if (!t.triangulated) continue;
     for (size_t o = 0; o < t.observations.size(); ++o) {
@@ -73,39 +105,34 @@ void BundleAdjust(Reconstruction& rec, const BundleOptions& options) {
       const Eigen::Vector2d& uv = rec.keypoints[ob.frame][ob.keypoint];
       const auto c = static_cast<size_t>(rec.cameras.camera_of_frame[ob.frame]);
       const CameraIntrinsics& k = rec.cameras.cameras[c];
-      auto* cost = new ceres::AutoDiffCostFunction<ReprojectionCost, 2, 6, 3, 3>(
-          new ReprojectionCost{uv.x(), uv.y(), k.cx, k.cy, aspect[c]});
-      problem.AddResidualBlock(cost, loss, poses[ob.frame].data(), intr[c].data(), t.xyz.data());
-      used_frame[ob.frame] = 1;
+      if (fixed_camera[c]) {
+        auto* cost = new ceres::AutoDiffCostFunction<FixedCameraReprojectionCost, 2, 6, 3>(
+            new FixedCameraReprojectionCost{uv.x(), uv.y(), k.cx, k.cy, aspect[c], intr[c][0],
+                                            intr[c][1], intr[c][2]});
+        problem.AddResidualBlock(cost, loss, poses[ob.frame].data(), t.xyz.data());
+      } else {
+        auto* cost = new ceres::AutoDiffCostFunction<ReprojectionCost, 2, 6, 3, 3>(
+            new ReprojectionCost{uv.x(), uv.y(), k.cx, k.cy, aspect[c]});
+        problem.AddResidualBlock(cost, loss, poses[ob.frame].data(), intr[c].data(), t.xyz.data());
+      }
     }
   }
   if (problem.NumResidualBlocks() == 0) return;
-  bool fixed_gauge = false;
   for (int f = 0; f < n; ++f) {
     if (!used_frame[f]) continue;
-    ++frames_of_camera[static_cast<size_t>(rec.cameras.camera_of_frame[f])];
-    if (!fixed_gauge) {
-      problem.SetParameterBlockConstant(poses[f].data());
-      fixed_gauge = true;
-    }
+    problem.SetParameterBlockConstant(poses[f].data());  // the gauge: the first used frame
+    break;
   }
   for (int c = 0; c < cameras; ++c) {
     double* block = intr[static_cast<size_t>(c)].data();
-    if (!problem.HasParameterBlock(block)) continue;
-    // Beside other cameras, one that took only one or two of the frames keeps its intrinsics:
-    // so few views cannot separate its focal length from their distance.
-    if ((!options.refine_focal && !options.refine_distortion) ||
-        (cameras > 1 && frames_of_camera[static_cast<size_t>(c)] < kMinFramesToRefineCamera)) {
-      problem.SetParameterBlockConstant(block);
-    } else {
-      std::vector<int> fixed;
-      if (!options.refine_focal) fixed.push_back(0);
-      if (!options.refine_distortion) {
-        fixed.push_back(1);
-        fixed.push_back(2);
-      }
-      if (!fixed.empty()) problem.SetManifold(block, new ceres::SubsetManifold(3, fixed));
+    if (fixed_camera[static_cast<size_t>(c)] || !problem.HasParameterBlock(block)) continue;
+    std::vector<int> fixed;
+    if (!options.refine_focal) fixed.push_back(0);
+    if (!options.refine_distortion) {
+      fixed.push_back(1);
+      fixed.push_back(2);
     }
+    if (!fixed.empty()) problem.SetManifold(block, new ceres::SubsetManifold(3, fixed));
   }
   ceres::Solver::Options so;
   int registered = 0;

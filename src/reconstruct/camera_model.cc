@@ -41,7 +41,7 @@ CameraIntrinsics GuessIntrinsics(int width, int height) {
   CameraIntrinsics k;
   k.width = width;
   k.height = height;
-  k.fx = k.fy = 1.2 * std::max(width, height);
+  k.fx = k.fy = kGuessedFocalPerSide * std::max(width, height);
   k.cx = width / 2.0 - 0.5;
   k.cy = height / 2.0 - 0.5;
   return k;

@@ -39,8 +39,14 @@ struct FrameCameras {
 [[nodiscard]] Eigen::Vector2d UndistortInto(const CameraIntrinsics& from,
                                             const CameraIntrinsics& to, const Eigen::Vector2d& uv);
 
-// A guess for a camera with unknown focal length: f = 1.2 x max(width, height) (COLMAP's
-// default), principal point at the picture centre, no distortion.
+// The guessed focal length over the picture's longer side. A phone's main camera is about a
+// 26 mm lens in 35 mm terms: 0.72 x the width of a 16:9 video, up to about 0.85 x where the
+// video's stabilisation crops the sensor. COLMAP's 1.2, a 43 mm lens, is a longer lens than
+// phones film with; from it one synthetic joint settled in a bent model (docs/reconstruct.md).
+inline constexpr double kGuessedFocalPerSide = 0.85;
+
+// A guess for a camera with unknown focal length: f = kGuessedFocalPerSide x max(width,
+// height), principal point at the picture centre, no distortion.
 [[nodiscard]] CameraIntrinsics GuessIntrinsics(int width, int height);
 
 // Reads intrinsics from `path`: a 3x3 camera matrix as text (K.txt: nine numbers), or JSON

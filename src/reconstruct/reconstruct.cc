@@ -93,6 +93,16 @@ struct FrameSet {
   PixelTurn sensor_turn;                      // from the first camera's stored pixels to the frames
 };
 
+// The colour-masked frames and probability maps of the frames, when given.
+void MatchColors(const ReconstructOptions& options, FrameSet& set) {
+  if (!options.colors_dir.empty()) {
+    set.colors = MatchByStem(set.frames, options.colors_dir, "colour-masked");
+  }
+  if (!options.probability_dir.empty()) {
+    set.probability = MatchByStem(set.frames, options.probability_dir, "probability");
+  }
+}
+
 FrameSet ListFrames(const ReconstructOptions& options) {
   FrameSet set;
   OrientedFrames oriented;
@@ -116,13 +126,8 @@ FrameSet ListFrames(const ReconstructOptions& options) {
     throw FileError(options.input, fmt::format("{} frame{}, at least {} needed", n,
                                                n == 1 ? "" : "s", options.min_frames));
   }
-  // Checked before the long steps.
-  if (!options.colors_dir.empty()) {
-    set.colors = MatchByStem(set.frames, options.colors_dir, "colour-masked");
-  }
-  if (!options.probability_dir.empty()) {
-    set.probability = MatchByStem(set.frames, options.probability_dir, "probability");
-  }
+  // Checked before the long steps, unless they are still being written.
+  if (!options.await_colors) MatchColors(options, set);
   return set;
 }
 
@@ -323,7 +328,7 @@ std::vector<double> FocalStarts(const ReconstructOptions& options, const Plan& p
   std::vector<double> starts = {k.fx};
   if (!options.intrinsics && !plan.use_colmap && plan.want_markers) {
     const double side = std::max(k.width, k.height);
-    for (double m : {0.85, 1.0, 0.7, 1.5}) {
+    for (double m : {kGuessedFocalPerSide, 1.2, 1.0, 0.7, 1.5}) {
       if (std::abs(m * side - k.fx) > 0.05 * k.fx) starts.push_back(m * side);
     }
   }
@@ -693,7 +698,7 @@ ReconstructResult RunReconstruct(const ReconstructOptions& options) {
   if (ec) throw FileError(options.out_dir, "cannot create the output folder: " + ec.message());
 
   auto t0 = Clock::now();
-  const FrameSet set = ListFrames(options);
+  FrameSet set = ListFrames(options);
   CheckGivenIntrinsics(options, set);
   const int n = static_cast<int>(set.frames.size());
   result.frames_in = n;
@@ -737,6 +742,10 @@ ReconstructResult RunReconstruct(const ReconstructOptions& options) {
   result.seconds["alignment"] = Since(t0);
   MeasureCameraHeights(options, model.rec, result);
 
+  if (options.await_colors) {
+    options.await_colors();
+    MatchColors(options, set);
+  }
   t0 = Clock::now();
   std::optional<DenseResult> dense;
   if (options.dense) dense = BuildDense(options, set, model, result);

@@ -5,6 +5,7 @@
 
 #include <array>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <optional>
 #include <string>
@@ -58,6 +59,11 @@ struct ReconstructOptions {
   double max_depth_mm = 60;               // metric runs sweep no deeper than this below the slab
   std::filesystem::path colors_dir;       // colour-masked frames (<stem>.png), for vertex colours
   std::filesystem::path probability_dir;  // damage probability maps (<stem>.png), for `damage`
+  // When set, called on the calling thread once the cameras are solved, before colors_dir and
+  // probability_dir are listed and read: a caller still writing them (jointdq run segments the
+  // frames beside the reconstruction) finishes there. Its exception ends the run. Unset, the two
+  // folders are checked before the long steps.
+  std::function<void()> await_colors;
   SfmBackend sfm_backend = SfmBackend::kBuiltin;
   // Metric runs warn when the cameras' median height above the slab exceeds this (0: never).
   // From higher up each spall is fewer pixels and the damage beside the sawcut groove is lost
