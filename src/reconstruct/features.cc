@@ -25,6 +25,7 @@ void MatchOptions::Check() const {
   if (window < 1) throw InputError("--window must be at least 1");
   if (min_inliers < 5) throw InputError("a matched pair needs at least 5 inliers");
   if (!(ransac_px > 0)) throw InputError("the matching RANSAC threshold must be > 0 px");
+  if (flann_checks < 1) throw InputError("the matching's k-d forest needs at least 1 check");
 }
 
 FrameFeatures ExtractFeatures(const cv::Mat& bgr, const FeatureOptions& options) {
@@ -87,11 +88,12 @@ FrameFeatures ExtractFeatures(const cv::Mat& bgr, const FeatureOptions& options)
 namespace {
 
 // Ratio-test matches of every query row: best[q] = train index or -1.
-std::vector<int> RatioMatches(cv::flann::Index& train_index, const cv::Mat& query, double ratio) {
+std::vector<int> RatioMatches(cv::flann::Index& train_index, const cv::Mat& query, double ratio,
+                              int checks) {
   std::vector<int> best(query.rows, -1);
   if (query.rows == 0) return best;
   cv::Mat indices, dists;
-  train_index.knnSearch(query, indices, dists, 2, cv::flann::SearchParams(32));
+  train_index.knnSearch(query, indices, dists, 2, cv::flann::SearchParams(checks));
   const double r2 = ratio * ratio;  // distances are squared L2
   for (int q = 0; q < query.rows; ++q) {
     const float d0 = dists.at<float>(q, 0), d1 = dists.at<float>(q, 1);
@@ -130,8 +132,10 @@ std::vector<PairMatches> MatchFrames(const std::vector<FrameFeatures>& features,
   ParallelFor(static_cast<int>(pairs.size()), threads, [&](int p) {
     const auto [i, j] = pairs[p];
     if (!index[i] || !index[j]) return;
-    const std::vector<int> ij = RatioMatches(*index[j], features[i].descriptors, options.ratio);
-    const std::vector<int> ji = RatioMatches(*index[i], features[j].descriptors, options.ratio);
+    const std::vector<int> ij =
+        RatioMatches(*index[j], features[i].descriptors, options.ratio, options.flann_checks);
+    const std::vector<int> ji =
+        RatioMatches(*index[i], features[j].descriptors, options.ratio, options.flann_checks);
     std::vector<std::pair<int, int>> mutual;
     for (int a = 0; a < static_cast<int>(ij.size()); ++a) {
       if (ij[a] >= 0 && ji[ij[a]] == a) mutual.emplace_back(a, ij[a]);

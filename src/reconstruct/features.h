@@ -36,7 +36,11 @@ struct MatchOptions {
   bool exhaustive = false;  // match every pair (small unordered sets)
   int min_inliers = 30;     // a pair with fewer essential-matrix inliers is dropped
   double ransac_px = 1.0;   // RANSAC threshold in working-resolution pixels
-  void Check() const;       // throws InputError
+  // Leaves the k-d forest visits per nearest-neighbour query. 16 found the same cameras as 32
+  // (joint 7201: 0.039 mm RMS both, 21251 against 21020 points) in two thirds of the matching
+  // time, and its bundle adjustments ran 30 % faster (docs/reconstruct.md).
+  int flann_checks = 16;
+  void Check() const;  // throws InputError
 };
 
 struct PairMatches {

@@ -331,6 +331,9 @@ TEST(StepOptions, EachStepRefusesValuesItCannotWorkWith) {
   MatchOptions matching;
   matching.ratio = 1.5;
   EXPECT_THROW(matching.Check(), InputError);
+  matching = MatchOptions{};
+  matching.flann_checks = 0;
+  EXPECT_THROW(matching.Check(), InputError);
   VideoKeyframeOptions video;
   video.max_keyframes = 1;
   EXPECT_THROW(video.Check(), InputError);
