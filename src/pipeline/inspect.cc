@@ -295,10 +295,12 @@ Prepared RunCachedStages(const InspectOptions& o, const fs::path& model,
                              {"segment_beside_s", p.segment_beside_reconstruct_s}}};
       }};
   bool reused = false;
-  if (!stages.WouldReuse(segment_stage) && !stages.WouldReuse(reconstruct_stage)) {
+  if (o.threads >= 2 && !stages.WouldReuse(segment_stage) &&
+      !stages.WouldReuse(reconstruct_stage)) {
     // Both run: the segmentation on threads of its own beside the structure from motion, whose
     // bundle adjustment leaves a core idle; the reconstruction waits for it before it reads the
     // colour-masked frames and probability maps. The outputs are those of one after the other.
+    // On one thread there is no idle core to fill: one after the other.
     segment_quiet = true;
     StageRunner::Started segment = stages.Start(segment_stage);
     segmenting = &segment;
