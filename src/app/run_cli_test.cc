@@ -76,6 +76,9 @@ TEST_F(RunCliTest, ReportReuseHistoryAndManifest) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("verdict"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("[5/5] report"), std::string::npos) << r.output;
+  // The segmentation ran beside the reconstruction and ended before it.
+  EXPECT_NE(r.output.find("; segment beside reconstruct for "), std::string::npos) << r.output;
+  EXPECT_LT(r.output.find("[2/5] segment "), r.output.find("[3/5] reconstruct ")) << r.output;
 
   // The report folder.
   for (const char* f :

@@ -39,8 +39,11 @@ void PrintInspection(const pipeline::InspectResult& r, const pipeline::InspectOp
       times += fmt::format("{} {:.1f}, ", stage, it->second);
     }
   }
-  fmt::print("  time         {:.1f} s ({})\n", r.timings_s.at("total"),
-             times.substr(0, times.size() - 2));
+  if (times.size() >= 2) times.resize(times.size() - 2);  // the last ", "
+  if (r.segment_beside_reconstruct_s > 0) {
+    times += fmt::format("; segment beside reconstruct for {:.1f}", r.segment_beside_reconstruct_s);
+  }
+  fmt::print("  time         {:.1f} s ({})\n", r.timings_s.at("total"), times);
   if (!r.stages_reused.empty()) {
     fmt::print("  this run     {:.1f} s\n", r.run_wall_s);
     std::string reused;

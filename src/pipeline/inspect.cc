@@ -504,7 +504,9 @@ InspectResult RunInspection(const InspectOptions& o) {
     // The segmentation's time beside the reconstruction is counted once.
     const nlohmann::json recon_extra = stages.Extra("reconstruct");
     const auto beside = recon_extra.find("segment_beside_s");
-    double total = beside != recon_extra.end() && beside->is_number() ? -beside->get<double>() : 0;
+    result.segment_beside_reconstruct_s =
+        beside != recon_extra.end() && beside->is_number() ? beside->get<double>() : 0;
+    double total = -result.segment_beside_reconstruct_s;
     for (const auto& [stage, seconds] : result.timings_s) total += seconds;
     result.timings_s["total"] = total;
     result.run_wall_s = Since(t_start);

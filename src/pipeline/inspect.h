@@ -112,7 +112,10 @@ struct InspectResult {
   double scale_uncertainty_percent = 0;
   int frames_used = 0, frames_registered = 0;
   std::map<std::string, double> timings_s;  // per stage, and "total" (reused: when they ran)
-  double run_wall_s = 0;                    // this invocation alone
+  // Of the segment and reconstruct times, the seconds the two ran side by side ("total" counts
+  // them once; 0 when one ran after the other).
+  double segment_beside_reconstruct_s = 0;
+  double run_wall_s = 0;  // this invocation alone
   std::vector<std::string> warnings;
   std::vector<std::string> stages_reused;  // stages skipped because they were finished
   bool recorded_in_history = false;
