@@ -14,7 +14,8 @@ namespace jointdq {
 // Call first thing in main, with main's argv: when the variable is unset it is set and the
 // program image is started again in this process (execv of /proc/self/exe, same arguments,
 // same pid), so this returns only once the policy is in place, or when it cannot be (not
-// Linux, or the exec failed: the program then goes on spinning). A policy the user set is kept.
+// Linux, or the exec failed: the program then goes on spinning). A policy the user set is kept,
+// and then nothing is started again (under valgrind, set it: docs/development.md).
 void UseSleepingOpenMpThreads(char** argv);
 
 }  // namespace jointdq
