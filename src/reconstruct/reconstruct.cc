@@ -551,8 +551,6 @@ void WarnOneSidedSweep(const ReconstructOptions& options, const Reconstruction& 
                    100 * side.one_side_share, side.median_across_deg));
 }
 
-// Turns the world about z so that x runs along the sawcut groove found in the dense surface and
-// y = 0 is on it.
 // The turn about z that puts x along the groove `line` and y = 0 on it.
 Similarity3 GrooveTurn(const JointLine& line) {
   const double angle = std::atan(line.slope);
@@ -561,6 +559,8 @@ Similarity3 GrooveTurn(const JointLine& line) {
   return {1.0, R, Eigen::Vector3d(0, -on_line.y(), 0)};
 }
 
+// Turns the world about z so that x runs along the sawcut groove found in the dense surface and
+// y = 0 is on it.
 void AlignToGroove(const JointLine& line, ScaledModel& model, DenseResult& dense,
                    ReconstructResult& result) {
   const double angle = std::atan(line.slope);
