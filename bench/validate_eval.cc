@@ -31,7 +31,9 @@
 //     it).
 //   --prob-sweep scores the fused probability at minimum probabilities 0.2-0.8, --hysteresis the
 //     red faces at t = 230 grown over the connected faces that the fused probability marks at
-//     0.2-0.5, --vertex-votes the faces with at least 1, 2 or 3 vertices red at t = 230.
+//     0.2-0.5, --vertex-votes the faces with at least 1, 2 or 3 vertices red at t = 230,
+//     --iso-split the area inside the iso-line of the interpolated fused probability at
+//     0.3-0.7 (the faces it crosses split 16-fold, nothing asked of the views again).
 //   --groove-profile prints the sawcut groove's cross-section in the truth's frame.
 //   --groove-width-mm, --groove-rim-mm, --groove-max-height-mm (with a 1 mm margin unless
 //     --groove-height-margin-mm), --grow-depth-mm and --grow-groove-margin-mm (as in `jointdq
@@ -314,6 +316,7 @@ struct EvalOptions {
   bool hysteresis = false;
   bool groove_profile = false;
   bool vertex_votes = false;
+  bool iso_split = false;
   bool diagnostics = false;
 };
 
@@ -811,6 +814,103 @@ void PrintAreaSplit(const Comparison& c, const FaceSet& red230, const JointFiles
                groove_width > 0 ? "yes" : "no", 2 * (groove_half - 1.0));
 }
 
+// Each face whose fused damage probability straddles 0.3-0.7 split into kIsoSplit^2 faces, the
+// new vertices' positions, colours and probabilities interpolated linearly (no view is asked
+// again): the fused-probability rule on the split mesh scores the area inside the iso-line of
+// the interpolated probability, not whole faces. recipe[v]: the original vertices and weights
+// of split vertex v, so the split mesh follows the original through the alignment.
+constexpr int kIsoSplit = 4;
+struct SplitVertex {
+  std::array<std::uint32_t, 3> v;
+  std::array<float, 3> w;
+};
+ColoredMesh SplitStraddling(const ColoredMesh& mesh, std::vector<SplitVertex>* recipe) {
+  ColoredMesh out;
+  recipe->clear();
+  const auto add = [&](const SplitVertex& s) {
+    Eigen::Vector3d p = Eigen::Vector3d::Zero();
+    double r = 0, g = 0, b = 0, d = 0;
+    for (int i = 0; i < 3; ++i) {
+      p += s.w[i] * mesh.positions[s.v[i]];
+      r += s.w[i] * mesh.colors[s.v[i]].r;
+      g += s.w[i] * mesh.colors[s.v[i]].g;
+      b += s.w[i] * mesh.colors[s.v[i]].b;
+      d += s.w[i] * mesh.damage[s.v[i]];
+    }
+    out.positions.push_back(p);
+    out.colors.push_back({static_cast<std::uint8_t>(std::lround(r)),
+                          static_cast<std::uint8_t>(std::lround(g)),
+                          static_cast<std::uint8_t>(std::lround(b))});
+    out.damage.push_back(static_cast<float>(d));
+    recipe->push_back(s);
+    return static_cast<std::uint32_t>(out.positions.size() - 1);
+  };
+  for (std::uint32_t v = 0; v < mesh.positions.size(); ++v) add({{v, v, v}, {1, 0, 0}});
+  std::map<std::array<std::uint32_t, 3>, std::uint32_t> on_edge;  // (a < b, step from a)
+  const int k = kIsoSplit;
+  for (const auto& t : mesh.triangles) {
+    float lo = 1, hi = 0;
+    for (const std::uint32_t v : t)
+      lo = std::min(lo, mesh.damage[v]), hi = std::max(hi, mesh.damage[v]);
+    if (!(lo < 0.7f && hi >= 0.3f)) {
+      out.triangles.push_back(t);
+      continue;
+    }
+    std::vector<std::uint32_t> grid((k + 1) * (k + 2) / 2);
+    const auto at = [&](int i, int j) -> std::uint32_t& {  // i along t0->t1, j along t0->t2
+      return grid[static_cast<size_t>(j * (k + 1) - j * (j - 1) / 2 + i)];
+    };
+    for (int j = 0; j <= k; ++j) {
+      for (int i = 0; i + j <= k; ++i) {
+        const int l = k - i - j;
+        const float w1 = static_cast<float>(i) / k, w2 = static_cast<float>(j) / k,
+                    w0 = static_cast<float>(l) / k;
+        if (i == 0 && j == 0) {
+          at(i, j) = t[0];
+          continue;
+        }
+        if (i == k) {
+          at(i, j) = t[1];
+          continue;
+        }
+        if (j == k) {
+          at(i, j) = t[2];
+          continue;
+        }
+        // On an edge: shared with the face on its other side.
+        std::uint32_t a = 0, b = 0;
+        int step = -1;
+        if (j == 0)
+          a = t[0], b = t[1], step = i;
+        else if (i == 0)
+          a = t[0], b = t[2], step = j;
+        else if (l == 0)
+          a = t[1], b = t[2], step = j;
+        if (step >= 0) {
+          if (a > b) std::swap(a, b), step = k - step;
+          const std::array<std::uint32_t, 3> key{a, b, static_cast<std::uint32_t>(step)};
+          const auto it = on_edge.find(key);
+          if (it != on_edge.end()) {
+            at(i, j) = it->second;
+            continue;
+          }
+          const float s = static_cast<float>(step) / k;
+          at(i, j) = on_edge[key] = add({{a, b, b}, {1 - s, s, 0}});
+          continue;
+        }
+        at(i, j) = add({{t[0], t[1], t[2]}, {w0, w1, w2}});
+      }
+    }
+    for (int j = 0; j < k; ++j) {
+      for (int i = 0; i + j < k; ++i) {
+        out.triangles.push_back({at(i, j), at(i + 1, j), at(i, j + 1)});
+        if (i + j + 1 < k) out.triangles.push_back({at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)});
+      }
+    }
+  }
+  return out;
+}
+
 // Faces with at least k of their 3 vertices red at t = 230 (the method's rule is k = 3): how
 // much of the recall the all-three rule costs at damage boundaries.
 void PrintVertexVotes(const Comparison& c, const JointResult& r, const FaceSet& red230) {
@@ -1010,7 +1110,30 @@ JointResult Evaluate(const fs::path& synth, const fs::path& report_dir, const Ev
   if (eo.groove_profile) {
     for (const auto& p : f.mesh.positions) report_y.push_back(p.y());
   }
+  std::vector<SplitVertex> recipe;
+  ColoredMesh split;
+  std::vector<Variant> split_variants;
+  if (eo.iso_split && !f.mesh.damage.empty()) {
+    split = SplitStraddling(f.mesh, &recipe);
+    for (double p : {0.3, 0.4, 0.5, 0.6, 0.7}) {
+      split_variants.push_back({"split p>=", p, DamagedFaces(split, ByProbability(base, p))});
+    }
+    const jointdq::quantify::QuantifyResult q =
+        jointdq::quantify::Quantify(split, ByProbability(base, 0.5));
+    std::fprintf(
+        stderr,
+        "%s split p>=0.5: report-frame 3D area %.1f plan %.1f mm2 (truth %.1f / %.1f), JDI %.3f\n",
+        r.name.c_str(), q.damage_area_mm2, q.damage_planimetric_area_mm2, r.truth_area,
+        r.truth_planimetric, q.jdi_percent);
+  }
   AlignToTruth(f, lo, hi);
+  if (!split.positions.empty()) {
+    for (size_t v = 0; v < split.positions.size(); ++v) {
+      const SplitVertex& s = recipe[v];
+      split.positions[v] = s.w[0] * f.mesh.positions[s.v[0]] + s.w[1] * f.mesh.positions[s.v[1]] +
+                           s.w[2] * f.mesh.positions[s.v[2]];
+    }
+  }
   const double true_groove_width =
       f.scene.value("scene", nlohmann::json::object()).value("groove_width_mm", 0.0);
   Comparison c(f.gt, f.gt_damage, f.mesh, lo, hi, 0.5 * true_groove_width);
@@ -1018,6 +1141,10 @@ JointResult Evaluate(const fs::path& synth, const fs::path& report_dir, const Ev
   // error), so JDI here is recomputed on the aligned mesh; the report's JDI is printed too.
   for (const auto& [rule, d] : damage) r.by_rule[rule] = ScoreOf(c, d);
   PrintVariants(c, r, variants);
+  if (!split.positions.empty()) {
+    Comparison cs(f.gt, f.gt_damage, split, lo, hi, 0.5 * true_groove_width);
+    PrintVariants(cs, r, split_variants);
+  }
   if (eo.groove_profile) PrintGrooveProfile(c, report_y);
   if (eo.diagnostics) {
     c.gt_z = RasterizeHeight(f.gt, c.gt_grid);
@@ -1090,6 +1217,8 @@ const SwitchFlag kSwitchFlags[] = {
      "print the sawcut groove's cross-section, truth and measured"},
     {"--vertex-votes", &EvalOptions::vertex_votes,
      "score faces with at least 1, 2 or 3 of their vertices red at t = 230"},
+    {"--iso-split", &EvalOptions::iso_split,
+     "score the fused probability's iso-line: faces straddling it split 16-fold"},
 };
 
 void PrintUsage(std::FILE* out) {

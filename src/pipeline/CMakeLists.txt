@@ -24,5 +24,6 @@ target_link_libraries(jointdq_pipeline
           spdlog::spdlog opencv_core opencv_imgproc opencv_imgcodecs)
 target_compile_definitions(jointdq_pipeline PRIVATE JOINTDQ_VERSION="${PROJECT_VERSION}")
 
-jointdq_add_test(pipeline_test SOURCES joint_window_test.cc manifest_test.cc stage_runner_test.cc
+jointdq_add_test(pipeline_test SOURCES joint_window_test.cc manifest_test.cc report_warnings_test.cc
+  stage_runner_test.cc
   LIBS jointdq_pipeline jointdq_reconstruct)

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <optional>
@@ -400,6 +401,61 @@ std::vector<std::string> ReportWarnings(const reconstruct::ReconstructResult& re
   return warnings;
 }
 
+}  // namespace
+
+std::optional<std::string> WindowCoverageWarning(const JointWindow& window,
+                                                 const quantify::QuantifyResult& decides,
+                                                 double dmax_mm) {
+  if (!std::isfinite(window.x_from_mm) || !std::isfinite(window.x_to_mm)) return std::nullopt;
+  const double length = window.x_to_mm - window.x_from_mm;
+  const double covered = decides.window_covered_mm;
+  if (!(length > 0) || covered >= kMinWindowCoverage * length) return std::nullopt;
+  std::string over_covered = "nothing of it was reconstructed";
+  if (covered >= 1) {
+    over_covered =
+        fmt::format("over the {:.0f} mm that were reconstructed it would be {:.2f} %", covered,
+                    quantify::JdiPercent(decides.damage_area_mm2, covered, dmax_mm));
+  }
+  return fmt::format(
+      "the surface reconstructed along the joint covers only {:.0f} mm of the {:.0f} mm measured "
+      "(x {:.0f} to {:.0f} mm): damage on the rest was not seen, and the JDI, which divides by "
+      "L = {:.0f} mm, reads low ({}). Film the whole stretch again in one pass, from 100 mm "
+      "before it to 100 mm beyond it, or give the length filmed with --length-mm",
+      covered, length, window.x_from_mm, window.x_to_mm, length, over_covered);
+}
+
+std::optional<std::string> SurfaceFaultWarning(const quantify::QuantifyResult& decides,
+                                               double length_mm, double dmax_mm) {
+  double area = 0, planimetric = 0, steepest = 0;
+  int count = 0;
+  for (const quantify::DamageRegion& r : decides.regions) {
+    if (!(r.area_mm2 > kMaxSurfacePerPlanArea * r.planimetric_area_mm2)) continue;
+    area += r.area_mm2;
+    planimetric += r.planimetric_area_mm2;
+    steepest =
+        std::max(steepest, r.planimetric_area_mm2 > 0 ? r.area_mm2 / r.planimetric_area_mm2
+                                                      : std::numeric_limits<double>::infinity());
+    ++count;
+  }
+  if (count == 0 || quantify::JdiPercent(area, length_mm, dmax_mm) < kMinFaultJdiPoints ||
+      area < kMinFaultShare * decides.damage_area_mm2) {
+    return std::nullopt;
+  }
+  const bool one = count == 1;
+  return fmt::format(
+      "{} damaged region{} measure{} more than {:.0f} times {} area seen from above (up to "
+      "{:.1f} times; spalls measure 1.2-3 times): the 3D surface there was built wrong, with "
+      "walls or relief that are not there, where few frames saw it or they disagree. {:.0f} of "
+      "the {:.0f} mm2 that the JDI of {:.2f} % counts lie in {} ({:.0f} mm2 seen from above), so "
+      "the JDI is not reliable. Film the joint again in one straight, slow pass along it, "
+      "300-500 mm above the slab, so that each part of it is in many frames",
+      count, one ? "" : "s", one ? "s" : "", kMaxSurfacePerPlanArea, one ? "its" : "their",
+      steepest, area, decides.damage_area_mm2, decides.jdi_percent, one ? "it" : "them",
+      planimetric);
+}
+
+namespace {
+
 void RecordInHistory(history::HistoryDb& history, const InspectOptions& o, InspectResult& result) {
   history::Inspection insp;
   insp.joint_id = o.joint_id;
@@ -470,6 +526,12 @@ InspectResult RunInspection(const InspectOptions& o) {
   result.frames_used = static_cast<int>(prepared.frames.size());
   result.frames_registered = recon.frames_registered;
   result.warnings = ReportWarnings(recon);
+  if (const auto w = WindowCoverageWarning(q.window, decides, o.dmax_mm)) {
+    result.warnings.push_back(*w);
+  }
+  if (const auto w = SurfaceFaultWarning(decides, o.length_mm, o.dmax_mm)) {
+    result.warnings.push_back(*w);
+  }
   result.stages_reused = stages.reused();
 
   // 5. Report: pictures, meshes, report.json, report.html. report.json is written last so its

@@ -122,6 +122,30 @@ struct InspectResult {
   std::filesystem::path history_db;  // for printing: the file, or the URI with its password masked
 };
 
+// A window is short of surface when the mesh covers less than this share of it along the joint
+// (QuantifyResult::window_covered_mm): a sweep that stopped short of the stretch measured.
+inline constexpr double kMinWindowCoverage = 0.9;
+
+// The report's warning for such a window, naming what was covered, the JDI over that length
+// and what to film again; nullopt when the window is covered or is the whole mesh.
+[[nodiscard]] std::optional<std::string> WindowCoverageWarning(
+    const JointWindow& window, const quantify::QuantifyResult& decides, double dmax_mm);
+
+// A damaged region whose 3D surface is more than this many times its area seen from above is
+// not a spall but a fault of the reconstruction: sheets standing where few frames saw the
+// surface or where they disagree. A pit as deep as it is wide measures 3 times its opening; the
+// validation joints' damage measures 1.2-3.0 times (docs/validation.md).
+inline constexpr double kMaxSurfacePerPlanArea = 4.0;
+// Such regions are reported once together they weigh this many JDI points and this share of
+// the damaged area measured (a few sheets in a heavily damaged joint do not move its verdict).
+inline constexpr double kMinFaultJdiPoints = 0.1;
+inline constexpr double kMinFaultShare = 0.1;
+
+// The report's warning for such regions of the deciding damage: how much of the measured area
+// lies in them and what to film again; nullopt when they weigh less than the limits above.
+[[nodiscard]] std::optional<std::string> SurfaceFaultWarning(
+    const quantify::QuantifyResult& decides, double length_mm, double dmax_mm);
+
 // The quantify options of an inspection, built in this one place: for the red JDI (`which`
 // kRed: options.rule at options.threshold, with the threshold sweep) or the fused one
 // (kProbability: at options.min_probability), with L, Dmax and the acceptance limit. With a

@@ -92,7 +92,8 @@ nlohmann::json GrooveExcludedJson(const ReportInputs& in) {
 nlohmann::json WindowJson(const ReportInputs& in) {
   nlohmann::json w = {{"source", in.window ? in.window->source : "whole mesh"},
                       {"faces_outside", in.red->faces_outside_window},
-                      {"area_outside_mm2", in.red->outside_window_area_mm2}};
+                      {"area_outside_mm2", in.red->outside_window_area_mm2},
+                      {"covered_mm", in.red->window_covered_mm}};
   if (in.window && std::isfinite(in.window->x_from_mm) && std::isfinite(in.window->x_to_mm)) {
     w["x_from_mm"] = in.window->x_from_mm;
     w["x_to_mm"] = in.window->x_to_mm;

@@ -2,8 +2,11 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <limits>
 #include <numeric>
+
+#include <Eigen/Geometry>
 
 #include "quantify/disjoint_sets.h"
 
@@ -62,6 +65,9 @@ std::vector<DamageRegion> FindDamageRegions(const ColoredMesh& mesh,
     }
     DamageRegion& region = regions[region_of_root[root]];
     region.area_mm2 += face_area_mm2[f];
+    const Eigen::Vector3d a = mesh.positions[t[1]] - mesh.positions[t[0]];
+    const Eigen::Vector3d b = mesh.positions[t[2]] - mesh.positions[t[0]];
+    region.planimetric_area_mm2 += 0.5 * std::abs(a.cross(b).z()) * scale_to_mm * scale_to_mm;
     ++region.num_faces;
     region.faces.push_back(static_cast<std::uint32_t>(f));
     for (std::uint32_t v : t) {

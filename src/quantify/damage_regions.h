@@ -11,6 +11,8 @@ namespace jointdq::quantify {
 
 struct DamageRegion {
   double area_mm2 = 0.0;  // sum of the region's face areas
+  // The same faces projected on the mesh's x-y plane (the slab plane of an aligned mesh).
+  double planimetric_area_mm2 = 0.0;
   size_t num_faces = 0;
   Eigen::Vector3d bbox_min_mm = Eigen::Vector3d::Zero();  // axis-aligned box, mesh frame, mm
   Eigen::Vector3d bbox_max_mm = Eigen::Vector3d::Zero();

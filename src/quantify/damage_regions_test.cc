@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "quantify/quantify.h"
 #include "testing/analytic_meshes.h"
 
@@ -23,6 +25,17 @@ TEST(DamageRegions, SeparatePatchesSortedByArea) {
   EXPECT_EQ(r.regions[1].num_faces, 50u);
   EXPECT_EQ(r.regions[0].bbox_min_mm, Eigen::Vector3d(30, 0, 0));
   EXPECT_EQ(r.regions[0].bbox_max_mm, Eigen::Vector3d(50, 10, 0));
+}
+
+TEST(DamageRegions, EachRegionKnowsItsAreaSeenFromAbove) {
+  // A 10 x 10 mm red patch on a slope rising 2 mm per mm along x: 3D area sqrt(5) x plan.
+  ColoredMesh mesh =
+      testing::MakeGrid(20, 20, 1.0, {0, 0}, testing::Rectangle(0, 10, 0, 10, kDamageRed));
+  for (Eigen::Vector3d& p : mesh.positions) p.z() = 2 * p.x();
+  const QuantifyResult r = Quantify(mesh, {});
+  ASSERT_EQ(r.regions.size(), 1u);
+  EXPECT_NEAR(r.regions[0].planimetric_area_mm2, 100.0, 1e-9);
+  EXPECT_NEAR(r.regions[0].area_mm2, 100.0 * std::sqrt(5.0), 1e-9);
 }
 
 TEST(DamageRegions, FacesWithSplitVerticesStillConnect) {

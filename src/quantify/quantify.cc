@@ -254,6 +254,28 @@ SweepPoint AtThreshold(const FaceScores& faces, int threshold, const QuantifyOpt
   return p;
 }
 
+// QuantifyResult::window_covered_mm: the 1 mm steps of a finite window along x in which some
+// face's centroid lies within kCoverageHalfWidthMm of y = 0.
+double WindowCoveredMm(const ColoredMesh& mesh, const QuantifyOptions& options) {
+  if (!std::isfinite(options.window_x_from) || !std::isfinite(options.window_x_to)) return 0;
+  const double s = options.scale_to_mm;
+  const double from_mm = options.window_x_from * s, length_mm = options.window_x_to * s - from_mm;
+  const size_t steps = static_cast<size_t>(std::ceil(length_mm));
+  if (steps == 0) return 0;
+  std::vector<std::uint8_t> seen(steps, 0);
+  for (const Triangle& t : mesh.triangles) {
+    const Eigen::Vector3d c =
+        (mesh.positions[t[0]] + mesh.positions[t[1]] + mesh.positions[t[2]]) * (s / 3.0);
+    if (!(std::abs(c.y()) <= kCoverageHalfWidthMm)) continue;
+    const double k = std::floor(c.x() - from_mm);
+    if (k >= 0 && k < static_cast<double>(steps)) seen[static_cast<size_t>(k)] = 1;
+  }
+  const size_t covered = static_cast<size_t>(std::count(seen.begin(), seen.end(), 1));
+  // The last step may be a fraction of a millimetre.
+  const double last = length_mm - static_cast<double>(steps - 1);
+  return static_cast<double>(covered) - (seen.back() ? 1.0 - last : 0.0);
+}
+
 }  // namespace
 
 QuantifyResult Quantify(const ColoredMesh& mesh, const QuantifyOptions& options) {
@@ -290,6 +312,7 @@ QuantifyResult Quantify(const ColoredMesh& mesh, const QuantifyOptions& options)
   }
   result.regions =
       FindDamageRegions(mesh, result.face_is_damage, faces.area_mm2, options.scale_to_mm);
+  result.window_covered_mm = WindowCoveredMm(mesh, options);
   return result;
 }
 

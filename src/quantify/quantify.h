@@ -110,12 +110,21 @@ struct QuantifyResult {
   double groove_damage_area_mm2 = 0;  // of which damage-coloured at options.threshold
   size_t faces_outside_window = 0;    // faces outside options.window_x_from..window_x_to
   double outside_window_area_mm2 = 0;
+  // How much of a finite window the mesh covers: the millimetres of window_x_from..window_x_to
+  // (in 1 mm steps along the joint) where some face lies within kCoverageHalfWidthMm of the
+  // joint line (y = 0). A sweep that stops short of the stretch it is said to measure leaves
+  // the rest unseen while the JDI still divides by L. 0 without a finite window.
+  double window_covered_mm = 0;
   // Depression growth (options.grow_depth_mm) at options.threshold: the faces and area it added
   // to the rule's, and the slab height on each side it measured depth from (mm).
   size_t faces_grown = 0;
   double grown_area_mm2 = 0;
   double slab_z_mm[2] = {0, 0};  // [0]: y < 0, [1]: y > 0
 };
+
+// The band either side of the joint line in which QuantifyResult::window_covered_mm looks for
+// surface: the damage measured lies along the joint, and a sweep that sees this band sees it.
+inline constexpr double kCoverageHalfWidthMm = 20.0;
 
 // The marker's square scaled by `scale` about its centre (for QuantifyOptions::excluded_quads).
 [[nodiscard]] std::array<Eigen::Vector2d, 4> ScaleQuad(const std::array<Eigen::Vector2d, 4>& quad,

@@ -153,6 +153,26 @@ TEST(Quantify, OnlyTheWindowAlongTheJointIsMeasured) {
   EXPECT_THROW(o.Check(), InputError);
 }
 
+TEST(Quantify, WindowCoverageCountsTheMillimetresWithSurfaceNearTheJoint) {
+  // Surface along x 0..300 within 20 mm of the joint, and a strip beyond it out to x 400.
+  ColoredMesh mesh = MakeGrid(300, 40, 1.0, {0.0, -20.0}, Rectangle(0, 0, 0, 0, kDamageRed));
+  testing::Append(mesh, MakeGrid(100, 10, 1.0, {300.0, 40.0}, Rectangle(0, 0, 0, 0, kDamageRed)));
+  QuantifyOptions o;
+  EXPECT_EQ(Quantify(mesh, o).window_covered_mm, 0.0);  // no window: the whole mesh
+  o.window_x_from = -100;
+  o.window_x_to = 400;
+  EXPECT_NEAR(Quantify(mesh, o).window_covered_mm, 300.0, 1e-9);
+  o.window_x_from = 50.5;
+  o.window_x_to = 250.25;
+  EXPECT_NEAR(Quantify(mesh, o).window_covered_mm, 199.75, 1e-9);
+  // In metres the same mesh covers the same millimetres.
+  testing::Transform(mesh, Eigen::Affine3d(Eigen::Scaling(0.001)));
+  o.scale_to_mm = 1000;
+  o.window_x_from = -0.1;
+  o.window_x_to = 0.4;
+  EXPECT_NEAR(Quantify(mesh, o).window_covered_mm, 300.0, 1e-9);
+}
+
 // A 100 x 60 mm slab (y from -30 to 30) at 1 mm spacing with a 4 mm sawcut groove 10 mm deep
 // along y = 0 and two 5 mm deep pits at y 5..20: pit A (x 20..40) red over x 20..28 only, and
 // pit B (x 60..80) not red at all. A 2 mm wide channel 5 mm deep joins pit A to the groove.
