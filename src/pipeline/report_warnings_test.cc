@@ -56,6 +56,7 @@ TEST(ReportWarnings, DamageMeasuringManyTimesItsPlanAreaIsAReconstructionFault) 
   EXPECT_NE(w->find("700 of the 1000 mm2 that the JDI of 2.67 % counts lie in them (120 mm2"),
             std::string::npos)
       << *w;
+  EXPECT_NE(w->find("Look at them in the 3D view"), std::string::npos) << *w;
 }
 
 TEST(ReportWarnings, SpallsAndSmallFaultsGetNoSurfaceWarning) {

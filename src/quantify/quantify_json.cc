@@ -44,7 +44,8 @@ nlohmann::json QuantifyReportJson(const QuantifyResult& result, const QuantifyOp
     j["window"] = {{"x_from_mm", end(options.window_x_from)},
                    {"x_to_mm", end(options.window_x_to)},
                    {"faces_outside", result.faces_outside_window},
-                   {"area_outside_mm2", result.outside_window_area_mm2}};
+                   {"area_outside_mm2", result.outside_window_area_mm2},
+                   {"covered_mm", result.window_covered_mm}};
   }
   if (options.grow_depth_mm > 0) {
     j["depression_growth"] = {{"depth_mm", options.grow_depth_mm},
@@ -58,6 +59,7 @@ nlohmann::json QuantifyReportJson(const QuantifyResult& result, const QuantifyOp
     const DamageRegion& r = result.regions[i];
     components.push_back({{"id", i},
                           {"area_mm2", r.area_mm2},
+                          {"planimetric_area_mm2", r.planimetric_area_mm2},
                           {"faces", r.num_faces},
                           {"bbox_min_mm", Vec3(r.bbox_min_mm)},
                           {"bbox_max_mm", Vec3(r.bbox_max_mm)}});

@@ -22,10 +22,16 @@ TEST(QuantifyJson, HasTheDocumentedKeys) {
   EXPECT_EQ(j["rule"], "red");
   ASSERT_EQ(j["components"].size(), 1u);
   EXPECT_DOUBLE_EQ(j["components"][0]["area_mm2"].get<double>(), 8.0);
+  EXPECT_DOUBLE_EQ(j["components"][0]["planimetric_area_mm2"].get<double>(), 8.0);
   EXPECT_EQ(j["components"][0]["bbox_max_mm"], nlohmann::json({6.0, 4.0, 0.0}));
   ASSERT_EQ(j["sweep"].size(), 2u);
   EXPECT_EQ(j["sweep"][1]["threshold"], 250);
   EXPECT_DOUBLE_EQ(j["sweep"][1]["damage_area_mm2"].get<double>(), 8.0);
+  EXPECT_FALSE(j.contains("window"));
+  options.window_x_from = 5;
+  options.window_x_to = 15;
+  const nlohmann::json w = QuantifyReportJson(Quantify(mesh, options), options, "m.ply");
+  EXPECT_DOUBLE_EQ(w["window"]["covered_mm"].get<double>(), 10.0);
 }
 
 }  // namespace
