@@ -302,16 +302,12 @@ QuantifyResult Quantify(const ColoredMesh& mesh, const QuantifyOptions& options)
   result.jdi_percent = main.jdi_percent;
   result.acceptable = result.jdi_percent < options.accept_below_percent;
   for (int t : options.sweep_thresholds) result.sweep.push_back(AtThreshold(faces, t, options));
-  const double area_scale = options.scale_to_mm * options.scale_to_mm;
-  for (size_t f = 0; f < mesh.triangles.size(); ++f) {
-    if (!result.face_is_damage[f]) continue;
-    const Triangle& t = mesh.triangles[f];
-    const Eigen::Vector3d a = mesh.positions[t[1]] - mesh.positions[t[0]];
-    const Eigen::Vector3d b = mesh.positions[t[2]] - mesh.positions[t[0]];
-    result.damage_planimetric_area_mm2 += 0.5 * std::abs(a.cross(b).z()) * area_scale;
-  }
   result.regions =
       FindDamageRegions(mesh, result.face_is_damage, faces.area_mm2, options.scale_to_mm);
+  // Every damaged face lies in one region.
+  for (const DamageRegion& r : result.regions) {
+    result.damage_planimetric_area_mm2 += r.planimetric_area_mm2;
+  }
   result.window_covered_mm = WindowCoveredMm(mesh, options);
   return result;
 }
