@@ -442,17 +442,20 @@ std::optional<std::string> SurfaceFaultWarning(const quantify::QuantifyResult& d
     return std::nullopt;
   }
   const bool one = count == 1;
+  // A region of vertical faces only has no area seen from above.
+  const std::string most = std::isfinite(steepest) ? fmt::format("up to {:.1f} times", steepest)
+                                                   : std::string("some standing vertical");
   return fmt::format(
-      "{} damaged region{} measure{} more than {:.0f} times {} area seen from above (up to "
-      "{:.1f} times), which spalls rarely do (1.2-3 times on the validation joints): most often "
+      "{} damaged region{} measure{} more than {:.0f} times {} area seen from above ({}), "
+      "which spalls rarely do (1.2-3 times on the validation joints): most often "
       "it is the 3D surface built wrong, with walls or relief that are not there, where few "
       "frames saw it or they disagree. {:.0f} of the {:.0f} mm2 that the JDI of {:.2f} % counts "
       "lie in {} ({:.0f} mm2 seen from above), so the JDI may not be reliable. Look at {} in the "
       "3D view; unless the slab has pits that deep there, film the joint again in one straight, "
       "slow pass along it, 300-500 mm above the slab, so that each part of it is in many frames",
-      count, one ? "" : "s", one ? "s" : "", kMaxSurfacePerPlanArea, one ? "its" : "their",
-      steepest, area, decides.damage_area_mm2, decides.jdi_percent, one ? "it" : "them",
-      planimetric, one ? "it" : "them");
+      count, one ? "" : "s", one ? "s" : "", kMaxSurfacePerPlanArea, one ? "its" : "their", most,
+      area, decides.damage_area_mm2, decides.jdi_percent, one ? "it" : "them", planimetric,
+      one ? "it" : "them");
 }
 
 namespace {

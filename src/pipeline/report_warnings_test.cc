@@ -59,6 +59,15 @@ TEST(ReportWarnings, DamageMeasuringManyTimesItsPlanAreaIsAReconstructionFault) 
   EXPECT_NE(w->find("Look at them in the 3D view"), std::string::npos) << *w;
 }
 
+TEST(ReportWarnings, AFaultStandingVerticalIsNamedSo) {
+  quantify::QuantifyResult r = Measured(500, 500);
+  r.regions = {Region(500, 0)};  // no area seen from above at all
+  const auto w = SurfaceFaultWarning(r, 500, 25);
+  ASSERT_TRUE(w);
+  EXPECT_NE(w->find("(some standing vertical)"), std::string::npos) << *w;
+  EXPECT_EQ(w->find("inf"), std::string::npos) << *w;
+}
+
 TEST(ReportWarnings, SpallsAndSmallFaultsGetNoSurfaceWarning) {
   quantify::QuantifyResult spalls = Measured(1000, 500);
   spalls.regions = {Region(700, 240), Region(300, 150)};  // 2.9 x and 2 x: spalls
