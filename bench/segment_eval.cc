@@ -16,6 +16,8 @@
 // seeds, `--frames` per surface), picks the probability threshold with the best pooled F1
 // (0.20 to 0.80 in steps of 0.05), writes the model with that threshold and the working sizes
 // it was calibrated at to OUT_MODEL and then evaluates OUT_MODEL on the held-out frames.
+// With --threshold T as well, the table is printed and OUT_MODEL gets T instead (a threshold
+// chosen on other data, e.g. real photos; the model records both).
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -106,9 +108,10 @@ std::vector<fs::path> RenderSet(const fs::path& dir, std::uint64_t seed, int fra
   return sets;
 }
 
-// The threshold with the best pooled F1 on a calibration set; writes the model with it.
+// The threshold with the best pooled F1 on a calibration set, or `chosen` (> 0) when given;
+// writes the model with it.
 fs::path Calibrate(const fs::path& model, const fs::path& out_model, int frames, int threads,
-                   const segment::PredictOptions& predict, const fs::path& dir) {
+                   const segment::PredictOptions& predict, const fs::path& dir, double chosen) {
   fs::create_directories(dir);
   const std::vector<fs::path> sets = RenderSet(dir, 800000, frames, threads);
   segment::DamagePredictor predictor = segment::DamagePredictor::FromFile(model, "cpu");
@@ -145,18 +148,21 @@ fs::path Calibrate(const fs::path& model, const fs::path& out_model, int frames,
                 sc.f1);
     if (sc.f1 > Score(sums[best]).f1) best = t;
   }
+  const double threshold = chosen > 0 ? chosen : thresholds[best];
   segment::LoadedModel loaded = segment::LoadModel(model);
-  loaded.info.probability_threshold = thresholds[best];
+  loaded.info.probability_threshold = threshold;
   // Calibrated at other inference sizes: the written model runs at those sizes by default.
   const std::vector<int> sizes = predictor.WorkingSizes();
   loaded.info.working_size = sizes.front();
   loaded.info.also_working_sizes.assign(sizes.begin() + 1, sizes.end());
-  loaded.info.training["calibrated_threshold"] = {{"threshold", thresholds[best]},
-                                                  {"criterion", "best pooled F1"},
-                                                  {"frames_per_surface", frames},
-                                                  {"seed", 800000}};
+  loaded.info.training["calibrated_threshold"] = {
+      {"threshold", threshold},
+      {"criterion", chosen > 0 ? "given (--threshold)" : "best pooled F1"},
+      {"best_pooled_f1_threshold", thresholds[best]},
+      {"frames_per_surface", frames},
+      {"seed", 800000}};
   segment::SaveModel(out_model, loaded.net, loaded.info);
-  std::printf("threshold %.2f written to %s\n\n", thresholds[best], out_model.string().c_str());
+  std::printf("threshold %.2f written to %s\n\n", threshold, out_model.string().c_str());
   return out_model;
 }
 
@@ -206,7 +212,8 @@ int main(int argc, char** argv) {
     fs::create_directories(out);
     segment::SetThreads(threads);
     if (!calibrated.empty()) {
-      model = Calibrate(model, calibrated, frames, threads, predict, out / "calibration");
+      model =
+          Calibrate(model, calibrated, frames, threads, predict, out / "calibration", threshold);
     }
     segment::DamagePredictor predictor = segment::DamagePredictor::FromFile(model, "cpu");
     predictor.set_options(predict);
