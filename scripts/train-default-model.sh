@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Reproduces the default model v9 on the CPU (a GPU is used when libtorch has one; none is needed):
+# Reproduces the default model v10 on the CPU (a GPU is used when libtorch has one; none is needed):
 #   1. renders the synthetic training sets (`jointdq synth --dataset`, all surfaces, distractors,
 #      lighting and camera effects randomised), all at 1920x1080 (phone video size): 260 frames
 #      into out/train-data-hd, 200 with four extra stains each (oil, rust, water, mud: hard
@@ -8,11 +8,11 @@
 #   2. trains a MobileNetV2 encoder started from ImageNet weights (models/pretrained, imported
 #      from the pinned npm package by scripts/setup.sh) under the FPN decoder and damage head on
 #      those frames with the paper's staged schedule (heads, then the stride-16 and -32 stages,
-#      then everything at lr / 10), crops rescaled 0.35-1.4x and their look randomised, into
-#      out/train-v7-synth,
+#      then everything at lr / 10) over 24 epochs, crops rescaled 0.35-1.4x and their look
+#      randomised, into out/train-v10-synth,
 #   3. fine-tunes that on the same frames mixed with the 22 real photos of spalled concrete in
 #      data/real-spalling (half of each step's crops), scripts/train-real-step.sh, into
-#      out/train-v7-real,
+#      out/train-v10-real,
 #   4. calibrates the probability threshold (best pooled F1 on synthetic frames, seeds from
 #      800000) for the probabilities averaged at 1024 and ALSO_SIZE (768) px, writes both into
 #      models/jointdq-damage.pt and evaluates it on the model card's held-out synthetic frames
@@ -21,8 +21,8 @@
 #      step 3 five times, each without one fifth of the photos, and scores the held-out fifth
 #      at the same threshold and sizes.
 # Re-running resumes an interrupted step and skips finished ones. Needs a built tree and the
-# imported weights (scripts/setup.sh). Environment: SYNTH_EPOCHS (14), ALSO_SIZE (768; 0: one
-# pass at 1024 px, as v8), THREADS (0: all cores),
+# imported weights (scripts/setup.sh). Environment: SYNTH_EPOCHS (24; v7-v9: 14), ALSO_SIZE
+# (768; 0: one pass at 1024 px, as v8), THREADS (0: all cores),
 # JOINTDQ (the binary, default build/src/app/jointdq), and train-real-step.sh's REAL_*.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -42,16 +42,16 @@ synth=(out/train-data-hd out/train-data-stains out/train-data-markers)
 
 pretrained=models/pretrained/mobilenetv2-imagenet.pt
 [ -f "$pretrained" ] || bash scripts/import-pretrained.sh "$jointdq"
-run=out/train-v7-synth
+run=out/train-v10-synth
 resume=()
 if [ -f "$run/checkpoint/state.json" ]; then resume=(--resume); fi
 "$jointdq" train "${synth[@]}" --out "$run" "${resume[@]}" \
   --encoder mobilenetv2 --pretrained "$pretrained" --fpn-channels 64 --head-stride 2 \
-  --working-size 1024 --crop 320 --batch 8 --steps 100 --epochs "${SYNTH_EPOCHS:-14}" \
+  --working-size 1024 --crop 320 --batch 8 --steps 100 --epochs "${SYNTH_EPOCHS:-24}" \
   --optimizer adamw --lr 1e-3 --schedule paper --scale 0.35,1.4 --appearance 0.5 \
   --positive-weight 2 --val-fraction 0.05 --seed 1 --threads "${THREADS:-0}"
 
-real=out/train-v7-real
+real=out/train-v10-real
 if [ ! -f "$real/done" ]; then
   bash scripts/train-real-step.sh "$real" "$run/checkpoint/model.pt" data/real-spalling 7 \
     "${synth[@]}"
@@ -69,3 +69,25 @@ threshold=$(sed -n 's/^threshold \([0-9.]*\) written to.*/\1/p' out/segment-eval
 THRESHOLD=$threshold SEGMENT_ARGS="--also-working-size ${ALSO_SIZE:-768}" \
   BASE="$run/checkpoint/model.pt" SYNTH="${synth[*]}" OUT=out/real-kfold \
   bash bench/real_kfold.sh | tee out/real-kfold.txt
+
+# The synthetic calibration's F1 is flat over a range of thresholds (v10: 0.888 from 0.45 to
+# 0.60). Within that range the real photos choose: the lowest threshold whose error on the
+# photos the fold models never saw stays within 30 %, the most recall within the real-photo
+# target's error. The model is written again with it and scored on the held-out synthetic frames.
+plateau=$(awk '
+  /^calibration/ { on = 1; next }
+  on && NF == 4 { t[NR] = $1; f[NR] = $4; if ($4 > best) best = $4; next }
+  { on = 0 }
+  END { for (i in t) if (f[i] >= best - 0.001) print t[i] }' out/segment-eval.txt | sort -un |
+  tr '\n' ' ')
+# shellcheck disable=SC2086
+SEGMENT_ARGS="--also-working-size ${ALSO_SIZE:-768}" OUT=out/real-kfold \
+  bash bench/real_thresholds.sh $plateau | tee out/real-thresholds.txt
+chosen=$(sed -n 's/^chosen \([0-9.]*\)$/\1/p' out/real-thresholds.txt)
+if [ "$chosen" != "$threshold" ]; then
+  "${SEGMENT_EVAL:-$(dirname "$jointdq")/../../bench/segment_eval}" \
+    --model "$real/checkpoint/model.pt" --calibrate models/jointdq-damage.pt --threshold "$chosen" \
+    --frames 6 --also-working-size "${ALSO_SIZE:-768}" --out out/segment-eval-chosen |
+    tee out/segment-eval-chosen.txt
+  echo "models/jointdq-damage.pt written again with threshold $chosen (the real photos' choice)"
+fi
