@@ -65,6 +65,8 @@
 #include "metrics/surface_distance.h"
 #include "quantify/quantify.h"
 #include "reconstruct/geometry.h"
+#include "reconstruct/plan_fusion.h"
+#include "reconstruct/reconstruct.h"
 
 namespace fs = std::filesystem;
 using jointdq::ColoredMesh;
@@ -318,6 +320,8 @@ struct EvalOptions {
   bool vertex_votes = false;
   bool iso_split = false;
   bool diagnostics = false;
+  // Faces decided by their three vertices even where the report decided them on the plan.
+  bool vertices = false;
 };
 
 using FaceSet = std::vector<std::uint8_t>;  // per face, 1 = damaged
@@ -417,7 +421,8 @@ jointdq::quantify::QuantifyOptions ByProbability(jointdq::quantify::QuantifyOpti
 }
 
 // The tables' rules: red at each of kThresholds ("190".."250") and the fused probability at
-// the default minimum ("fused"; when the mesh has one).
+// the default minimum ("fused"; when the mesh has one), decided as `base` decides (on its plan
+// when it has one), and the paper's three red vertices at 230 ("vert"; "230" without a plan).
 std::map<std::string, FaceSet> DamageByRule(const ColoredMesh& mesh,
                                             const jointdq::quantify::QuantifyOptions& base) {
   std::map<std::string, FaceSet> damage;
@@ -426,9 +431,13 @@ std::map<std::string, FaceSet> DamageByRule(const ColoredMesh& mesh,
     o.threshold = t;
     damage[std::to_string(t)] = DamagedFaces(mesh, o);
   }
-  if (!mesh.damage.empty()) {
+  if (!mesh.damage.empty() && (!base.plan || !base.plan->damage.empty())) {
     damage["fused"] = DamagedFaces(mesh, ByProbability(base, base.min_probability));
   }
+  jointdq::quantify::QuantifyOptions vertices = base;
+  vertices.plan = nullptr;
+  vertices.threshold = 230;
+  damage["vert"] = base.plan ? DamagedFaces(mesh, vertices) : damage.at("230");
   return damage;
 }
 
@@ -1089,7 +1098,17 @@ JointResult Evaluate(const fs::path& synth, const fs::path& report_dir, const Ev
   JointResult r = ReportFacts(synth.filename().string(), f);
   // Damage in the report's frame, with the report's exclusions; the scores below compare it
   // with the truth once the mesh is aligned (face indices do not change).
-  const jointdq::quantify::QuantifyOptions base = ReportQuantifyOptions(f, eo);
+  jointdq::quantify::QuantifyOptions base = ReportQuantifyOptions(f, eo);
+  // Faces decided on the plan of the damage where the report decided them so (the colour-masked
+  // frames fused on the slab plane, reconstruct/plan_fusion.h).
+  std::optional<jointdq::PlanMap> plan;
+  const nlohmann::json jdi = f.report.value("jdi", nlohmann::json::object());
+  if (!eo.vertices && jdi.value("faces_decided_by", "vertices") == "plan") {
+    plan = jointdq::reconstruct::FuseReconstructionPlan(
+        jointdq::reconstruct::ReadReconstructResult(report_dir / "reconstruction"),
+        report_dir / "colored", report_dir / "probability", f.mesh, 2);
+    base.plan = &*plan;
+  }
   const std::map<std::string, FaceSet> damage = DamageByRule(f.mesh, base);
   const jointdq::quantify::QuantifyResult areas = jointdq::quantify::Quantify(f.mesh, base);
   r.report_area = areas.damage_area_mm2;
@@ -1219,6 +1238,8 @@ const SwitchFlag kSwitchFlags[] = {
      "score faces with at least 1, 2 or 3 of their vertices red at t = 230"},
     {"--iso-split", &EvalOptions::iso_split,
      "score the fused probability's iso-line: faces straddling it split 16-fold"},
+    {"--vertices", &EvalOptions::vertices,
+     "decide faces by their three vertices where the report decided on the plan"},
 };
 
 void PrintUsage(std::FILE* out) {
@@ -1287,7 +1308,7 @@ void PrintCells(double recall_percent, double error_percent, double jdi) {
 }
 void PrintEmptyCells() { std::printf(" %6s %6s %7s |", "-", "-", "-"); }
 
-constexpr const char* kRules[] = {"190", "210", "230", "250", "fused"};
+constexpr const char* kRules[] = {"190", "210", "230", "250", "fused", "vert"};
 
 // Table 2: per joint and rule recall, error and JDI, then their mean and the pooled recall and
 // error over all the joints' true damage.
@@ -1296,7 +1317,7 @@ void PrintTable2(const std::vector<JointResult>& results) {
   std::printf("%-14s %-9s %9s |", "joint", "surface", "true JDI");
   for (const char* rule : kRules) std::printf(" %-22s|", (std::string("t=") + rule).c_str());
   std::printf(" verdict\n%-14s %-9s %9s |", "", "", "%");
-  for (size_t i = 0; i < 5; ++i) std::printf(" %6s %6s %7s |", "R %", "E %", "JDI %");
+  for (size_t i = 0; i < std::size(kRules); ++i) std::printf(" %6s %6s %7s |", "R %", "E %", "JDI %");
   std::printf("\n");
   for (const JointResult& r : results) {
     std::printf("%-14s %-9s %9.2f |", r.name.c_str(), r.surface.c_str(), r.truth_jdi);

@@ -195,6 +195,11 @@ void AddRunCommand(CLI::App& app) {
   cmd->add_option("--marker-exclusion", o.marker_exclusion_scale,
                   "Nothing on the scale markers is damage: each marker's square scaled by this")
       ->capture_default_str();
+  AddEnumOption(cmd, "--decide", o.decide_on_plan,
+                std::map<std::string, bool>{{"plan", true}, {"vertices", false}},
+                "Where a face's damage is decided: plan (the colour-masked frames fused on the "
+                "slab plane, the pixel under the face's centre) or vertices (the paper: all "
+                "three of its vertices red); with plan, the vertices' JDI is reported beside");
   cmd->add_flag("!--count-groove", o.exclude_groove,
                 "Count red faces inside the sawcut groove as damage, as the paper does (by "
                 "default the groove's walls and floor, within its measured width and more than "

@@ -10,6 +10,7 @@
 #include <limits>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <memory>
 #include <optional>
 #include <sstream>
 #include <system_error>
@@ -26,6 +27,7 @@
 #include "quantify/quantify.h"
 #include "reconstruct/camera_model.h"
 #include "reconstruct/frames.h"
+#include "reconstruct/plan_fusion.h"
 #include "reconstruct/reconstruct.h"
 #include "report/glb.h"
 #include "report/report_html.h"
@@ -334,6 +336,10 @@ struct Quantified {
   quantify::QuantifyOptions options;  // of the red JDI
   quantify::QuantifyResult red;
   std::optional<quantify::QuantifyResult> fused;
+  // The plan view that decides the faces (InspectOptions::decide_on_plan; null otherwise), and
+  // then the paper's three-vertex red rule at the same threshold, reported beside it.
+  std::shared_ptr<const PlanMap> plan;
+  std::optional<quantify::QuantifyResult> vertices;
   quantify::SpallSummary spalls;
   [[nodiscard]] const quantify::QuantifyResult& Deciding(JdiMode mode) const {
     return mode == JdiMode::kProbability ? *fused : red;
@@ -344,6 +350,10 @@ Quantified QuantifyJoint(const InspectOptions& o, const reconstruct::Reconstruct
                          const fs::path& mesh_path) {
   Quantified q;
   q.mesh = ReadMesh(mesh_path);
+  if (o.decide_on_plan) {
+    q.plan = std::make_shared<const PlanMap>(reconstruct::FuseReconstructionPlan(
+        recon, o.report_dir / "colored", o.report_dir / "probability", q.mesh, o.threads));
+  }
   // The stretch of joint measured.
   if (!o.window_x_mm.empty()) {
     q.window = {o.window_x_mm[0], o.window_x_mm[1], "option"};
@@ -351,10 +361,18 @@ Quantified QuantifyJoint(const InspectOptions& o, const reconstruct::Reconstruct
     q.window = ChooseJointWindow(recon, o.length_mm);
   }
   q.options = BuildQuantifyOptions(o, JdiMode::kRed, &recon, &q.window);
+  q.options.plan = q.plan.get();
   q.red = quantify::Quantify(q.mesh, q.options);
-  if (!q.mesh.damage.empty()) {
-    q.fused = quantify::Quantify(q.mesh,
-                                 BuildQuantifyOptions(o, JdiMode::kProbability, &recon, &q.window));
+  if (q.plan) {
+    quantify::QuantifyOptions by_vertices = q.options;
+    by_vertices.plan = nullptr;
+    q.vertices = quantify::Quantify(q.mesh, by_vertices);
+  }
+  if (!q.mesh.damage.empty() && (!q.plan || !q.plan->damage.empty())) {
+    quantify::QuantifyOptions fused = BuildQuantifyOptions(o, JdiMode::kProbability, &recon,
+                                                           &q.window);
+    fused.plan = q.plan.get();
+    q.fused = quantify::Quantify(q.mesh, fused);
   } else if (o.mode == JdiMode::kProbability) {
     throw InputError("--mode probability: the mesh has no fused damage probability");
   }
@@ -552,6 +570,7 @@ InspectResult RunInspection(const InspectOptions& o) {
     in.quantify = &q.options;
     in.red = &q.red;
     in.fused = q.fused ? &*q.fused : nullptr;
+    in.vertices = q.vertices ? &*q.vertices : nullptr;
     in.spalls = &q.spalls;
     in.window = &q.window;
     in.recon = &recon;

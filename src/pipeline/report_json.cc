@@ -25,6 +25,15 @@ nlohmann::json JdiByRuleJson(const ReportInputs& in) {
   j["red"] = JdiJson(*in.red);
   j["red"]["threshold"] = o.threshold;
   j["red"]["rule"] = std::string(quantify::DamageRuleName(o.rule));
+  // Where faces were decided: by the plan view of the damage under their centres, or by their
+  // three vertices (the paper). With the plan, the paper's rule is given beside it.
+  j["faces_decided_by"] = in.vertices ? "plan" : "vertices";
+  if (in.vertices) {
+    j["vertices"] = JdiJson(*in.vertices);
+    j["vertices"]["threshold"] = o.threshold;
+  } else {
+    j["vertices"] = nullptr;
+  }
   if (in.fused) {
     j["probability"] = JdiJson(*in.fused);
     j["probability"]["min_probability"] = o.min_probability;

@@ -76,6 +76,17 @@ void QuantifyOptions::Check() const {
   if (std::isnan(window_x_from) || std::isnan(window_x_to) || !(window_x_from < window_x_to)) {
     throw InputError("--window-x-mm: the window's start must be below its end");
   }
+  if (plan) {
+    const size_t cells = static_cast<size_t>(std::max(plan->width, 0)) *
+                         static_cast<size_t>(std::max(plan->height, 0));
+    if (plan->empty() || !(plan->cell_mm > 0) || plan->colors.size() != cells ||
+        plan->seen.size() != cells || (!plan->damage.empty() && plan->damage.size() != cells)) {
+      throw InputError("the plan of the damage is empty or malformed");
+    }
+    if (rule == DamageRule::kProbability && plan->damage.empty()) {
+      throw InputError("the probability rule needs a plan with damage probabilities");
+    }
+  }
   if (!std::isfinite(min_probability) || min_probability <= 0.0 || min_probability > 1.0) {
     throw InputError("--min-probability must be in (0, 1] (got " + std::to_string(min_probability) +
                      ")");
@@ -111,7 +122,19 @@ struct FaceScores {
   std::array<size_t, 256> faces_by_score{};
 };
 
-// A face's score is its vertices' lowest, or 0 where it is excluded: outside the window (not
+// The score of the plan's cell under a face's centre (mm): its colour's, or with the
+// probability rule its damage's; 0 where no view saw it.
+std::uint8_t PlanScore(const PlanMap& plan, const Eigen::Vector3d& centre_mm,
+                       const QuantifyOptions& options) {
+  const long c = plan.CellAt(centre_mm.x(), centre_mm.y());
+  if (c < 0) return 0;
+  const size_t k = static_cast<size_t>(c);
+  return static_cast<std::uint8_t>(options.rule == DamageRule::kProbability
+                                       ? ProbabilityScore(plan.damage[k])
+                                       : DamageScore(plan.colors[k], options.rule));
+}
+
+// A face's score is its vertices' lowest (or with a plan, its centre's cell's), or 0 where it is excluded: outside the window (not
 // surface either), inside a marker's quad, or in the sawcut groove. Fills the surface and
 // exclusion counts of `result` and its face_is_damage at `threshold`.
 FaceScores ScoreFaces(const ColoredMesh& mesh, const QuantifyOptions& options, int threshold,
@@ -136,7 +159,9 @@ FaceScores ScoreFaces(const ColoredMesh& mesh, const QuantifyOptions& options, i
       continue;
     }
     result.surface_area_mm2 += area;
-    std::uint8_t score = std::min({vertex_score[t[0]], vertex_score[t[1]], vertex_score[t[2]]});
+    std::uint8_t score =
+        options.plan ? PlanScore(*options.plan, c * options.scale_to_mm, options)
+                     : std::min({vertex_score[t[0]], vertex_score[t[1]], vertex_score[t[2]]});
     if (!options.excluded_quads.empty() || groove) {
       bool in_marker = false;
       for (const auto& q : options.excluded_quads) {

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "io/colored_mesh.h"
+#include "io/plan_map.h"
 #include "quantify/damage_regions.h"
 #include "quantify/damage_rule.h"
 
@@ -61,6 +62,12 @@ struct QuantifyOptions {
   // whole mesh (the paper).
   double window_x_from = -std::numeric_limits<double>::infinity();
   double window_x_to = std::numeric_limits<double>::infinity();
+  // The plan view of the damage (io/plan_map.h, in mm), or null. When given, a face's damage is
+  // decided by the plan's cell under its centre (its colour by `rule` and `threshold`, or its
+  // probability by min_probability) instead of by its three vertices: the damage's outline as
+  // the views see it on the slab plane, kept at its size however rough the surface below it
+  // and however few cells a spot spans. The caller keeps it alive.
+  const PlanMap* plan = nullptr;
 
   // Throws InputError naming the offending option.
   void Check() const;

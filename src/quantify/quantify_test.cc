@@ -372,5 +372,75 @@ TEST(PaintDamageGreen, DamagedFacesGreenOthersUnchanged) {
   EXPECT_NEAR(again.surface_area_mm2, r.surface_area_mm2, 1e-9);
 }
 
+// A plan of `cell` mm over [0, w] x [0, h] mm, grey, red inside [x0, x1] x [y0, y1].
+PlanMap PlanWithRed(double w, double h, double cell, double x0, double x1, double y0, double y1) {
+  PlanMap plan;
+  plan.cell_mm = cell;
+  plan.width = static_cast<int>(w / cell) + 1;
+  plan.height = static_cast<int>(h / cell) + 1;
+  const size_t n = static_cast<size_t>(plan.width) * static_cast<size_t>(plan.height);
+  plan.colors.assign(n, testing::kConcreteGrey);
+  plan.seen.assign(n, 1);
+  plan.damage.assign(n, 0.f);
+  for (int gy = 0; gy < plan.height; ++gy) {
+    for (int gx = 0; gx < plan.width; ++gx) {
+      const double x = gx * cell, y = gy * cell;
+      if (x >= x0 && x <= x1 && y >= y0 && y <= y1) {
+        const size_t c = static_cast<size_t>(gy) * static_cast<size_t>(plan.width) +
+                         static_cast<size_t>(gx);
+        plan.colors[c] = kDamageRed;
+        plan.damage[c] = 0.9f;
+      }
+    }
+  }
+  return plan;
+}
+
+TEST(Quantify, ThePlanDecidesFacesByTheirCentres) {
+  // The vertices say nothing (grey); the plan's red 30 x 8 mm patch decides.
+  const ColoredMesh grey = MakeGrid(100, 40, 1.0, {0.0, 0.0},
+                                    [](double, double) { return testing::kConcreteGrey; });
+  const PlanMap plan = PlanWithRed(100, 40, 0.25, 20, 50, 10, 18);
+  QuantifyOptions o;
+  o.plan = &plan;
+  const QuantifyResult r = Quantify(grey, o);
+  EXPECT_NEAR(r.damage_area_mm2, 240.0, 1e-9);
+  EXPECT_EQ(r.faces_damaged, 30u * 8u * 2u);
+  // A spot narrower than two faces: three red vertices never meet, the face centres do.
+  const PlanMap spot = PlanWithRed(100, 40, 0.25, 20.5, 21.5, 10.25, 10.75);
+  o.plan = &spot;
+  EXPECT_GT(Quantify(grey, o).damage_area_mm2, 0.0);
+  // Red vertices over a grey plan are not damage; without the plan they are.
+  const PlanMap none = PlanWithRed(100, 40, 0.25, 1, 0, 1, 0);
+  o.plan = &none;
+  EXPECT_EQ(Quantify(SlabWithPatch(), o).faces_damaged, 0u);
+  o.plan = nullptr;
+  EXPECT_EQ(Quantify(SlabWithPatch(), o).faces_damaged, 30u * 8u * 2u);
+  // The probability rule reads the plan's damage.
+  o.plan = &plan;
+  o.rule = DamageRule::kProbability;
+  ColoredMesh with_damage = grey;
+  with_damage.damage.assign(grey.positions.size(), 0.f);
+  EXPECT_NEAR(Quantify(with_damage, o).damage_area_mm2, 240.0, 1e-9);
+}
+
+TEST(Quantify, UnseenPlanCellsAreNoDamageAndAMalformedPlanIsRefused) {
+  PlanMap plan = PlanWithRed(100, 40, 0.5, 20, 50, 10, 18);
+  std::fill(plan.seen.begin(), plan.seen.end(), 0);
+  QuantifyOptions o;
+  o.plan = &plan;
+  EXPECT_EQ(Quantify(SlabWithPatch(), o).faces_damaged, 0u);
+  PlanMap broken = plan;
+  broken.colors.pop_back();
+  o.plan = &broken;
+  EXPECT_THROW(o.Check(), InputError);
+  PlanMap no_damage = PlanWithRed(100, 40, 0.5, 20, 50, 10, 18);
+  no_damage.damage.clear();
+  o.plan = &no_damage;
+  EXPECT_NO_THROW(o.Check());
+  o.rule = DamageRule::kProbability;
+  EXPECT_THROW(o.Check(), InputError);
+}
+
 }  // namespace
 }  // namespace jointdq::quantify

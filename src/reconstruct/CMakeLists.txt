@@ -23,6 +23,7 @@ add_library(jointdq_reconstruct
   reconstruct_files.cc
   sfm.cc
   view_fusion.cc
+  plan_fusion.cc
 )
 target_link_libraries(jointdq_reconstruct
   PUBLIC jointdq_io Eigen3::Eigen opencv_core
@@ -32,7 +33,7 @@ target_link_libraries(jointdq_reconstruct
 
 jointdq_add_test(reconstruct_test SLOW "Reconstruct.*"
   SOURCES colmap_sfm_test.cc exif_test.cc frames_test.cc geometry_test.cc joint_line_test.cc orientation_test.cc sfm_test.cc
-          reconstruct_files_test.cc
+          plan_fusion_test.cc reconstruct_files_test.cc
           reconstruct_test.cc
-  LIBS jointdq_reconstruct jointdq_synth jointdq_metrics jointdq_quantify opencv_core opencv_imgproc
+  LIBS jointdq_reconstruct jointdq_synth jointdq_metrics jointdq_quantify jointdq_testing opencv_core opencv_imgproc
        opencv_imgcodecs PkgConfig::EXIV2 nlohmann_json::nlohmann_json fmt::fmt)

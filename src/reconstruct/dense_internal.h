@@ -3,6 +3,7 @@
 // (plane_sweep.h, height_map.h, view_fusion.h).
 #pragma once
 
+#include <filesystem>
 #include <opencv2/core.hpp>
 #include <vector>
 
@@ -44,5 +45,17 @@ void HeightGridMesh(DenseResult& r);
 // sized colour or probability picture.
 void FuseViews(const DenseInput& in, const std::vector<int>& color_ids, const DenseOptions& o,
                const std::vector<char>& keep, DenseResult& r);
+
+// Shared by the vertices' and the plan's fusion (view_fusion.cc):
+// The bilinear value of the CV_32F picture m at (x, y), inside it.
+[[nodiscard]] float SampleGrey(const cv::Mat& m, double x, double y);
+// A colour frame (BGR), which must have the size of its camera's frames (FileError otherwise).
+[[nodiscard]] cv::Mat ReadColorFrame(const std::filesystem::path& path,
+                                     const CameraIntrinsics& intrinsics);
+// An 8- or 16-bit grey probability map of a frame of `size`, as CV_32F in [0, 1].
+[[nodiscard]] cv::Mat ReadProbabilityMap(const std::filesystem::path& path, const cv::Size& size);
+// The nearest integer, halves away from zero: std::lround without its library call, which was a
+// fifth of the colours' time (a vertex and a view take several).
+inline int RoundToInt(double v) { return static_cast<int>(v < 0 ? v - 0.5 : v + 0.5); }
 
 }  // namespace jointdq::reconstruct::detail

@@ -36,7 +36,6 @@ std::uint8_t WeightedMedian(std::vector<std::pair<std::uint8_t, double>>& sample
 }
 
 namespace detail {
-namespace {
 
 float SampleGrey(const cv::Mat& m, double x, double y) {
   const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
@@ -46,6 +45,31 @@ float SampleGrey(const cv::Mat& m, double x, double y) {
   return (1 - fy) * ((1 - fx) * at(y0, x0) + fx * at(y0, x1)) +
          fy * ((1 - fx) * at(y1, x0) + fx * at(y1, x1));
 }
+
+cv::Mat ReadColorFrame(const std::filesystem::path& path, const CameraIntrinsics& intrinsics) {
+  cv::Mat bgr = cv::imread(path.string(), cv::IMREAD_COLOR);
+  if (bgr.empty()) throw FileError(path, "cannot read the image");
+  if (bgr.cols != intrinsics.width || bgr.rows != intrinsics.height) {
+    throw FileError(path, fmt::format("is {}x{}, the frames {}x{}", bgr.cols, bgr.rows,
+                                      intrinsics.width, intrinsics.height));
+  }
+  return bgr;
+}
+
+cv::Mat ReadProbabilityMap(const std::filesystem::path& path, const cv::Size& size) {
+  const cv::Mat raw = cv::imread(path.string(), cv::IMREAD_ANYDEPTH);
+  if (raw.empty() || raw.channels() != 1) {
+    throw FileError(path, "cannot read it as a grey probability map");
+  }
+  if (raw.cols != size.width || raw.rows != size.height) {
+    throw FileError(path, "has another size than its frame");
+  }
+  cv::Mat prob;
+  raw.convertTo(prob, CV_32F, raw.depth() == CV_16U ? 1.0 / 65535.0 : 1.0 / 255.0);
+  return prob;
+}
+
+namespace {
 
 // The height field (DenseResult::height) that decides which views see a vertex.
 struct HeightField {
@@ -59,10 +83,6 @@ HeightField FieldOf(const DenseResult& r) {
   for (const Eigen::Vector3d& p : r.mesh.positions) top = std::max(top, p.z());
   return {r.height, r.x0, r.y0, r.cell, top};
 }
-
-// The nearest integer, halves away from zero: std::lround without its library call, which was a
-// fifth of the colours' time (a vertex and a view take several).
-inline int RoundToInt(double v) { return static_cast<int>(v < 0 ? v - 0.5 : v + 0.5); }
 
 // Whether the camera at `center` sees the surface point p: a march from p towards it, one cell
 // of horizontal travel at a time, until the ray is above the whole surface or leaves the grid;
@@ -88,31 +108,6 @@ bool Visible(const HeightField& f, const Eigen::Vector3d& p, const Eigen::Vector
     if (!std::isnan(h) && h > ray_z + half) return false;
   }
   return true;
-}
-
-// A colour frame (BGR), which must have the size of its camera's frames.
-cv::Mat ReadColorFrame(const std::filesystem::path& path, const CameraIntrinsics& intrinsics) {
-  cv::Mat bgr = cv::imread(path.string(), cv::IMREAD_COLOR);
-  if (bgr.empty()) throw FileError(path, "cannot read the image");
-  if (bgr.cols != intrinsics.width || bgr.rows != intrinsics.height) {
-    throw FileError(path, fmt::format("is {}x{}, the frames {}x{}", bgr.cols, bgr.rows,
-                                      intrinsics.width, intrinsics.height));
-  }
-  return bgr;
-}
-
-// An 8- or 16-bit grey probability map of a frame of `size`, as CV_32F in [0, 1].
-cv::Mat ReadProbabilityMap(const std::filesystem::path& path, const cv::Size& size) {
-  const cv::Mat raw = cv::imread(path.string(), cv::IMREAD_ANYDEPTH);
-  if (raw.empty() || raw.channels() != 1) {
-    throw FileError(path, "cannot read it as a grey probability map");
-  }
-  if (raw.cols != size.width || raw.rows != size.height) {
-    throw FileError(path, "has another size than its frame");
-  }
-  cv::Mat prob;
-  raw.convertTo(prob, CV_32F, raw.depth() == CV_16U ? 1.0 / 65535.0 : 1.0 / 255.0);
-  return prob;
 }
 
 // What each colour view sees of each fused vertex, at k * views + (the view's index) for the
