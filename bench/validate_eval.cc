@@ -297,6 +297,10 @@ struct JointResult {
   // The damage seen from above (mm2): the truth's, and the report's beside its 3D area (the
   // report's mesh quantified with the report's settings, in its own frame and mm).
   double truth_planimetric = 0, report_area = 0, report_planimetric = 0;
+  // The same with the faces decided the other way (by their vertices where the report decided
+  // on the plan, and on the plan where it decided by the vertices).
+  double other_area = 0, other_planimetric = 0;
+  std::string decided_on = "vertices";
   std::map<std::string, Score> by_rule;  // "190".."250", "fused"
   bool truth_ok = true, decided_ok = true;
   double decided_jdi = 0;
@@ -310,6 +314,8 @@ struct EvalOptions {
   // Overrides of the report's own quantify settings (unset: the report's).
   std::optional<double> groove_width_mm;
   std::optional<double> groove_rim_mm;
+  std::optional<double> groove_margin_mm;
+  std::optional<double> plan_cell_mm;
   std::optional<double> groove_max_height_mm;  // also sets the height margin to 1 mm
   std::optional<double> groove_height_margin_mm;
   std::optional<double> grow_depth_mm;
@@ -318,10 +324,13 @@ struct EvalOptions {
   bool hysteresis = false;
   bool groove_profile = false;
   bool vertex_votes = false;
+  bool plan_votes = false;
   bool iso_split = false;
   bool diagnostics = false;
-  // Faces decided by their three vertices even where the report decided them on the plan.
+  // The tables' thresholds decided by the faces' three vertices or on the plan, whichever the
+  // report decided by unless one of these says.
   bool vertices = false;
+  bool plan = false;
 };
 
 using FaceSet = std::vector<std::uint8_t>;  // per face, 1 = damaged
@@ -392,6 +401,7 @@ jointdq::quantify::QuantifyOptions ReportQuantifyOptions(const JointFiles& f,
   // Reports from before the groove's rim rule (no "rim_mm"): a rim as wide as the groove's
   // half width reproduces them.
   o.groove_rim_mm = eo.groove_rim_mm.value_or(groove.value("rim_mm", 0.5 * o.groove_width_mm));
+  o.groove_margin_mm = eo.groove_margin_mm.value_or(groove.value("margin_mm", 0.0));
   // Reports from before the rule for surfaces above the slab at the groove: none.
   o.groove_max_height_mm = groove.value("max_height_mm", 0.0);
   o.groove_height_margin_mm = groove.value("height_margin_mm", 0.0);
@@ -422,9 +432,12 @@ jointdq::quantify::QuantifyOptions ByProbability(jointdq::quantify::QuantifyOpti
 
 // The tables' rules: red at each of kThresholds ("190".."250") and the fused probability at
 // the default minimum ("fused"; when the mesh has one), decided as `base` decides (on its plan
-// when it has one), and the paper's three red vertices at 230 ("vert"; "230" without a plan).
+// when it has one), and red at 230 decided by the three vertices ("vert") and on the plan
+// ("plan").
 std::map<std::string, FaceSet> DamageByRule(const ColoredMesh& mesh,
-                                            const jointdq::quantify::QuantifyOptions& base) {
+                                            const jointdq::quantify::QuantifyOptions& base,
+                                            const jointdq::quantify::QuantifyOptions& by_vertices,
+                                            const jointdq::quantify::QuantifyOptions& by_plan) {
   std::map<std::string, FaceSet> damage;
   for (int t : kThresholds) {
     jointdq::quantify::QuantifyOptions o = base;
@@ -434,10 +447,10 @@ std::map<std::string, FaceSet> DamageByRule(const ColoredMesh& mesh,
   if (!mesh.damage.empty() && (!base.plan || !base.plan->damage.empty())) {
     damage["fused"] = DamagedFaces(mesh, ByProbability(base, base.min_probability));
   }
-  jointdq::quantify::QuantifyOptions vertices = base;
-  vertices.plan = nullptr;
-  vertices.threshold = 230;
-  damage["vert"] = base.plan ? DamagedFaces(mesh, vertices) : damage.at("230");
+  for (auto [key, o] : {std::pair{"vert", by_vertices}, std::pair{"plan", by_plan}}) {
+    o.threshold = 230;
+    damage[key] = DamagedFaces(mesh, o);
+  }
   return damage;
 }
 
@@ -941,6 +954,27 @@ void PrintVertexVotes(const Comparison& c, const JointResult& r, const FaceSet& 
   }
 }
 
+// The plan's faces at t = 230 that also have at least 1 or 2 of their three vertices red: the
+// plan and the surface's own colours agreeing.
+void PrintPlanVotes(const Comparison& c, const JointResult& r, const FaceSet& plan230) {
+  const ColoredMesh& mesh = c.mesh;
+  for (int k = 1; k <= 2; ++k) {
+    FaceSet d(mesh.triangles.size(), 0);
+    for (size_t f = 0; f < mesh.triangles.size(); ++f) {
+      int red = 0;
+      for (int v = 0; v < 3; ++v) {
+        red += jointdq::quantify::IsDamageColor(mesh.colors[mesh.triangles[f][v]], 230,
+                                                jointdq::quantify::DamageRule::kRed);
+      }
+      d[f] = plan230[f] && red >= k;
+    }
+    const Score sc = ScoreOf(c, d);
+    std::fprintf(stderr,
+                 "%s plan and >= %d of 3 red: recall %.1f %% error %.1f %% JDI %.2f (true %.2f)\n",
+                 r.name.c_str(), k, 100 * sc.recall, 100 * sc.error, sc.jdi, r.truth_jdi);
+  }
+}
+
 // Top-down comparison at t = 230: green both, red missed, blue false, grey surface.
 void WriteDiffPng(const Comparison& c, const LabelGrid& pred, const fs::path& path) {
   const LabelGrid& grid = c.gt_grid;
@@ -1085,6 +1119,7 @@ void PrintDiagnostics(const Comparison& c, const JointResult& r, const JointFile
     PrintAreaSplit(c, red230, f, groove_width);
   }
   if (eo.vertex_votes) PrintVertexVotes(c, r, red230);
+  if (eo.plan_votes) PrintPlanVotes(c, r, damage.at("plan"));
   if (eo.diagnostics) {
     WriteDiffPng(c, pred, report_dir / "validate_diff.png");
     PrintMissedBeyondRim(c, pred);
@@ -1098,21 +1133,40 @@ JointResult Evaluate(const fs::path& synth, const fs::path& report_dir, const Ev
   JointResult r = ReportFacts(synth.filename().string(), f);
   // Damage in the report's frame, with the report's exclusions; the scores below compare it
   // with the truth once the mesh is aligned (face indices do not change).
-  jointdq::quantify::QuantifyOptions base = ReportQuantifyOptions(f, eo);
-  // Faces decided on the plan of the damage where the report decided them so (the colour-masked
-  // frames fused on the slab plane, reconstruct/plan_fusion.h).
-  std::optional<jointdq::PlanMap> plan;
-  const nlohmann::json jdi = f.report.value("jdi", nlohmann::json::object());
-  if (!eo.vertices && jdi.value("faces_decided_by", "vertices") == "plan") {
-    plan = jointdq::reconstruct::FuseReconstructionPlan(
-        jointdq::reconstruct::ReadReconstructResult(report_dir / "reconstruction"),
-        report_dir / "colored", report_dir / "probability", f.mesh, 2);
-    base.plan = &*plan;
+  // The faces decided by their three vertices and on the plan of the damage (the colour-masked
+  // frames fused on the slab plane, reconstruct/plan_fusion.h), each with its own groove rule
+  // unless the flags override it; the thresholds as the report decided unless they say.
+  const jointdq::quantify::QuantifyOptions reported = ReportQuantifyOptions(f, eo);
+  const jointdq::PlanMap plan = jointdq::reconstruct::FuseReconstructionPlan(
+      jointdq::reconstruct::ReadReconstructResult(report_dir / "reconstruction"),
+      report_dir / "colored", report_dir / "probability", f.mesh, 2, reported.window_x_from - 1,
+      reported.window_x_to + 1, eo.plan_cell_mm.value_or(0));
+  const bool report_on_plan =
+      f.report.value("jdi", nlohmann::json::object()).value("faces_decided_by", "") == "plan";
+  jointdq::quantify::QuantifyOptions by_vertices = reported, by_plan = reported;
+  if (report_on_plan) {
+    by_vertices.groove_rim_mm = jointdq::quantify::QuantifyOptions().groove_rim_mm;
+    by_vertices.groove_margin_mm = 0;
+  } else {
+    by_plan = jointdq::quantify::DecidedOnPlan(reported, nullptr);
   }
-  const std::map<std::string, FaceSet> damage = DamageByRule(f.mesh, base);
+  for (auto* o : {&by_vertices, &by_plan}) {
+    if (eo.groove_rim_mm) o->groove_rim_mm = *eo.groove_rim_mm;
+    if (eo.groove_margin_mm) o->groove_margin_mm = *eo.groove_margin_mm;
+  }
+  by_vertices.plan = nullptr;
+  by_plan.plan = &plan;
+  const bool on_plan = eo.plan || (report_on_plan && !eo.vertices);
+  const jointdq::quantify::QuantifyOptions base = on_plan ? by_plan : by_vertices;
+  const std::map<std::string, FaceSet> damage = DamageByRule(f.mesh, base, by_vertices, by_plan);
   const jointdq::quantify::QuantifyResult areas = jointdq::quantify::Quantify(f.mesh, base);
   r.report_area = areas.damage_area_mm2;
   r.report_planimetric = areas.damage_planimetric_area_mm2;
+  const jointdq::quantify::QuantifyResult other =
+      jointdq::quantify::Quantify(f.mesh, on_plan ? by_vertices : by_plan);
+  r.other_area = other.damage_area_mm2;
+  r.other_planimetric = other.damage_planimetric_area_mm2;
+  r.decided_on = on_plan ? "plan" : "vertices";
   std::vector<Variant> variants;
   if (eo.prob_sweep && !f.mesh.damage.empty()) variants = ProbabilitySweep(f.mesh, base);
   if (eo.hysteresis && !f.mesh.damage.empty()) {
@@ -1217,6 +1271,9 @@ struct SwitchFlag {
 const ValueFlag kValueFlags[] = {
     {"--groove-width-mm", &EvalOptions::groove_width_mm, "sawcut groove width excluded"},
     {"--groove-rim-mm", &EvalOptions::groove_rim_mm, "groove rim (groove at any height)"},
+    {"--plan-cell-mm", &EvalOptions::plan_cell_mm, "the plan's cell (default: the mesh's)"},
+    {"--groove-margin-mm", &EvalOptions::groove_margin_mm,
+     "the groove's exclusion this much beyond each measured edge"},
     {"--groove-max-height-mm", &EvalOptions::groove_max_height_mm,
      "a surface at the groove higher than this is groove (margin 1 mm)"},
     {"--groove-height-margin-mm", &EvalOptions::groove_height_margin_mm,
@@ -1236,10 +1293,14 @@ const SwitchFlag kSwitchFlags[] = {
      "print the sawcut groove's cross-section, truth and measured"},
     {"--vertex-votes", &EvalOptions::vertex_votes,
      "score faces with at least 1, 2 or 3 of their vertices red at t = 230"},
+    {"--plan-votes", &EvalOptions::plan_votes,
+     "score the plan's faces at t = 230 that also have at least 1 or 2 vertices red"},
     {"--iso-split", &EvalOptions::iso_split,
      "score the fused probability's iso-line: faces straddling it split 16-fold"},
     {"--vertices", &EvalOptions::vertices,
-     "decide faces by their three vertices where the report decided on the plan"},
+     "the thresholds' faces decided by their three vertices, whatever the report did"},
+    {"--plan", &EvalOptions::plan,
+     "the thresholds' faces decided on the plan, whatever the report did"},
 };
 
 void PrintUsage(std::FILE* out) {
@@ -1308,7 +1369,7 @@ void PrintCells(double recall_percent, double error_percent, double jdi) {
 }
 void PrintEmptyCells() { std::printf(" %6s %6s %7s |", "-", "-", "-"); }
 
-constexpr const char* kRules[] = {"190", "210", "230", "250", "fused", "vert"};
+constexpr const char* kRules[] = {"190", "210", "230", "250", "fused", "vert", "plan"};
 
 // Table 2: per joint and rule recall, error and JDI, then their mean and the pooled recall and
 // error over all the joints' true damage.
@@ -1412,26 +1473,34 @@ void PrintBySurface(const std::vector<JointResult>& results) {
 // The report's damaged area both ways against the truth's: the 3D surface (the paper's, the
 // JDI's) and the planimetric area (seen from above).
 void PrintAreas(const std::vector<JointResult>& results) {
+  const std::string on = results.empty() ? "vertices" : results.front().decided_on;
+  const std::string other = on == "plan" ? "vertices" : "plan";
   std::printf(
-      "\ndamaged area, report against truth (mm2; error = report / truth - 1)\n"
-      "%-14s %9s %9s %8s | %9s %9s %8s\n",
-      "joint", "true 3D", "report", "error", "true plan", "report", "error");
-  double e3 = 0, ep = 0;
+      "\ndamaged area, report against truth (mm2; error = report / truth - 1); faces decided "
+      "on the %s, then on the %s\n%-14s %9s %9s %8s | %9s %9s %8s || %9s %8s | %9s %8s\n",
+      on.c_str(), other.c_str(), "joint", "true 3D", "report", "error", "true plan", "report",
+      "error", "3D", "error", "plan", "error");
+  double e[4] = {0, 0, 0, 0};
   int n = 0;
   for (const JointResult& r : results) {
-    const double d3 = r.report_area / r.truth_area - 1,
-                 dp = r.report_planimetric / r.truth_planimetric - 1;
-    std::printf("%-14s %9.1f %9.1f %7.1f%% | %9.1f %9.1f %7.1f%%\n", r.name.c_str(), r.truth_area,
-                r.report_area, 100 * d3, r.truth_planimetric, r.report_planimetric, 100 * dp);
-    if (std::isfinite(d3) && std::isfinite(dp)) {
-      e3 += std::abs(d3);
-      ep += std::abs(dp);
+    const double d[4] = {r.report_area / r.truth_area - 1,
+                         r.report_planimetric / r.truth_planimetric - 1,
+                         r.other_area / r.truth_area - 1,
+                         r.other_planimetric / r.truth_planimetric - 1};
+    std::printf("%-14s %9.1f %9.1f %7.1f%% | %9.1f %9.1f %7.1f%% || %9.1f %7.1f%% | %9.1f %7.1f%%\n",
+                r.name.c_str(), r.truth_area, r.report_area, 100 * d[0], r.truth_planimetric,
+                r.report_planimetric, 100 * d[1], r.other_area, 100 * d[2], r.other_planimetric,
+                100 * d[3]);
+    if (std::all_of(std::begin(d), std::end(d), [](double v) { return std::isfinite(v); })) {
+      for (int k = 0; k < 4; ++k) e[k] += std::abs(d[k]);
       ++n;
     }
   }
   if (n > 0) {
-    std::printf("%-14s %9s %9s %7.1f%% | %9s %9s %7.1f%%  (mean |error|)\n", "mean", "", "",
-                100 * e3 / n, "", "", 100 * ep / n);
+    std::printf("%-14s %9s %9s %7.1f%% | %9s %9s %7.1f%% || %9s %7.1f%% | %9s %7.1f%%  (mean "
+                "|error|)\n",
+                "mean", "", "", 100 * e[0] / n, "", "", 100 * e[1] / n, "", 100 * e[2] / n, "",
+                100 * e[3] / n);
   }
 }
 

@@ -164,6 +164,9 @@ void AddQuantifyCommand(CLI::App& app) {
                   "Nearer the joint line than this inside the groove's edge, a face is groove "
                   "at any height (the reconstruction bridges a groove it did not see into)")
       ->capture_default_str();
+  cmd->add_option("--groove-margin-mm", args->options.groove_margin_mm,
+                  "The groove's exclusion reaches this much beyond each of its measured edges")
+      ->capture_default_str();
   cmd->add_option("--groove-max-height-mm", args->options.groove_max_height_mm,
                   "Within --groove-height-margin-mm beyond the groove's half width, a face more "
                   "than this above the slab is groove too: nothing at a sawcut stands above the "

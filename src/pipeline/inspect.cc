@@ -150,6 +150,7 @@ quantify::QuantifyOptions BuildQuantifyOptions(const InspectOptions& o, JdiMode 
     q.excluded_quads.push_back(quantify::ScaleQuad(quad, o.marker_exclusion_scale));
   }
   if (o.exclude_groove) q.groove_width_mm = recon->groove_width_mm;
+
   if (window) {
     q.window_x_from = window->x_from_mm;
     q.window_x_to = window->x_to_mm;
@@ -336,10 +337,11 @@ struct Quantified {
   quantify::QuantifyOptions options;  // of the red JDI
   quantify::QuantifyResult red;
   std::optional<quantify::QuantifyResult> fused;
-  // The plan view that decides the faces (InspectOptions::decide_on_plan; null otherwise), and
-  // then the paper's three-vertex red rule at the same threshold, reported beside it.
+  // The plan view of the damage (the colour-masked frames fused on the slab plane), and the
+  // red rule at the same threshold decided the other way than InspectOptions::decide_on_plan
+  // says: on the plan when the vertices decide, on the vertices when the plan does.
   std::shared_ptr<const PlanMap> plan;
-  std::optional<quantify::QuantifyResult> vertices;
+  quantify::QuantifyResult other;
   quantify::SpallSummary spalls;
   [[nodiscard]] const quantify::QuantifyResult& Deciding(JdiMode mode) const {
     return mode == JdiMode::kProbability ? *fused : red;
@@ -350,29 +352,27 @@ Quantified QuantifyJoint(const InspectOptions& o, const reconstruct::Reconstruct
                          const fs::path& mesh_path) {
   Quantified q;
   q.mesh = ReadMesh(mesh_path);
-  if (o.decide_on_plan) {
-    q.plan = std::make_shared<const PlanMap>(reconstruct::FuseReconstructionPlan(
-        recon, o.report_dir / "colored", o.report_dir / "probability", q.mesh, o.threads));
-  }
   // The stretch of joint measured.
   if (!o.window_x_mm.empty()) {
     q.window = {o.window_x_mm[0], o.window_x_mm[1], "option"};
   } else if (!o.whole_mesh) {
     q.window = ChooseJointWindow(recon, o.length_mm);
   }
-  q.options = BuildQuantifyOptions(o, JdiMode::kRed, &recon, &q.window);
-  q.options.plan = q.plan.get();
+  // Over the window (and a cell or two beyond it): no face outside it is damage.
+  q.plan = std::make_shared<const PlanMap>(reconstruct::FuseReconstructionPlan(
+      recon, o.report_dir / "colored", o.report_dir / "probability", q.mesh, o.threads,
+      q.window.x_from_mm - 1, q.window.x_to_mm + 1));
+  const quantify::QuantifyOptions by_vertices =
+      BuildQuantifyOptions(o, JdiMode::kRed, &recon, &q.window);
+  const quantify::QuantifyOptions by_plan = quantify::DecidedOnPlan(by_vertices, q.plan.get());
+  q.options = o.decide_on_plan ? by_plan : by_vertices;
   q.red = quantify::Quantify(q.mesh, q.options);
-  if (q.plan) {
-    quantify::QuantifyOptions by_vertices = q.options;
-    by_vertices.plan = nullptr;
-    q.vertices = quantify::Quantify(q.mesh, by_vertices);
-  }
-  if (!q.mesh.damage.empty() && (!q.plan || !q.plan->damage.empty())) {
-    quantify::QuantifyOptions fused = BuildQuantifyOptions(o, JdiMode::kProbability, &recon,
-                                                           &q.window);
-    fused.plan = q.plan.get();
-    q.fused = quantify::Quantify(q.mesh, fused);
+  q.other = quantify::Quantify(q.mesh, o.decide_on_plan ? by_vertices : by_plan);
+  if (!q.mesh.damage.empty() && (!o.decide_on_plan || !q.plan->damage.empty())) {
+    const quantify::QuantifyOptions fused =
+        BuildQuantifyOptions(o, JdiMode::kProbability, &recon, &q.window);
+    q.fused = quantify::Quantify(
+        q.mesh, o.decide_on_plan ? quantify::DecidedOnPlan(fused, q.plan.get()) : fused);
   } else if (o.mode == JdiMode::kProbability) {
     throw InputError("--mode probability: the mesh has no fused damage probability");
   }
@@ -570,7 +570,8 @@ InspectResult RunInspection(const InspectOptions& o) {
     in.quantify = &q.options;
     in.red = &q.red;
     in.fused = q.fused ? &*q.fused : nullptr;
-    in.vertices = q.vertices ? &*q.vertices : nullptr;
+    in.other = &q.other;
+    in.decided_on_plan = o.decide_on_plan;
     in.spalls = &q.spalls;
     in.window = &q.window;
     in.recon = &recon;

@@ -61,7 +61,7 @@ struct InspectOptions {
   // Where a face's damage is decided. True: by the plan view of the damage under its centre,
   // the colour-masked frames fused on the slab plane (reconstruct/plan_fusion.h). False: by
   // its three vertices' colours (the paper's rule), which is reported beside the plan's.
-  bool decide_on_plan = true;
+  bool decide_on_plan = false;
   double length_mm = 500, dmax_mm = 25, accept_below_percent = 3.0;
   quantify::SeverityOptions severity;
   // Faces on the scale markers are never damage: each marker's black square scaled by this

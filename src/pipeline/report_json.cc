@@ -27,12 +27,16 @@ nlohmann::json JdiByRuleJson(const ReportInputs& in) {
   j["red"]["rule"] = std::string(quantify::DamageRuleName(o.rule));
   // Where faces were decided: by the plan view of the damage under their centres, or by their
   // three vertices (the paper). With the plan, the paper's rule is given beside it.
-  j["faces_decided_by"] = in.vertices ? "plan" : "vertices";
-  if (in.vertices) {
-    j["vertices"] = JdiJson(*in.vertices);
-    j["vertices"]["threshold"] = o.threshold;
-  } else {
-    j["vertices"] = nullptr;
+  j["faces_decided_by"] = in.decided_on_plan ? "plan" : "vertices";
+  const quantify::QuantifyResult* by_plan = in.decided_on_plan ? in.red : in.other;
+  const quantify::QuantifyResult* by_vertices = in.decided_on_plan ? in.other : in.red;
+  for (const auto& [key, r] : {std::pair{"plan", by_plan}, std::pair{"vertices", by_vertices}}) {
+    if (r) {
+      j[key] = JdiJson(*r);
+      j[key]["threshold"] = o.threshold;
+    } else {
+      j[key] = nullptr;
+    }
   }
   if (in.fused) {
     j["probability"] = JdiJson(*in.fused);
@@ -93,6 +97,7 @@ nlohmann::json GrooveExcludedJson(const ReportInputs& in) {
   return {
       {"enabled", in.options->exclude_groove},   {"width_mm", q.groove_width_mm},
       {"min_depth_mm", q.groove_min_depth_mm},   {"rim_mm", q.groove_rim_mm},
+      {"margin_mm", q.groove_margin_mm},
       {"max_height_mm", q.groove_max_height_mm}, {"height_margin_mm", q.groove_height_margin_mm},
       {"area_mm2", in.red->groove_area_mm2},     {"red_area_mm2", in.red->groove_damage_area_mm2}};
 }

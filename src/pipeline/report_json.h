@@ -24,9 +24,10 @@ struct ReportInputs {
   const quantify::QuantifyResult* red = nullptr;        // the red rule on the colour-masked mesh
   const quantify::QuantifyResult* fused =
       nullptr;  // the fused probability; null when the mesh has none
-  // The paper's rule (three red vertices) at the red threshold, when the plan decided the red
-  // and probability results; null when the vertices decided them.
-  const quantify::QuantifyResult* vertices = nullptr;
+  // Whether the plan view decided the faces of `red` and `fused` (else their vertices), and the
+  // red rule decided the other way (null: not measured).
+  bool decided_on_plan = false;
+  const quantify::QuantifyResult* other = nullptr;
   const quantify::SpallSummary* spalls = nullptr;  // of the deciding result
   const JointWindow* window = nullptr;             // the stretch of joint measured
   const reconstruct::ReconstructResult* recon = nullptr;

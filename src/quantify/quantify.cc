@@ -58,6 +58,9 @@ void QuantifyOptions::Check() const {
   if (!std::isfinite(groove_min_depth_mm) || groove_min_depth_mm < 0) {
     throw InputError("--groove-min-depth-mm must be 0 or more");
   }
+  if (!std::isfinite(groove_margin_mm) || groove_margin_mm < 0 || groove_margin_mm > 10) {
+    throw InputError("--groove-margin-mm must be 0 to 10 mm");
+  }
   if (!std::isfinite(groove_rim_mm) || groove_rim_mm < 0) {
     throw InputError("--groove-rim-mm must be 0 or more");
   }
@@ -91,6 +94,13 @@ void QuantifyOptions::Check() const {
     throw InputError("--min-probability must be in (0, 1] (got " + std::to_string(min_probability) +
                      ")");
   }
+}
+
+QuantifyOptions DecidedOnPlan(QuantifyOptions options, const PlanMap* plan) {
+  options.plan = plan;
+  options.groove_rim_mm = 0;
+  options.groove_margin_mm = kPlanGrooveMarginMm;
+  return options;
 }
 
 double JdiPercent(double damage_area_mm2, double length_mm, double dmax_mm) {
@@ -176,8 +186,8 @@ FaceScores ScoreFaces(const ColoredMesh& mesh, const QuantifyOptions& options, i
       }
       const double y_mm = c.y() * options.scale_to_mm, z_mm = c.z() * options.scale_to_mm;
       if (groove && !in_marker &&
-          (InSawcutGroove(y_mm, z_mm, options.groove_width_mm, options.groove_min_depth_mm,
-                          options.groove_rim_mm) ||
+          (InSawcutGroove(y_mm, z_mm, options.groove_width_mm + 2 * options.groove_margin_mm,
+                          options.groove_min_depth_mm, options.groove_rim_mm) ||
            AboveSlabAtGroove(y_mm, z_mm, options.groove_width_mm, options.groove_max_height_mm,
                              options.groove_height_margin_mm))) {
         ++result.faces_in_groove;

@@ -39,6 +39,9 @@ struct QuantifyOptions {
   double groove_width_mm = 0;
   double groove_min_depth_mm = 2.0;
   double groove_rim_mm = 1.0;
+  // The groove's exclusion reaches this much further out on each side, at any height the rule
+  // above allows: the measured width's own error (0.2-0.5 mm). 0: the measured width exactly.
+  double groove_margin_mm = 0;
   // Nothing at a sawcut stands above the slab: a face whose centroid lies less than
   // groove_width_mm / 2 + groove_height_margin_mm from y = 0 and more than groove_max_height_mm
   // above the slab is the reconstruction bridging the cut at a false height (a ridge along the
@@ -72,6 +75,13 @@ struct QuantifyOptions {
   // Throws InputError naming the offending option.
   void Check() const;
 };
+
+// `options` deciding its faces on `plan`. The plan paints the groove red beside a spall, its
+// rays into the groove meeting the spall's wall and floor behind it; there is no slab surface
+// in the groove to decide on, so with a groove width all of the groove is groove at any height
+// (rim 0), and kPlanGrooveMarginMm beyond its measured edges.
+inline constexpr double kPlanGrooveMarginMm = 0.25;
+[[nodiscard]] QuantifyOptions DecidedOnPlan(QuantifyOptions options, const PlanMap* plan);
 
 // Whether a point (mm, in the aligned mesh) lies in the sawcut groove as QuantifyOptions
 // describes it: within half the groove's width of y = 0 and either more than `min_depth_mm`

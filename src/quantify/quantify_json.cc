@@ -31,6 +31,7 @@ nlohmann::json QuantifyReportJson(const QuantifyResult& result, const QuantifyOp
     j["groove_excluded"] = {{"width_mm", options.groove_width_mm},
                             {"min_depth_mm", options.groove_min_depth_mm},
                             {"rim_mm", options.groove_rim_mm},
+                            {"margin_mm", options.groove_margin_mm},
                             {"max_height_mm", options.groove_max_height_mm},
                             {"height_margin_mm", options.groove_height_margin_mm},
                             {"area_mm2", result.groove_area_mm2},

@@ -23,6 +23,9 @@ void PlanFusionOptions::Check() const {
   if (!std::isfinite(groove_half_width_mm) || groove_half_width_mm < 0) {
     throw InputError("the plan's groove half width must be 0 or more mm");
   }
+  if (std::isnan(x_from_mm) || std::isnan(x_to_mm) || !(x_from_mm < x_to_mm)) {
+    throw InputError("the plan's stretch along the joint must start before it ends");
+  }
   if (threads < 1) throw InputError("the plan's fusion needs at least one thread");
 }
 
@@ -52,6 +55,49 @@ std::array<double, 2> SlabHeights(const ColoredMesh& mesh, double groove_half_mm
   return out;
 }
 
+// The cells a view can see: the bounding box of where the rays of its picture's border meet
+// the lowest and highest slab height, two cells wider; every cell when a border ray does not
+// point down to the slab.
+struct CellBox {
+  int x0, y0, x1, y1;  // inclusive
+};
+
+CellBox Footprint(const PlanMap& plan, const PlanView& view, const std::array<double, 2>& slab_z) {
+  const CellBox all{0, 0, plan.width - 1, plan.height - 1};
+  const CameraIntrinsics& k = *view.camera;
+  const Eigen::Vector3d center = CameraCenter(view.cam_from_world);
+  const Eigen::Matrix3d world_from_cam = view.cam_from_world.linear().transpose();
+  double x_lo = std::numeric_limits<double>::infinity(), x_hi = -x_lo, y_lo = x_lo, y_hi = -x_lo;
+  constexpr int kSteps = 16;  // points along each side of the picture
+  for (int i = 0; i <= kSteps; ++i) {
+    const double a = static_cast<double>(i) / kSteps;
+    const double u = a * (k.width - 1), v = a * (k.height - 1);
+    for (const Eigen::Vector2d& uv :
+         {Eigen::Vector2d(u, 0), Eigen::Vector2d(u, k.height - 1), Eigen::Vector2d(0, v),
+          Eigen::Vector2d(k.width - 1, v)}) {
+      const Eigen::Vector2d n = k.Unproject(uv);
+      const Eigen::Vector3d ray = world_from_cam * Eigen::Vector3d(n.x(), n.y(), 1);
+      for (double z : slab_z) {
+        if (!(ray.z() < 0) || !(center.z() > z)) return all;
+        const Eigen::Vector3d p = center + ray * ((z - center.z()) / ray.z());
+        x_lo = std::min(x_lo, p.x());
+        x_hi = std::max(x_hi, p.x());
+        y_lo = std::min(y_lo, p.y());
+        y_hi = std::max(y_hi, p.y());
+      }
+    }
+  }
+  auto cell = [&](double v, double origin) { return std::floor((v - origin) / plan.cell_mm); };
+  const double gx0 = cell(x_lo, plan.x0_mm) - 2, gx1 = cell(x_hi, plan.x0_mm) + 3;
+  const double gy0 = cell(y_lo, plan.y0_mm) - 2, gy1 = cell(y_hi, plan.y0_mm) + 3;
+  CellBox box;
+  box.x0 = static_cast<int>(std::clamp(gx0, 0.0, static_cast<double>(plan.width)));
+  box.x1 = static_cast<int>(std::clamp(gx1, -1.0, static_cast<double>(plan.width - 1)));
+  box.y0 = static_cast<int>(std::clamp(gy0, 0.0, static_cast<double>(plan.height)));
+  box.y1 = static_cast<int>(std::clamp(gy1, -1.0, static_cast<double>(plan.height - 1)));
+  return box;
+}
+
 }  // namespace
 
 PlanMap FusePlanMap(const std::vector<PlanView>& views, const ColoredMesh& mesh_mm,
@@ -65,6 +111,12 @@ PlanMap FusePlanMap(const std::vector<PlanView>& views, const ColoredMesh& mesh_
   for (const Eigen::Vector3d& p : mesh_mm.positions) {
     lo = lo.cwiseMin(p.head<2>());
     hi = hi.cwiseMax(p.head<2>());
+  }
+  lo.x() = std::max(lo.x(), o.x_from_mm);
+  hi.x() = std::min(hi.x(), o.x_to_mm);
+  if (!(lo.x() <= hi.x())) {
+    throw InputError(fmt::format("the plan's stretch {:.0f} to {:.0f} mm along the joint misses "
+                                 "the mesh", o.x_from_mm, o.x_to_mm));
   }
   PlanMap plan;
   plan.cell_mm = o.cell_mm;
@@ -100,7 +152,11 @@ PlanMap FusePlanMap(const std::vector<PlanView>& views, const ColoredMesh& mesh_
     const cv::Mat prob =
         with_probability ? detail::ReadProbabilityMap(view.probability, bgr.size()) : cv::Mat();
     centers[static_cast<size_t>(vi)] = CameraCenter(view.cam_from_world);
-    for (size_t c = 0; c < cells; ++c) {
+    const CellBox box = Footprint(plan, view, slab_z);
+    for (int gy = box.y0; gy <= box.y1; ++gy) {
+      for (int gx = box.x0; gx <= box.x1; ++gx) {
+      const size_t c = static_cast<size_t>(gy) * static_cast<size_t>(plan.width) +
+                       static_cast<size_t>(gx);
       const Eigen::Vector3d pc = view.cam_from_world * point(c);
       if (pc.z() <= 0) continue;
       const Eigen::Vector2d uv = k.Project(pc);
@@ -117,6 +173,7 @@ PlanMap FusePlanMap(const std::vector<PlanView>& views, const ColoredMesh& mesh_
             std::clamp(detail::SampleGrey(prob, uv.x(), uv.y()), 0.f, 1.f) * 65535.f));
       }
       seen[s] = 1;
+      }
     }
   });
 
@@ -156,7 +213,8 @@ PlanMap FusePlanMap(const std::vector<PlanView>& views, const ColoredMesh& mesh_
 PlanMap FuseReconstructionPlan(const ReconstructResult& recon,
                                const std::filesystem::path& colors_dir,
                                const std::filesystem::path& probability_dir,
-                               const ColoredMesh& mesh_mm, int threads) {
+                               const ColoredMesh& mesh_mm, int threads, double x_from_mm,
+                               double x_to_mm, double cell_mm) {
   const std::vector<std::filesystem::path> colors =
       MatchByStem(recon.frames, colors_dir, "colour-masked");
   std::error_code ec;
@@ -175,9 +233,15 @@ PlanMap FuseReconstructionPlan(const ReconstructResult& recon,
     views.push_back(std::move(v));
   }
   PlanFusionOptions o;
-  if (recon.dense && recon.dense->cell > 0) o.cell_mm = recon.dense->cell;
+  if (cell_mm > 0) {
+    o.cell_mm = cell_mm;
+  } else if (recon.dense && recon.dense->cell > 0) {
+    o.cell_mm = recon.dense->cell;
+  }
   o.groove_half_width_mm = 0.5 * recon.groove_width_mm;
   o.threads = threads;
+  o.x_from_mm = x_from_mm;
+  o.x_to_mm = x_to_mm;
   return FusePlanMap(views, mesh_mm, o);
 }
 

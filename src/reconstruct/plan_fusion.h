@@ -13,6 +13,7 @@
 #pragma once
 
 #include <filesystem>
+#include <limits>
 #include <vector>
 
 #include "core/camera.h"
@@ -36,6 +37,10 @@ struct PlanFusionOptions {
   // the median height of the mesh's vertices more than this plus 2 mm from y = 0.
   double groove_half_width_mm = 0;
   bool weight_by_resolution = true;
+  // The stretch along the joint (mm) the plan covers, within the mesh's extent; by default all
+  // of it. The JDI's window: the mesh runs as far past it as the frames see.
+  double x_from_mm = -std::numeric_limits<double>::infinity();
+  double x_to_mm = std::numeric_limits<double>::infinity();
   int threads = 2;
   void Check() const;  // throws InputError
 };
@@ -51,11 +56,15 @@ struct ReconstructResult;
 // The plan of a reconstruction over its mesh (mm, as mesh.ply): its registered frames with their
 // cameras and poses, the colour-masked pictures in `colors_dir` and the probability maps in
 // `probability_dir` matched to them by file stem (no probability folder: no damage in the
-// plan), at the dense surface's cell, the groove's measured width kept out of the slab heights.
+// plan), at the dense surface's cell, the groove's measured width kept out of the slab heights,
+// from x_from_mm to x_to_mm along the joint (infinite: the mesh's whole length), at `cell_mm`
+// (0: the dense surface's cell).
 // Throws FileError naming a folder without a frame's picture, and as FusePlanMap.
 [[nodiscard]] PlanMap FuseReconstructionPlan(const ReconstructResult& recon,
                                              const std::filesystem::path& colors_dir,
                                              const std::filesystem::path& probability_dir,
-                                             const ColoredMesh& mesh_mm, int threads);
+                                             const ColoredMesh& mesh_mm, int threads,
+                                             double x_from_mm, double x_to_mm,
+                                             double cell_mm = 0);
 
 }  // namespace jointdq::reconstruct

@@ -153,8 +153,25 @@ void AppendHeader(std::string& h, const json& report) {
   };
   row("Joint Damage Index", Measure(report, "jdi_percent", 2, "%"));
   row("Damaged area (3D surface, the JDI's)", Measure(report, "damage_area_mm2", 1, "mm&sup2;"));
-  row("Damaged area seen from above",
-      Measure(report, "damage_planimetric_area_mm2", 1, "mm&sup2;"));
+  // Seen from above, the plan view of the damage (report.json "jdi"."plan": the colour-masked
+  // frames fused on the slab plane) tracks the truth best (docs/validation.md); the deciding
+  // faces' own figure beside it.
+  const json* jdi_by = Get(report, "jdi");
+  const json* plan = jdi_by ? Get(*jdi_by, "plan") : nullptr;
+  if (plan && plan->is_object() && Number(*plan, "damage_planimetric_area_mm2")) {
+    row("Damaged area seen from above",
+        Measure(*plan, "damage_planimetric_area_mm2", 1, "mm&sup2;") +
+            " on the views' plan (the JDI's faces: " +
+            Measure(report, "damage_planimetric_area_mm2", 1, "mm&sup2;") + ")");
+  } else {
+    row("Damaged area seen from above",
+        Measure(report, "damage_planimetric_area_mm2", 1, "mm&sup2;"));
+  }
+  if (jdi_by && Get(*jdi_by, "faces_decided_by")) {
+    row("Faces decided by", Field(*jdi_by, "faces_decided_by") == "plan"
+                                ? "the views' plan under each face's centre"
+                                : "their three vertices' colours (the paper)");
+  }
   row("Decided by", Field(report, "decided_by"));
   row("Acceptance", "JDI &lt; " + limit_text);
   {
@@ -196,6 +213,7 @@ void AppendHeader(std::string& h, const json& report) {
     h += "<table id=\"jdi-table\">\n<tr><th>method</th><th class=\"num\">JDI</th>"
          "<th class=\"num\">damaged area</th><th>verdict</th><th>parameters</th></tr>\n";
     for (const auto& [method, entry] : jdi->items()) {
+      if (!entry.is_object() && !entry.is_null()) continue;  // "faces_decided_by"
       std::string parameters, sep2;
       if (entry.is_object()) {
         for (const auto& [key, value] : entry.items()) {

@@ -113,6 +113,30 @@ TEST(ReportHtml, StatesTheMeasuredStretch) {
   EXPECT_NE(html.find("<th>Measured stretch</th><td>the whole mesh</td>"), std::string::npos);
 }
 
+TEST(ReportHtml, ShowsTheAreaSeenFromAboveOnThePlan) {
+  json report = SampleReport();
+  report["damage_planimetric_area_mm2"] = 300.0;
+  EXPECT_NE(RenderReportHtml(report, {}).find(
+                "<th>Damaged area seen from above</th><td>300.0&nbsp;mm&sup2;</td>"),
+            std::string::npos);
+  report["jdi"]["faces_decided_by"] = "vertices";
+  report["jdi"]["plan"] = {{"jdi_percent", 1.4},
+                           {"damage_area_mm2", 520.0},
+                           {"damage_planimetric_area_mm2", 321.5},
+                           {"acceptable", true}};
+  report["jdi"]["vertices"] = report["jdi"]["red"];
+  const std::string html = RenderReportHtml(report, {});
+  EXPECT_NE(html.find("<th>Damaged area seen from above</th><td>321.5&nbsp;mm&sup2; on the "
+                      "views' plan (the JDI's faces: 300.0&nbsp;mm&sup2;)</td>"),
+            std::string::npos);
+  EXPECT_NE(html.find("<th>Faces decided by</th><td>their three vertices' colours (the "
+                      "paper)</td>"),
+            std::string::npos);
+  // The JDI table lists the plan's JDI, and no row for the string beside them.
+  EXPECT_NE(html.find("<tr><td>plan</td><td class=\"num\">1.40&nbsp;%</td>"), std::string::npos);
+  EXPECT_EQ(html.find("<tr><td>faces_decided_by</td>"), std::string::npos);
+}
+
 TEST(ReportHtml, MinimalReportRenders) {
   for (const json& report :
        {json::object(), json{{"sweep", json::array()}, {"spalls", json::array()}},
