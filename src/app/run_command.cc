@@ -199,7 +199,7 @@ void AddRunCommand(CLI::App& app) {
                 std::map<std::string, bool>{{"plan", true}, {"vertices", false}},
                 "Where a face's damage is decided: plan (the colour-masked frames fused on the "
                 "slab plane, the pixel under the face's centre) or vertices (the paper: all "
-                "three of its vertices red); with plan, the vertices' JDI is reported beside");
+                "three of its vertices red); both are reported");
   cmd->add_flag("!--count-groove", o.exclude_groove,
                 "Count red faces inside the sawcut groove as damage, as the paper does (by "
                 "default the groove's walls and floor, within its measured width and more than "

@@ -358,9 +358,11 @@ Quantified QuantifyJoint(const InspectOptions& o, const reconstruct::Reconstruct
   } else if (!o.whole_mesh) {
     q.window = ChooseJointWindow(recon, o.length_mm);
   }
-  // Over the window (and a cell or two beyond it): no face outside it is damage.
+  // Over the window (and a cell or two beyond it): no face outside it is damage. The
+  // probability maps only when the plan decides the fused JDI too (half the pictures to read).
   q.plan = std::make_shared<const PlanMap>(reconstruct::FuseReconstructionPlan(
-      recon, o.report_dir / "colored", o.report_dir / "probability", q.mesh, o.threads,
+      recon, o.report_dir / "colored",
+      o.decide_on_plan ? o.report_dir / "probability" : fs::path(), q.mesh, o.threads,
       q.window.x_from_mm - 1, q.window.x_to_mm + 1));
   const quantify::QuantifyOptions by_vertices =
       BuildQuantifyOptions(o, JdiMode::kRed, &recon, &q.window);
