@@ -933,6 +933,16 @@ ColoredMesh SplitStraddling(const ColoredMesh& mesh, std::vector<SplitVertex>* r
   return out;
 }
 
+// How many of face f's three vertices are red at t = 230 (the red rule).
+int RedVertices(const ColoredMesh& mesh, size_t f) {
+  int red = 0;
+  for (int v = 0; v < 3; ++v) {
+    red += jointdq::quantify::IsDamageColor(mesh.colors[mesh.triangles[f][v]], 230,
+                                            jointdq::quantify::DamageRule::kRed);
+  }
+  return red;
+}
+
 // Faces with at least k of their 3 vertices red at t = 230 (the method's rule is k = 3): how
 // much of the recall the all-three rule costs at damage boundaries.
 void PrintVertexVotes(const Comparison& c, const JointResult& r, const FaceSet& red230) {
@@ -940,13 +950,8 @@ void PrintVertexVotes(const Comparison& c, const JointResult& r, const FaceSet& 
   for (int k = 1; k <= 3; ++k) {
     FaceSet d(mesh.triangles.size(), 0);
     for (size_t f = 0; f < mesh.triangles.size(); ++f) {
-      int red = 0;
-      for (int v = 0; v < 3; ++v) {
-        const auto& col = mesh.colors[mesh.triangles[f][v]];
-        red += col.r > 230 && std::max(col.g, col.b) < 255 - 230;
-      }
       // Keep the exclusions (markers, groove) of the all-three rule's faces.
-      d[f] = red >= k && (k == 3 ? red230[f] : 1);
+      d[f] = RedVertices(mesh, f) >= k && (k == 3 ? red230[f] : 1);
     }
     const Score sc = ScoreOf(c, d);
     std::fprintf(stderr, "%s >= %d of 3 red: recall %.1f %% error %.1f %% JDI %.2f (true %.2f)\n",
@@ -960,14 +965,8 @@ void PrintPlanVotes(const Comparison& c, const JointResult& r, const FaceSet& pl
   const ColoredMesh& mesh = c.mesh;
   for (int k = 1; k <= 2; ++k) {
     FaceSet d(mesh.triangles.size(), 0);
-    for (size_t f = 0; f < mesh.triangles.size(); ++f) {
-      int red = 0;
-      for (int v = 0; v < 3; ++v) {
-        red += jointdq::quantify::IsDamageColor(mesh.colors[mesh.triangles[f][v]], 230,
-                                                jointdq::quantify::DamageRule::kRed);
-      }
-      d[f] = plan230[f] && red >= k;
-    }
+    for (size_t f = 0; f < mesh.triangles.size(); ++f)
+      d[f] = plan230[f] && RedVertices(mesh, f) >= k;
     const Score sc = ScoreOf(c, d);
     std::fprintf(stderr,
                  "%s plan and >= %d of 3 red: recall %.1f %% error %.1f %% JDI %.2f (true %.2f)\n",
@@ -1378,7 +1377,8 @@ void PrintTable2(const std::vector<JointResult>& results) {
   std::printf("%-14s %-9s %9s |", "joint", "surface", "true JDI");
   for (const char* rule : kRules) std::printf(" %-22s|", (std::string("t=") + rule).c_str());
   std::printf(" verdict\n%-14s %-9s %9s |", "", "", "%");
-  for (size_t i = 0; i < std::size(kRules); ++i) std::printf(" %6s %6s %7s |", "R %", "E %", "JDI %");
+  for (size_t i = 0; i < std::size(kRules); ++i)
+    std::printf(" %6s %6s %7s |", "R %", "E %", "JDI %");
   std::printf("\n");
   for (const JointResult& r : results) {
     std::printf("%-14s %-9s %9.2f |", r.name.c_str(), r.surface.c_str(), r.truth_jdi);
@@ -1483,24 +1483,25 @@ void PrintAreas(const std::vector<JointResult>& results) {
   double e[4] = {0, 0, 0, 0};
   int n = 0;
   for (const JointResult& r : results) {
-    const double d[4] = {r.report_area / r.truth_area - 1,
-                         r.report_planimetric / r.truth_planimetric - 1,
-                         r.other_area / r.truth_area - 1,
-                         r.other_planimetric / r.truth_planimetric - 1};
-    std::printf("%-14s %9.1f %9.1f %7.1f%% | %9.1f %9.1f %7.1f%% || %9.1f %7.1f%% | %9.1f %7.1f%%\n",
-                r.name.c_str(), r.truth_area, r.report_area, 100 * d[0], r.truth_planimetric,
-                r.report_planimetric, 100 * d[1], r.other_area, 100 * d[2], r.other_planimetric,
-                100 * d[3]);
+    const double d[4] = {
+        r.report_area / r.truth_area - 1, r.report_planimetric / r.truth_planimetric - 1,
+        r.other_area / r.truth_area - 1, r.other_planimetric / r.truth_planimetric - 1};
+    std::printf(
+        "%-14s %9.1f %9.1f %7.1f%% | %9.1f %9.1f %7.1f%% || %9.1f %7.1f%% | %9.1f %7.1f%%\n",
+        r.name.c_str(), r.truth_area, r.report_area, 100 * d[0], r.truth_planimetric,
+        r.report_planimetric, 100 * d[1], r.other_area, 100 * d[2], r.other_planimetric,
+        100 * d[3]);
     if (std::all_of(std::begin(d), std::end(d), [](double v) { return std::isfinite(v); })) {
       for (int k = 0; k < 4; ++k) e[k] += std::abs(d[k]);
       ++n;
     }
   }
   if (n > 0) {
-    std::printf("%-14s %9s %9s %7.1f%% | %9s %9s %7.1f%% || %9s %7.1f%% | %9s %7.1f%%  (mean "
-                "|error|)\n",
-                "mean", "", "", 100 * e[0] / n, "", "", 100 * e[1] / n, "", 100 * e[2] / n, "",
-                100 * e[3] / n);
+    std::printf(
+        "%-14s %9s %9s %7.1f%% | %9s %9s %7.1f%% || %9s %7.1f%% | %9s %7.1f%%  (mean "
+        "|error|)\n",
+        "mean", "", "", 100 * e[0] / n, "", "", 100 * e[1] / n, "", 100 * e[2] / n, "",
+        100 * e[3] / n);
   }
 }
 

@@ -16,10 +16,10 @@ namespace jointdq {
 struct PlanMap {
   double x0_mm = 0, y0_mm = 0;  // the centre of cell (0, 0)
   double cell_mm = 0;
-  int width = 0, height = 0;         // cells along x and along y
-  std::vector<Rgb8> colors;          // row-major (row = y), RGB
-  std::vector<float> damage;         // empty, or one per cell in [0, 1]
-  std::vector<std::uint8_t> seen;    // 1 where at least one view saw the cell
+  int width = 0, height = 0;       // cells along x and along y
+  std::vector<Rgb8> colors;        // row-major (row = y), RGB
+  std::vector<float> damage;       // empty, or one per cell in [0, 1]
+  std::vector<std::uint8_t> seen;  // 1 where at least one view saw the cell
 
   [[nodiscard]] bool empty() const { return width <= 0 || height <= 0; }
   // The cell holding (x, y), or -1 outside the grid or where no view saw it.

@@ -8,9 +8,9 @@
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <memory>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <memory>
 #include <optional>
 #include <sstream>
 #include <system_error>
@@ -361,9 +361,8 @@ Quantified QuantifyJoint(const InspectOptions& o, const reconstruct::Reconstruct
   // Over the window (and a cell or two beyond it): no face outside it is damage. The
   // probability maps only when the plan decides the fused JDI too (half the pictures to read).
   q.plan = std::make_shared<const PlanMap>(reconstruct::FuseReconstructionPlan(
-      recon, o.report_dir / "colored",
-      o.decide_on_plan ? o.report_dir / "probability" : fs::path(), q.mesh, o.threads,
-      q.window.x_from_mm - 1, q.window.x_to_mm + 1));
+      recon, o.report_dir / "colored", o.decide_on_plan ? o.report_dir / "probability" : fs::path(),
+      q.mesh, o.threads, q.window.x_from_mm - 1, q.window.x_to_mm + 1));
   const quantify::QuantifyOptions by_vertices =
       BuildQuantifyOptions(o, JdiMode::kRed, &recon, &q.window);
   const quantify::QuantifyOptions by_plan = quantify::DecidedOnPlan(by_vertices, q.plan.get());

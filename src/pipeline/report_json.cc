@@ -94,12 +94,15 @@ nlohmann::json SeverityRuleJson(const quantify::SeverityOptions& sv) {
 // The sawcut groove's walls and floor, not counted as damage (QuantifyOptions::groove_width_mm).
 nlohmann::json GrooveExcludedJson(const ReportInputs& in) {
   const quantify::QuantifyOptions& q = *in.quantify;
-  return {
-      {"enabled", in.options->exclude_groove},   {"width_mm", q.groove_width_mm},
-      {"min_depth_mm", q.groove_min_depth_mm},   {"rim_mm", q.groove_rim_mm},
-      {"margin_mm", q.groove_margin_mm},
-      {"max_height_mm", q.groove_max_height_mm}, {"height_margin_mm", q.groove_height_margin_mm},
-      {"area_mm2", in.red->groove_area_mm2},     {"red_area_mm2", in.red->groove_damage_area_mm2}};
+  return {{"enabled", in.options->exclude_groove},
+          {"width_mm", q.groove_width_mm},
+          {"min_depth_mm", q.groove_min_depth_mm},
+          {"rim_mm", q.groove_rim_mm},
+          {"margin_mm", q.groove_margin_mm},
+          {"max_height_mm", q.groove_max_height_mm},
+          {"height_margin_mm", q.groove_height_margin_mm},
+          {"area_mm2", in.red->groove_area_mm2},
+          {"red_area_mm2", in.red->groove_damage_area_mm2}};
 }
 
 // The stretch of joint measured (QuantifyOptions::window_x_from / window_x_to).

@@ -144,9 +144,9 @@ std::uint8_t PlanScore(const PlanMap& plan, const Eigen::Vector3d& centre_mm,
                                        : DamageScore(plan.colors[k], options.rule));
 }
 
-// A face's score is its vertices' lowest (or with a plan, its centre's cell's), or 0 where it is excluded: outside the window (not
-// surface either), inside a marker's quad, or in the sawcut groove. Fills the surface and
-// exclusion counts of `result` and its face_is_damage at `threshold`.
+// A face's score is its vertices' lowest (or with a plan, its centre's cell's), or 0 where it is
+// excluded: outside the window (not surface either), inside a marker's quad, or in the sawcut
+// groove. Fills the surface and exclusion counts of `result` and its face_is_damage at `threshold`.
 FaceScores ScoreFaces(const ColoredMesh& mesh, const QuantifyOptions& options, int threshold,
                       const std::vector<std::uint8_t>& vertex_score, QuantifyResult& result) {
   const size_t num_faces = mesh.triangles.size();

@@ -386,8 +386,8 @@ PlanMap PlanWithRed(double w, double h, double cell, double x0, double x1, doubl
     for (int gx = 0; gx < plan.width; ++gx) {
       const double x = gx * cell, y = gy * cell;
       if (x >= x0 && x <= x1 && y >= y0 && y <= y1) {
-        const size_t c = static_cast<size_t>(gy) * static_cast<size_t>(plan.width) +
-                         static_cast<size_t>(gx);
+        const size_t c =
+            static_cast<size_t>(gy) * static_cast<size_t>(plan.width) + static_cast<size_t>(gx);
         plan.colors[c] = kDamageRed;
         plan.damage[c] = 0.9f;
       }
@@ -398,8 +398,8 @@ PlanMap PlanWithRed(double w, double h, double cell, double x0, double x1, doubl
 
 TEST(Quantify, ThePlanDecidesFacesByTheirCentres) {
   // The vertices say nothing (grey); the plan's red 30 x 8 mm patch decides.
-  const ColoredMesh grey = MakeGrid(100, 40, 1.0, {0.0, 0.0},
-                                    [](double, double) { return testing::kConcreteGrey; });
+  const ColoredMesh grey =
+      MakeGrid(100, 40, 1.0, {0.0, 0.0}, [](double, double) { return testing::kConcreteGrey; });
   const PlanMap plan = PlanWithRed(100, 40, 0.25, 20, 50, 10, 18);
   QuantifyOptions o;
   o.plan = &plan;

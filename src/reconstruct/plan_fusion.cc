@@ -72,9 +72,8 @@ CellBox Footprint(const PlanMap& plan, const PlanView& view, const std::array<do
   for (int i = 0; i <= kSteps; ++i) {
     const double a = static_cast<double>(i) / kSteps;
     const double u = a * (k.width - 1), v = a * (k.height - 1);
-    for (const Eigen::Vector2d& uv :
-         {Eigen::Vector2d(u, 0), Eigen::Vector2d(u, k.height - 1), Eigen::Vector2d(0, v),
-          Eigen::Vector2d(k.width - 1, v)}) {
+    for (const Eigen::Vector2d& uv : {Eigen::Vector2d(u, 0), Eigen::Vector2d(u, k.height - 1),
+                                      Eigen::Vector2d(0, v), Eigen::Vector2d(k.width - 1, v)}) {
       const Eigen::Vector2d n = k.Unproject(uv);
       const Eigen::Vector3d ray = world_from_cam * Eigen::Vector3d(n.x(), n.y(), 1);
       for (double z : slab_z) {
@@ -115,8 +114,10 @@ PlanMap FusePlanMap(const std::vector<PlanView>& views, const ColoredMesh& mesh_
   lo.x() = std::max(lo.x(), o.x_from_mm);
   hi.x() = std::min(hi.x(), o.x_to_mm);
   if (!(lo.x() <= hi.x())) {
-    throw InputError(fmt::format("the plan's stretch {:.0f} to {:.0f} mm along the joint misses "
-                                 "the mesh", o.x_from_mm, o.x_to_mm));
+    throw InputError(
+        fmt::format("the plan's stretch {:.0f} to {:.0f} mm along the joint misses "
+                    "the mesh",
+                    o.x_from_mm, o.x_to_mm));
   }
   PlanMap plan;
   plan.cell_mm = o.cell_mm;
@@ -127,7 +128,8 @@ PlanMap FusePlanMap(const std::vector<PlanView>& views, const ColoredMesh& mesh_
   if (!(w * h <= kMaxPlanCells)) {
     throw InputError(fmt::format(
         "the plan of the damage would need {:.0f} x {:.0f} cells of {} mm: the mesh spans "
-        "{:.0f} x {:.0f} mm", w, h, o.cell_mm, hi.x() - lo.x(), hi.y() - lo.y()));
+        "{:.0f} x {:.0f} mm",
+        w, h, o.cell_mm, hi.x() - lo.x(), hi.y() - lo.y()));
   }
   plan.width = static_cast<int>(w);
   plan.height = static_cast<int>(h);
@@ -135,8 +137,10 @@ PlanMap FusePlanMap(const std::vector<PlanView>& views, const ColoredMesh& mesh_
   const size_t nv = views.size();
   const std::array<double, 2> slab_z = SlabHeights(mesh_mm, o.groove_half_width_mm);
   auto point = [&](size_t c) {
-    const double x = plan.x0_mm + static_cast<double>(c % static_cast<size_t>(plan.width)) * o.cell_mm;
-    const double y = plan.y0_mm + static_cast<double>(c / static_cast<size_t>(plan.width)) * o.cell_mm;
+    const double x =
+        plan.x0_mm + static_cast<double>(c % static_cast<size_t>(plan.width)) * o.cell_mm;
+    const double y =
+        plan.y0_mm + static_cast<double>(c / static_cast<size_t>(plan.width)) * o.cell_mm;
     return Eigen::Vector3d(x, y, slab_z[y > 0 ? 1 : 0]);
   };
 
@@ -155,24 +159,24 @@ PlanMap FusePlanMap(const std::vector<PlanView>& views, const ColoredMesh& mesh_
     const CellBox box = Footprint(plan, view, slab_z);
     for (int gy = box.y0; gy <= box.y1; ++gy) {
       for (int gx = box.x0; gx <= box.x1; ++gx) {
-      const size_t c = static_cast<size_t>(gy) * static_cast<size_t>(plan.width) +
-                       static_cast<size_t>(gx);
-      const Eigen::Vector3d pc = view.cam_from_world * point(c);
-      if (pc.z() <= 0) continue;
-      const Eigen::Vector2d uv = k.Project(pc);
-      if (!(uv.x() >= 0 && uv.y() >= 0 && uv.x() <= bgr.cols - 1 && uv.y() <= bgr.rows - 1)) {
-        continue;
-      }
-      const size_t s = c * nv + static_cast<size_t>(vi);
-      // Nearest pixel: the masks' red is categorical (as for the vertices).
-      const cv::Vec3b px =
-          bgr.at<cv::Vec3b>(detail::RoundToInt(uv.y()), detail::RoundToInt(uv.x()));
-      color[s] = Rgb8{px[2], px[1], px[0]};
-      if (with_probability) {
-        probability[s] = static_cast<std::uint16_t>(detail::RoundToInt(
-            std::clamp(detail::SampleGrey(prob, uv.x(), uv.y()), 0.f, 1.f) * 65535.f));
-      }
-      seen[s] = 1;
+        const size_t c =
+            static_cast<size_t>(gy) * static_cast<size_t>(plan.width) + static_cast<size_t>(gx);
+        const Eigen::Vector3d pc = view.cam_from_world * point(c);
+        if (pc.z() <= 0) continue;
+        const Eigen::Vector2d uv = k.Project(pc);
+        if (!(uv.x() >= 0 && uv.y() >= 0 && uv.x() <= bgr.cols - 1 && uv.y() <= bgr.rows - 1)) {
+          continue;
+        }
+        const size_t s = c * nv + static_cast<size_t>(vi);
+        // Nearest pixel: the masks' red is categorical (as for the vertices).
+        const cv::Vec3b px =
+            bgr.at<cv::Vec3b>(detail::RoundToInt(uv.y()), detail::RoundToInt(uv.x()));
+        color[s] = Rgb8{px[2], px[1], px[0]};
+        if (with_probability) {
+          probability[s] = static_cast<std::uint16_t>(detail::RoundToInt(
+              std::clamp(detail::SampleGrey(prob, uv.x(), uv.y()), 0.f, 1.f) * 65535.f));
+        }
+        seen[s] = 1;
       }
     }
   });

@@ -64,7 +64,6 @@ struct ReconstructResult;
                                              const std::filesystem::path& colors_dir,
                                              const std::filesystem::path& probability_dir,
                                              const ColoredMesh& mesh_mm, int threads,
-                                             double x_from_mm, double x_to_mm,
-                                             double cell_mm = 0);
+                                             double x_from_mm, double x_to_mm, double cell_mm = 0);
 
 }  // namespace jointdq::reconstruct

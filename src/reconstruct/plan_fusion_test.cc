@@ -37,8 +37,8 @@ Pose LookingDown(double cx) {
 
 // Writes the frame the camera sees (each pixel's ray meets the slab at z = slab_z) and its
 // probability map; returns the view.
-PlanView Render(const fs::path& dir, const std::string& name, const CameraIntrinsics& k,
-                double cx, double slab_z) {
+PlanView Render(const fs::path& dir, const std::string& name, const CameraIntrinsics& k, double cx,
+                double slab_z) {
   const Pose pose = LookingDown(cx);
   const Eigen::Vector3d center = CameraCenter(pose);
   cv::Mat bgr(k.height, k.width, CV_8UC3, cv::Scalar(128, 128, 128));
@@ -46,7 +46,8 @@ PlanView Render(const fs::path& dir, const std::string& name, const CameraIntrin
   for (int v = 0; v < k.height; ++v) {
     for (int u = 0; u < k.width; ++u) {
       const Eigen::Vector2d n = k.Unproject({u, v});
-      const Eigen::Vector3d dir_world = pose.linear().transpose() * Eigen::Vector3d(n.x(), n.y(), 1);
+      const Eigen::Vector3d dir_world =
+          pose.linear().transpose() * Eigen::Vector3d(n.x(), n.y(), 1);
       const double s = (slab_z - center.z()) / dir_world.z();
       const Eigen::Vector3d p = center + s * dir_world;
       if (p.x() >= kX0 && p.x() <= kX1 && p.y() >= kY0 && p.y() <= kY1) {
@@ -69,7 +70,8 @@ class PlanFusion : public ::testing::Test {
  protected:
   void SetUp() override {
     dir_ = fs::temp_directory_path() /
-           ("jointdq_plan_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+           ("jointdq_plan_" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }

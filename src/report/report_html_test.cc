@@ -116,8 +116,8 @@ TEST(ReportHtml, StatesTheMeasuredStretch) {
 TEST(ReportHtml, ShowsTheAreaSeenFromAboveOnThePlan) {
   json report = SampleReport();
   report["damage_planimetric_area_mm2"] = 300.0;
-  EXPECT_NE(RenderReportHtml(report, {}).find(
-                "<th>Damaged area seen from above</th><td>300.0&nbsp;mm&sup2;</td>"),
+  EXPECT_NE(RenderReportHtml(report, {})
+                .find("<th>Damaged area seen from above</th><td>300.0&nbsp;mm&sup2;</td>"),
             std::string::npos);
   report["jdi"]["faces_decided_by"] = "vertices";
   report["jdi"]["plan"] = {{"jdi_percent", 1.4},
