@@ -79,6 +79,7 @@ CellBox Footprint(const PlanMap& plan, const PlanView& view, const std::array<do
       for (double z : slab_z) {
         if (!(ray.z() < 0) || !(center.z() > z)) return all;
         const Eigen::Vector3d p = center + ray * ((z - center.z()) / ray.z());
+        if (!std::isfinite(p.x()) || !std::isfinite(p.y())) return all;
         x_lo = std::min(x_lo, p.x());
         x_hi = std::max(x_hi, p.x());
         y_lo = std::min(y_lo, p.y());
