@@ -6,6 +6,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 #include <utility>
 
 #include "core/error.h"
@@ -33,6 +34,9 @@ namespace {
 
 // A plan of more cells is refused: 500 mm of joint and 200 mm across it at 0.1 mm is 10 M.
 constexpr double kMaxPlanCells = 20e6;
+// Past this many samples (cells x views, 6 bytes each: about 1.2 GB) the cell is made coarser
+// instead: a window of 500 x 120 mm at 0.4 mm seen by 50 frames is 19 M.
+constexpr double kMaxSamples = 200e6;
 
 // The slab's height on each side of y = 0 ([0]: y < 0, [1]: y > 0): the median height of the
 // vertices beyond the groove. A side without any takes the other's; a mesh without either, 0.
@@ -104,6 +108,9 @@ PlanMap FusePlanMap(const std::vector<PlanView>& views, const ColoredMesh& mesh_
                     const PlanFusionOptions& o) {
   o.Check();
   if (views.empty()) throw InputError("the plan of the damage needs at least one view");
+  for (const PlanView& v : views) {
+    if (!v.camera) throw std::invalid_argument("FusePlanMap: a view without its camera");
+  }
   if (mesh_mm.positions.empty()) throw InputError("the plan of the damage needs a surface mesh");
   const bool with_probability = std::all_of(
       views.begin(), views.end(), [](const PlanView& v) { return !v.probability.empty(); });
@@ -124,14 +131,18 @@ PlanMap FusePlanMap(const std::vector<PlanView>& views, const ColoredMesh& mesh_
   plan.cell_mm = o.cell_mm;
   plan.x0_mm = lo.x();
   plan.y0_mm = lo.y();
-  const double w = std::floor((hi.x() - lo.x()) / o.cell_mm) + 1;
-  const double h = std::floor((hi.y() - lo.y()) / o.cell_mm) + 1;
-  if (!(w * h <= kMaxPlanCells)) {
+  const double w0 = std::floor((hi.x() - lo.x()) / o.cell_mm) + 1;
+  const double h0 = std::floor((hi.y() - lo.y()) / o.cell_mm) + 1;
+  if (!(w0 * h0 <= kMaxPlanCells)) {
     throw InputError(fmt::format(
         "the plan of the damage would need {:.0f} x {:.0f} cells of {} mm: the mesh spans "
         "{:.0f} x {:.0f} mm",
-        w, h, o.cell_mm, hi.x() - lo.x(), hi.y() - lo.y()));
+        w0, h0, o.cell_mm, hi.x() - lo.x(), hi.y() - lo.y()));
   }
+  const double samples = w0 * h0 * static_cast<double>(views.size());
+  if (samples > kMaxSamples) plan.cell_mm *= std::sqrt(samples / kMaxSamples);
+  const double w = std::floor((hi.x() - lo.x()) / plan.cell_mm) + 1;
+  const double h = std::floor((hi.y() - lo.y()) / plan.cell_mm) + 1;
   plan.width = static_cast<int>(w);
   plan.height = static_cast<int>(h);
   const size_t cells = static_cast<size_t>(plan.width) * static_cast<size_t>(plan.height);
@@ -139,9 +150,9 @@ PlanMap FusePlanMap(const std::vector<PlanView>& views, const ColoredMesh& mesh_
   const std::array<double, 2> slab_z = SlabHeights(mesh_mm, o.groove_half_width_mm);
   auto point = [&](size_t c) {
     const double x =
-        plan.x0_mm + static_cast<double>(c % static_cast<size_t>(plan.width)) * o.cell_mm;
+        plan.x0_mm + static_cast<double>(c % static_cast<size_t>(plan.width)) * plan.cell_mm;
     const double y =
-        plan.y0_mm + static_cast<double>(c / static_cast<size_t>(plan.width)) * o.cell_mm;
+        plan.y0_mm + static_cast<double>(c / static_cast<size_t>(plan.width)) * plan.cell_mm;
     return Eigen::Vector3d(x, y, slab_z[y > 0 ? 1 : 0]);
   };
 

@@ -46,7 +46,9 @@ struct PlanFusionOptions {
 };
 
 // The plan over the mesh's x-y extent (the mesh aligned: x along the joint, y = 0 on it, z up,
-// mm). Throws InputError when no view is given or the mesh is empty, FileError naming a colour
+// mm), at options.cell_mm, or coarser where its cells times the views would pass 200 M samples
+// (the plan's own cell_mm says which). Every view needs its camera. Throws InputError when no
+// view is given, the mesh is empty or the plan would pass 20 M cells, FileError naming a colour
 // or probability picture that cannot be read or has another size than its camera's frames.
 [[nodiscard]] PlanMap FusePlanMap(const std::vector<PlanView>& views, const ColoredMesh& mesh_mm,
                                   const PlanFusionOptions& options);
