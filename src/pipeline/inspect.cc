@@ -150,7 +150,6 @@ quantify::QuantifyOptions BuildQuantifyOptions(const InspectOptions& o, JdiMode 
     q.excluded_quads.push_back(quantify::ScaleQuad(quad, o.marker_exclusion_scale));
   }
   if (o.exclude_groove) q.groove_width_mm = recon->groove_width_mm;
-
   if (window) {
     q.window_x_from = window->x_from_mm;
     q.window_x_to = window->x_to_mm;
@@ -340,7 +339,7 @@ struct Quantified {
   // The plan view of the damage (the colour-masked frames fused on the slab plane), and the
   // red rule at the same threshold decided the other way than InspectOptions::decide_on_plan
   // says: on the plan when the vertices decide, on the vertices when the plan does.
-  std::shared_ptr<const PlanMap> plan;
+  std::unique_ptr<const PlanMap> plan;
   quantify::QuantifyResult other;
   quantify::SpallSummary spalls;
   [[nodiscard]] const quantify::QuantifyResult& Deciding(JdiMode mode) const {
@@ -360,7 +359,7 @@ Quantified QuantifyJoint(const InspectOptions& o, const reconstruct::Reconstruct
   }
   // Over the window (and a cell or two beyond it): no face outside it is damage. The
   // probability maps only when the plan decides the fused JDI too (half the pictures to read).
-  q.plan = std::make_shared<const PlanMap>(reconstruct::FuseReconstructionPlan(
+  q.plan = std::make_unique<const PlanMap>(reconstruct::FuseReconstructionPlan(
       recon, o.report_dir / "colored", o.decide_on_plan ? o.report_dir / "probability" : fs::path(),
       q.mesh, o.threads, q.window.x_from_mm - 1, q.window.x_to_mm + 1));
   const quantify::QuantifyOptions by_vertices =

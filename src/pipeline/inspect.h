@@ -60,7 +60,8 @@ struct InspectOptions {
   double min_probability = 0.5;  // probability mode: vertex is damage when p >= this
   // Where a face's damage is decided. True: by the plan view of the damage under its centre,
   // the colour-masked frames fused on the slab plane (reconstruct/plan_fusion.h). False: by
-  // its three vertices' colours (the paper's rule), which is reported beside the plan's.
+  // its three vertices' colours (the paper's rule). The red rule decided each way is reported
+  // either way.
   bool decide_on_plan = false;
   double length_mm = 500, dmax_mm = 25, accept_below_percent = 3.0;
   quantify::SeverityOptions severity;

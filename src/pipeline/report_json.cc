@@ -26,7 +26,7 @@ nlohmann::json JdiByRuleJson(const ReportInputs& in) {
   j["red"]["threshold"] = o.threshold;
   j["red"]["rule"] = std::string(quantify::DamageRuleName(o.rule));
   // Where faces were decided: by the plan view of the damage under their centres, or by their
-  // three vertices (the paper). With the plan, the paper's rule is given beside it.
+  // three vertices (the paper); the red rule decided each way is given beside them.
   j["faces_decided_by"] = in.decided_on_plan ? "plan" : "vertices";
   const quantify::QuantifyResult* by_plan = in.decided_on_plan ? in.red : in.other;
   const quantify::QuantifyResult* by_vertices = in.decided_on_plan ? in.other : in.red;

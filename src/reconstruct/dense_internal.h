@@ -3,8 +3,10 @@
 // (plane_sweep.h, height_map.h, view_fusion.h).
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <opencv2/core.hpp>
+#include <utility>
 #include <vector>
 
 #include "reconstruct/dense.h"
@@ -54,6 +56,35 @@ void FuseViews(const DenseInput& in, const std::vector<int>& color_ids, const De
                                      const CameraIntrinsics& intrinsics);
 // An 8- or 16-bit grey probability map of a frame of `size`, as CV_32F in [0, 1].
 [[nodiscard]] cv::Mat ReadProbabilityMap(const std::filesystem::path& path, const cv::Size& size);
+// One point's vote over the views that see it (the vertices' and the plan's): the per-channel
+// weighted median colour and the weighted mean probability of its samples.
+class ViewVote {
+ public:
+  void Clear() {
+    for (auto& c : channel_) c.clear();
+    weight_sum_ = prob_sum_ = 0;
+  }
+  // A view's sample with weight > 0; `probability` x 65535 (0 without probability maps).
+  void Add(Rgb8 color, double weight, std::uint16_t probability) {
+    channel_[0].emplace_back(color.r, weight);
+    channel_[1].emplace_back(color.g, weight);
+    channel_[2].emplace_back(color.b, weight);
+    weight_sum_ += weight;
+    prob_sum_ += weight * probability / 65535.0;
+  }
+  [[nodiscard]] bool Empty() const { return channel_[0].empty() || !(weight_sum_ > 0); }
+  // Not when Empty(). Color() sorts the samples.
+  [[nodiscard]] Rgb8 Color() {
+    return Rgb8{WeightedMedian(channel_[0]), WeightedMedian(channel_[1]),
+                WeightedMedian(channel_[2])};
+  }
+  [[nodiscard]] float Probability() const { return static_cast<float>(prob_sum_ / weight_sum_); }
+
+ private:
+  std::vector<std::pair<std::uint8_t, double>> channel_[3];
+  double weight_sum_ = 0, prob_sum_ = 0;
+};
+
 // The nearest integer, halves away from zero: std::lround without its library call, which was a
 // fifth of the colours' time (a vertex and a view take several).
 inline int RoundToInt(double v) { return static_cast<int>(v < 0 ? v - 0.5 : v + 0.5); }

@@ -199,27 +199,21 @@ PlanMap FusePlanMap(const std::vector<PlanView>& views, const ColoredMesh& mesh_
   constexpr size_t kBlock = 8192;
   const int blocks = static_cast<int>((cells + kBlock - 1) / kBlock);
   ParallelFor(blocks, o.threads, [&](int b) {
-    std::vector<std::pair<std::uint8_t, double>> channel[3];
+    detail::ViewVote vote;
     const size_t end = std::min(cells, (static_cast<size_t>(b) + 1) * kBlock);
     for (size_t c = static_cast<size_t>(b) * kBlock; c < end; ++c) {
-      for (auto& ch : channel) ch.clear();
+      vote.Clear();
       const Eigen::Vector3d p = point(c);
-      double weight_sum = 0, prob_sum = 0;
       for (size_t vi = 0; vi < nv; ++vi) {
         const size_t s = c * nv + vi;
         if (!seen[s]) continue;
         const double wt = o.weight_by_resolution ? ViewResolutionWeight(centers[vi], p) : 1.0;
         if (!(wt > 0)) continue;
-        channel[0].emplace_back(color[s].r, wt);
-        channel[1].emplace_back(color[s].g, wt);
-        channel[2].emplace_back(color[s].b, wt);
-        weight_sum += wt;
-        if (with_probability) prob_sum += wt * probability[s] / 65535.0;
+        vote.Add(color[s], wt, with_probability ? probability[s] : 0);
       }
-      if (channel[0].empty() || !(weight_sum > 0)) continue;
-      plan.colors[c] =
-          Rgb8{WeightedMedian(channel[0]), WeightedMedian(channel[1]), WeightedMedian(channel[2])};
-      if (with_probability) plan.damage[c] = static_cast<float>(prob_sum / weight_sum);
+      if (vote.Empty()) continue;
+      plan.colors[c] = vote.Color();
+      if (with_probability) plan.damage[c] = vote.Probability();
       plan.seen[c] = 1;
     }
   });

@@ -57,7 +57,7 @@ PlanView Render(const fs::path& dir, const std::string& name, const CameraIntrin
     }
   }
   PlanView view;
-  view.camera = nullptr;
+  view.camera = &k;
   view.cam_from_world = pose;
   view.colors = dir / (name + ".png");
   view.probability = dir / (name + "_p.png");
@@ -107,7 +107,6 @@ TEST_F(PlanFusion, ViewsAgreeOnTheOutlineOnTheSlabPlane) {
   // lie at the slab's height (at z = 0 it would fall 2.5 mm off along x).
   std::vector<PlanView> views = {Render(dir_, "a", k_, 25, 5), Render(dir_, "b", k_, 0, 5),
                                  Render(dir_, "c", k_, 200, 5)};
-  for (auto& v : views) v.camera = &k_;
   PlanFusionOptions o;
   o.cell_mm = 0.5;
   const PlanMap plan = FusePlanMap(views, Slab(5), o);
@@ -132,7 +131,6 @@ TEST_F(PlanFusion, ViewsAgreeOnTheOutlineOnTheSlabPlane) {
 
 TEST_F(PlanFusion, CellsNoViewSeesAreMarkedUnseen) {
   std::vector<PlanView> views = {Render(dir_, "a", k_, 0, 0)};
-  views[0].camera = &k_;
   views[0].probability.clear();
   ColoredMesh wide = Slab(0);
   wide.positions.push_back({900, 0, 0});  // stretches the extent far out of the picture
@@ -146,7 +144,6 @@ TEST_F(PlanFusion, CellsNoViewSeesAreMarkedUnseen) {
 
 TEST_F(PlanFusion, BadInputIsRefusedNamingTheFile) {
   std::vector<PlanView> views = {Render(dir_, "a", k_, 0, 0)};
-  views[0].camera = &k_;
   EXPECT_THROW((void)FusePlanMap({}, Slab(0), PlanFusionOptions{}), InputError);
   EXPECT_THROW((void)FusePlanMap(views, ColoredMesh{}, PlanFusionOptions{}), InputError);
   PlanFusionOptions bad;

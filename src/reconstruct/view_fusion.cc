@@ -174,29 +174,22 @@ void VoteVertices(const ViewSamples& samples, const std::vector<Eigen::Vector3d>
   constexpr size_t kBlock = 4096;
   const int blocks = static_cast<int>((nv + kBlock - 1) / kBlock);
   ParallelFor(blocks, threads, [&](int b) {
-    std::vector<std::pair<std::uint8_t, double>> channel[3];
+    ViewVote vote;
     const size_t end = std::min(nv, (static_cast<size_t>(b) + 1) * kBlock);
     for (size_t kv = static_cast<size_t>(b) * kBlock; kv < end; ++kv) {
       const size_t v = samples.vertices[kv];
-      for (auto& c : channel) c.clear();
-      double prob_sum = 0, weight_sum = 0;
+      vote.Clear();
       for (size_t ci = 0; ci < nc; ++ci) {
         const size_t s = kv * nc + ci;
         if (!samples.seen[s]) continue;
         const double w =
             weight_by_resolution ? ViewResolutionWeight(centers[ci], mesh.positions[v]) : 1;
         if (!(w > 0)) continue;
-        channel[0].emplace_back(samples.color[s].r, w);
-        channel[1].emplace_back(samples.color[s].g, w);
-        channel[2].emplace_back(samples.color[s].b, w);
-        weight_sum += w;
-        if (!samples.probability.empty()) prob_sum += w * samples.probability[s] / 65535.0;
+        vote.Add(samples.color[s], w, samples.probability.empty() ? 0 : samples.probability[s]);
       }
-      if (channel[0].empty() || !(weight_sum > 0)) continue;
-      std::uint8_t rgb[3];
-      for (int c = 0; c < 3; ++c) rgb[c] = WeightedMedian(channel[c]);
-      mesh.colors[v] = Rgb8{rgb[0], rgb[1], rgb[2]};
-      if (!mesh.damage.empty()) mesh.damage[v] = static_cast<float>(prob_sum / weight_sum);
+      if (vote.Empty()) continue;
+      mesh.colors[v] = vote.Color();
+      if (!mesh.damage.empty()) mesh.damage[v] = vote.Probability();
     }
   });
 }
