@@ -179,8 +179,8 @@ DamageSegmenterImpl::DamageSegmenterImpl(const NetworkConfig& config) : config_(
 
 torch::Tensor DamageSegmenterImpl::forward(const torch::Tensor& x_nchw) {
   // The activations channels-last (NHWC): the CPU's convolutions then take oneDNN's kernels,
-  // about a quarter faster than NCHW for inference and a fifth for training on 2 cores, with
-  // the same result to float rounding (docs/segment.md, "Channels-last activations").
+  // about a third faster than NCHW for a training step and a fifth for inference on 2 cores,
+  // with the same result to float rounding (docs/segment.md, "Channels-last activations").
   const torch::Tensor x = x_nchw.contiguous(torch::MemoryFormat::ChannelsLast);
   std::vector<torch::Tensor> features = encoder.is_empty() ? mobilenet(x) : encoder(x);
   const torch::Tensor c1 = features.front();
