@@ -33,7 +33,9 @@
 //     red faces at t = 230 grown over the connected faces that the fused probability marks at
 //     0.2-0.5, --vertex-votes the faces with at least 1, 2 or 3 vertices red at t = 230,
 //     --iso-split the area inside the iso-line of the interpolated fused probability at
-//     0.3-0.7 (the faces it crosses split 16-fold, nothing asked of the views again).
+//     0.3-0.7 (the faces it crosses split 16-fold, nothing asked of the views again),
+//     --oracle the mesh's faces labelled by the truth (under the centroid, or under all three
+//     vertices): the recall and JDI no decision on that mesh can pass.
 //   --groove-profile prints the sawcut groove's cross-section in the truth's frame.
 //   --groove-width-mm, --groove-rim-mm, --groove-max-height-mm (with a 1 mm margin unless
 //     --groove-height-margin-mm), --grow-depth-mm and --grow-groove-margin-mm (as in `jointdq
@@ -326,6 +328,7 @@ struct EvalOptions {
   bool vertex_votes = false;
   bool plan_votes = false;
   bool iso_split = false;
+  bool oracle = false;
   bool diagnostics = false;
   // The tables' thresholds decided by the faces' three vertices or on the plan, whichever the
   // report decided by unless one of these says.
@@ -974,6 +977,50 @@ void PrintPlanVotes(const Comparison& c, const JointResult& r, const FaceSet& pl
   }
 }
 
+// The ceiling of any face decision on this mesh: faces labelled by the truth itself.
+//   "true faces": a face is damage when the truth is damaged under its centroid (no error by
+//     construction); its recall is what the mesh's faces can hold of the truth, and its JDI
+//     what the mesh's relief makes of the true outline.
+//   "true vertices": a face is damage when the truth is damaged under all three of its
+//     vertices, the paper's rule with every vertex coloured right; its loss against the true
+//     faces is the rule's own erosion on this mesh, whatever the views see.
+// Both keep no exclusion (groove, markers); "true faces, kept" are the true faces the report's
+// vertex rule does not exclude (`kept`: the faces an all-red mesh leaves damaged), so their
+// loss against the true faces is what the groove and marker exclusions cost.
+void PrintOracle(const Comparison& c, const JointResult& r, const FaceSet& kept) {
+  const ColoredMesh& mesh = c.mesh;
+  FaceSet by_face(mesh.triangles.size(), 0), by_vertices(mesh.triangles.size(), 0);
+  double plan_face = 0;
+  for (size_t f = 0; f < mesh.triangles.size(); ++f) {
+    const auto& t = mesh.triangles[f];
+    const Eigen::Vector3d a = mesh.positions[t[0]], b = mesh.positions[t[1]],
+                          d = mesh.positions[t[2]];
+    const Eigen::Vector3d m = (a + b + d) / 3;
+    by_face[f] = c.gt_grid.At(m.x(), m.y()) == 1;
+    by_vertices[f] = c.gt_grid.At(a.x(), a.y()) == 1 && c.gt_grid.At(b.x(), b.y()) == 1 &&
+                     c.gt_grid.At(d.x(), d.y()) == 1;
+    if (by_face[f]) {
+      const Eigen::Vector2d u = (b - a).head<2>(), v = (d - a).head<2>();
+      plan_face += 0.5 * std::abs(u.x() * v.y() - u.y() * v.x());
+    }
+  }
+  FaceSet by_face_kept = by_face;
+  for (size_t f = 0; f < by_face_kept.size(); ++f) by_face_kept[f] = by_face[f] && kept[f];
+  for (auto [label, d] : {std::pair{"true faces", &by_face},
+                          {"true faces, kept", &by_face_kept},
+                          {"true vertices", &by_vertices}}) {
+    const Score sc = ScoreOf(c, *d);
+    std::fprintf(stderr,
+                 "%s oracle, %s: recall %.1f %% error %.1f %% 3D area %.0f mm2 (true %.0f, "
+                 "%+.1f %%) JDI %.2f (true %.2f)\n",
+                 r.name.c_str(), label, 100 * sc.recall, 100 * sc.error, sc.area, sc.truth,
+                 sc.truth > 0 ? 100 * (sc.area / sc.truth - 1) : 0.0, sc.jdi, r.truth_jdi);
+  }
+  std::fprintf(stderr, "%s oracle, true faces seen from above: %.0f mm2 (true %.0f, %+.1f %%)\n",
+               r.name.c_str(), plan_face, r.truth_planimetric,
+               r.truth_planimetric > 0 ? 100 * (plan_face / r.truth_planimetric - 1) : 0.0);
+}
+
 // Top-down comparison at t = 230: green both, red missed, blue false, grey surface.
 void WriteDiffPng(const Comparison& c, const LabelGrid& pred, const fs::path& path) {
   const LabelGrid& grid = c.gt_grid;
@@ -1108,7 +1155,7 @@ void PrintMissedByHeight(const Comparison& c, const LabelGrid& pred) {
 // The per-joint diagnostics printed after the tables' scores, in their fixed order.
 void PrintDiagnostics(const Comparison& c, const JointResult& r, const JointFiles& f,
                       const std::map<std::string, FaceSet>& damage, double groove_width,
-                      const EvalOptions& eo, const fs::path& report_dir) {
+                      const FaceSet& kept, const EvalOptions& eo, const fs::path& report_dir) {
   const FaceSet& red230 = damage.at("230");
   const LabelGrid pred = eo.diagnostics ? Rasterize(c.mesh, red230, c.lo, c.hi) : LabelGrid();
   if (eo.diagnostics) {
@@ -1119,6 +1166,7 @@ void PrintDiagnostics(const Comparison& c, const JointResult& r, const JointFile
   }
   if (eo.vertex_votes) PrintVertexVotes(c, r, red230);
   if (eo.plan_votes) PrintPlanVotes(c, r, damage.at("plan"));
+  if (eo.oracle) PrintOracle(c, r, kept);
   if (eo.diagnostics) {
     WriteDiffPng(c, pred, report_dir / "validate_diff.png");
     PrintMissedBeyondRim(c, pred);
@@ -1173,6 +1221,15 @@ JointResult Evaluate(const fs::path& synth, const fs::path& report_dir, const Ev
       variants.push_back(std::move(v));
     }
   }
+  FaceSet kept;  // for --oracle: the faces the vertex rule does not exclude, in the report's frame
+  if (eo.oracle) {
+    ColoredMesh all_red = f.mesh;
+    for (auto& col : all_red.colors) col = {255, 0, 0};
+    jointdq::quantify::QuantifyOptions o = by_vertices;
+    o.threshold = 230;
+    o.grow_depth_mm = 0;
+    kept = DamagedFaces(all_red, o);
+  }
   Eigen::Vector2d lo(1e18, 1e18), hi(-1e18, -1e18);
   for (const auto& p : f.gt.positions) {
     lo = lo.cwiseMin(p.head<2>());
@@ -1222,7 +1279,7 @@ JointResult Evaluate(const fs::path& synth, const fs::path& report_dir, const Ev
     c.gt_z = RasterizeHeight(f.gt, c.gt_grid);
     c.mesh_z = RasterizeHeight(f.mesh, c.gt_grid);
   }
-  PrintDiagnostics(c, r, f, damage, base.groove_width_mm, eo, report_dir);
+  PrintDiagnostics(c, r, f, damage, base.groove_width_mm, kept, eo, report_dir);
   return r;
 }
 
@@ -1296,6 +1353,8 @@ const SwitchFlag kSwitchFlags[] = {
      "score the plan's faces at t = 230 that also have at least 1 or 2 vertices red"},
     {"--iso-split", &EvalOptions::iso_split,
      "score the fused probability's iso-line: faces straddling it split 16-fold"},
+    {"--oracle", &EvalOptions::oracle,
+     "score the mesh's faces labelled by the truth: the ceiling of any decision on it"},
     {"--vertices", &EvalOptions::vertices,
      "the thresholds' faces decided by their three vertices, whatever the report did"},
     {"--plan", &EvalOptions::plan,
