@@ -18,7 +18,9 @@
 # training step reads REAL_EPOCHS, REAL_STEPS, REAL_LR, REAL_WEIGHT and THREADS. THRESHOLD
 # segments at that probability threshold (default: each model's own), SEGMENT_ARGS adds options to
 # every `jointdq segment` (e.g. "--also-working-size 768", the shipped model's second size: the
-# fold models are training outputs and carry none). FOLD_LIST ("3 4") trains
+# fold models are training outputs and carry none). BLEND (e.g. 0.85, as the default model's
+# recipe) scores each fold's model blended with BASE in weight space (`jointdq average-models
+# BASE FOLD_MODEL --weight BLEND`) instead of the fold's model alone. FOLD_LIST ("3 4") trains
 # and scores only those folds; the summary covers the folds scored so far and names the missing
 # ones. Two folds train about 1.4x faster side by side with THREADS=1 each than one after the
 # other with two threads:
@@ -75,8 +77,16 @@ for k in "${fold_list[@]}"; do
       "${synth[@]}"
     touch "$f/run/done"
   fi
-  # The last epoch is the fold's model (no validation split: every held-out photo is scored).
-  "$jointdq" segment "$f/test/images" --out "$f/seg" --model "$f/run/checkpoint/model.pt" \
+  # The last epoch is the fold's model (no validation split: every held-out photo is scored),
+  # blended with BASE when BLEND is set (into run/model-blend.pt, which real_thresholds.sh uses).
+  model=$f/run/checkpoint/model.pt
+  rm -f "$f/run/model-blend.pt"
+  if [ -n "${BLEND:-}" ]; then
+    "$jointdq" average-models "$base" "$model" --weight "$BLEND" --out "$f/run/model-blend.pt" \
+      >/dev/null
+    model=$f/run/model-blend.pt
+  fi
+  "$jointdq" segment "$f/test/images" --out "$f/seg" --model "$model" \
     "${segment_opts[@]}" >/dev/null
   "$jointdq" evaluate-2d --pred "$f/seg" --gt "$f/test" --json "$f/scores.json" >/dev/null
 done

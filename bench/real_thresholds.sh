@@ -9,6 +9,7 @@
 # Prints one line per threshold, then `chosen T`: the lowest threshold whose mean error is at
 # most MAX_ERROR (0.30, the real-photo target) and so the most recall within that error; the
 # highest one given when none is. SEGMENT_ARGS as for real_kfold.sh (the threshold is set here).
+# A fold scored blended (real_kfold.sh's BLEND) is scored with the same blend.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 jointdq=${JOINTDQ:-build/src/app/jointdq}
@@ -34,7 +35,9 @@ for t in "$@"; do
     s=$out/thresholds/$t/fold$k
     rm -rf "$s"
     mkdir -p "$(dirname "$s")"
-    "$jointdq" segment "$f/test/images" --out "$s" --model "$f/run/checkpoint/model.pt" \
+    model=$f/run/checkpoint/model.pt
+    [ -f "$f/run/model-blend.pt" ] && model=$f/run/model-blend.pt  # real_kfold.sh's BLEND
+    "$jointdq" segment "$f/test/images" --out "$s" --model "$model" \
       "${segment_opts[@]}" --threshold "$t" >"$s.log" 2>&1 || { cat "$s.log" >&2; exit 1; }
     "$jointdq" evaluate-2d --pred "$s" --gt "$f/test" --json "$s.json" >/dev/null
   done

@@ -7,7 +7,7 @@ add_executable(jointdq
 )
 target_compile_definitions(jointdq PRIVATE JOINTDQ_VERSION="${PROJECT_VERSION}")
 if(JOINTDQ_SEGMENT)
-  target_sources(jointdq PRIVATE train_command.cc import_weights_command.cc segment_command.cc evaluate_command.cc
+  target_sources(jointdq PRIVATE train_command.cc import_weights_command.cc average_models_command.cc segment_command.cc evaluate_command.cc
                  run_command.cc run_output.cc slurm_run.cc demo_command.cc)
   target_link_libraries(jointdq PRIVATE jointdq_segment jointdq_pipeline jointdq_fleet)
   target_compile_definitions(jointdq PRIVATE JOINTDQ_HAVE_SEGMENT=1)

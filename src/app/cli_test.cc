@@ -402,6 +402,15 @@ TEST_F(CliTest, SegmentationBadInputs) {
                  P("none.pt"));
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("none.pt: no such model file"), std::string::npos) << r.output;
+  // Blending models: a file that is not one, and a weight outside [0, 1]; nothing is written.
+  r = RunJointdq("average-models " + P("bad.pt") + " " + P("bad.pt") + " --out " + P("blend.pt"));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("bad.pt: not a jointdq model"), std::string::npos) << r.output;
+  r = RunJointdq("average-models " + P("bad.pt") + " " + P("bad.pt") + " --weight 2 --out " +
+                 P("blend.pt"));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("must lie in [0, 1]"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir_ / "blend.pt"));
 }
 
 // Two runs into one report folder: the second refuses at once (here the first is this test,

@@ -12,6 +12,7 @@ void AddQuantifyCommand(CLI::App& app);
 void AddSynthCommand(CLI::App& app);
 void AddTrainCommand(CLI::App& app);
 void AddImportWeightsCommand(CLI::App& app);
+void AddAverageModelsCommand(CLI::App& app);
 void AddSegmentCommand(CLI::App& app);
 void AddEvaluate2dCommand(CLI::App& app);
 void AddReconstructCommand(CLI::App& app);

@@ -43,6 +43,7 @@ int main(int argc, char** argv) {
 #ifdef JOINTDQ_HAVE_SEGMENT
   jointdq::app::AddTrainCommand(app);
   jointdq::app::AddImportWeightsCommand(app);
+  jointdq::app::AddAverageModelsCommand(app);
   jointdq::app::AddSegmentCommand(app);
   jointdq::app::AddEvaluate2dCommand(app);
   jointdq::app::AddRunCommand(app);

@@ -157,6 +157,41 @@ void LoadWeightsInto(const std::filesystem::path& path, DamageSegmenter& net) {
   LoadChecked(archive, net, path);
 }
 
+LoadedModel AverageModels(const std::filesystem::path& a, const std::filesystem::path& b,
+                          double weight_b) {
+  if (!(weight_b >= 0 && weight_b <= 1)) {
+    throw InputError("the weight of the second model must lie in [0, 1], not " +
+                     std::to_string(weight_b));
+  }
+  LoadedModel first = LoadModel(a);
+  LoadedModel out = LoadModel(b);
+  const NetworkConfig &na = first.info.network, &nb = out.info.network;
+  if (na.encoder != nb.encoder || na.base_width != nb.base_width ||
+      na.fpn_channels != nb.fpn_channels || na.head_stride != nb.head_stride) {
+    throw FileError(a, "its architecture differs from " + b.string() +
+                           "'s: only models of one architecture can be averaged");
+  }
+  torch::NoGradGuard no_grad;
+  std::map<std::string, torch::Tensor> from_a;
+  for (const auto& item : first.net->named_parameters()) from_a[item.key()] = item.value();
+  for (const auto& item : first.net->named_buffers()) from_a[item.key()] = item.value();
+  auto blend = [&](const std::string& name, torch::Tensor& t) {
+    if (!t.is_floating_point()) return;            // e.g. batch norm's num_batches_tracked: b's
+    const torch::Tensor& other = from_a.at(name);  // same architecture: same names and shapes
+    t.mul_(weight_b).add_(other, 1 - weight_b);
+  };
+  for (auto& item : out.net->named_parameters()) blend(item.key(), item.value());
+  for (auto& item : out.net->named_buffers()) blend(item.key(), item.value());
+  nlohmann::json training = out.info.training;
+  out.info.training = {{"averaged",
+                        {{"first", a.filename().string()},
+                         {"first_training", first.info.training},
+                         {"second", b.filename().string()},
+                         {"second_training", training},
+                         {"weight_second", weight_b}}}};
+  return out;
+}
+
 std::filesystem::path DefaultModelPath() {
   if (const char* env = std::getenv("JOINTDQ_MODEL"); env && *env) return env;
   const std::filesystem::path name = "jointdq-damage.pt";

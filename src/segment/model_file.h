@@ -33,6 +33,16 @@ struct LoadedModel {
 // InputError naming the file and the first mismatching parameter otherwise.
 void LoadWeightsInto(const std::filesystem::path& path, DamageSegmenter& net);
 
+// Weight-space interpolation of two models of one architecture, typically a model and its own
+// fine-tuning: every floating-point parameter and buffer of the result is
+// (1 - weight_b) * a + weight_b * b, integer buffers are b's. Between a model trained on the
+// renders and its fine-tuning on real photos, the blend keeps more of what the first learned
+// than the fine-tuning does (docs/segment.md, "Weight averaging"). The description is b's, its
+// provenance recording the blend. Throws InputError when weight_b lies outside [0, 1] and
+// FileError naming a file when it cannot be read or the architectures differ.
+[[nodiscard]] LoadedModel AverageModels(const std::filesystem::path& a,
+                                        const std::filesystem::path& b, double weight_b);
+
 // The model used when none is given: $JOINTDQ_MODEL, else the shipped model next to the
 // installed binary or in the source tree (models/jointdq-damage.pt).
 [[nodiscard]] std::filesystem::path DefaultModelPath();

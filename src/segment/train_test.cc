@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <map>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <random>
@@ -178,6 +179,61 @@ TEST(ModelFile, NotAModel) {
     EXPECT_NE(std::string(e.what()).find("not a jointdq model"), std::string::npos);
   }
   EXPECT_THROW((void)LoadModel(fs::temp_directory_path() / "jointdq_missing.pt"), InputError);
+}
+
+// A small model with its own random weights, written to `name`.
+fs::path SmallModelFile(const std::string& name, int fpn_channels, std::uint64_t seed) {
+  torch::manual_seed(seed);
+  ModelInfo info;
+  info.network.base_width = 8;
+  info.network.fpn_channels = fpn_channels;
+  info.working_size = 96;
+  info.probability_threshold = 0.4 + 0.01 * static_cast<double>(seed);
+  info.training = {{"seed", seed}};
+  DamageSegmenter net(info.network);
+  const fs::path p = fs::temp_directory_path() / ("jointdq_average_" + name + ".pt");
+  SaveModel(p, net, info);
+  return p;
+}
+
+TEST(ModelFile, AverageModelsBlendsEveryWeight) {
+  const fs::path a = SmallModelFile("a", 16, 1), b = SmallModelFile("b", 16, 2);
+  const LoadedModel ma = LoadModel(a), mb = LoadModel(b);
+  const LoadedModel blend = AverageModels(a, b, 0.25);
+  std::map<std::string, torch::Tensor> pa, pb;
+  for (const auto& item : ma.net->named_parameters()) pa[item.key()] = item.value();
+  for (const auto& item : mb.net->named_parameters()) pb[item.key()] = item.value();
+  size_t checked = 0, differing = 0;
+  for (const auto& item : blend.net->named_parameters()) {
+    const torch::Tensor expected = 0.75 * pa.at(item.key()) + 0.25 * pb.at(item.key());
+    EXPECT_TRUE(torch::allclose(item.value(), expected, 1e-5, 1e-6)) << item.key();
+    ++checked;
+    // Convolution weights start random, batch norms' at one: the former tell the models apart.
+    differing += !torch::allclose(pa.at(item.key()), pb.at(item.key()));
+  }
+  EXPECT_GT(checked, 10u);
+  EXPECT_GT(differing, 5u);
+  // Weight 0 is the first model, its description the second's with the blend recorded.
+  const LoadedModel first = AverageModels(a, b, 0);
+  for (const auto& item : first.net->named_parameters())
+    EXPECT_TRUE(torch::equal(item.value(), pa.at(item.key()))) << item.key();
+  EXPECT_DOUBLE_EQ(blend.info.probability_threshold, mb.info.probability_threshold);
+  EXPECT_DOUBLE_EQ(blend.info.training["averaged"]["weight_second"].get<double>(), 0.25);
+  EXPECT_EQ(blend.info.training["averaged"]["second_training"]["seed"].get<int>(), 2);
+}
+
+TEST(ModelFile, AverageModelsRefusesBadInput) {
+  const fs::path a = SmallModelFile("a", 16, 1), other = SmallModelFile("wide", 32, 3);
+  try {
+    (void)AverageModels(a, other, 0.5);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("architecture"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW((void)AverageModels(a, a, 1.5), InputError);
+  EXPECT_THROW((void)AverageModels(a, a, -0.1), InputError);
+  EXPECT_THROW((void)AverageModels(a, fs::temp_directory_path() / "jointdq_missing.pt", 0.5),
+               InputError);
 }
 
 }  // namespace
