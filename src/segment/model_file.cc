@@ -16,6 +16,14 @@ namespace {
 
 constexpr const char* kMetaKey = "jointdq_meta";
 
+// Every parameter and buffer of `net` by its module name (the tensors themselves, not copies).
+std::map<std::string, torch::Tensor> NamedTensors(DamageSegmenter& net) {
+  std::map<std::string, torch::Tensor> named;
+  for (const auto& item : net->named_parameters()) named[item.key()] = item.value();
+  for (const auto& item : net->named_buffers()) named[item.key()] = item.value();
+  return named;
+}
+
 std::string ShapeString(const torch::Tensor& t) {
   std::ostringstream s;
   s << t.sizes();
@@ -107,9 +115,7 @@ void DeepenInto(torch::serialize::InputArchive& archive, const std::filesystem::
   DamageSegmenter source(source_config);
   LoadChecked(archive, source, path);
   torch::NoGradGuard no_grad;
-  std::map<std::string, torch::Tensor> target;
-  for (const auto& item : net->named_parameters()) target[item.key()] = item.value();
-  for (const auto& item : net->named_buffers()) target[item.key()] = item.value();
+  std::map<std::string, torch::Tensor> target = NamedTensors(net);
   std::set<std::string> copied;
   auto copy = [&](const std::string& name, const torch::Tensor& value) {
     auto it = target.find(name);
@@ -172,16 +178,11 @@ LoadedModel AverageModels(const std::filesystem::path& a, const std::filesystem:
                            "'s: only models of one architecture can be averaged");
   }
   torch::NoGradGuard no_grad;
-  std::map<std::string, torch::Tensor> from_a;
-  for (const auto& item : first.net->named_parameters()) from_a[item.key()] = item.value();
-  for (const auto& item : first.net->named_buffers()) from_a[item.key()] = item.value();
-  auto blend = [&](const std::string& name, torch::Tensor& t) {
-    if (!t.is_floating_point()) return;            // e.g. batch norm's num_batches_tracked: b's
-    const torch::Tensor& other = from_a.at(name);  // same architecture: same names and shapes
-    t.mul_(weight_b).add_(other, 1 - weight_b);
-  };
-  for (auto& item : out.net->named_parameters()) blend(item.key(), item.value());
-  for (auto& item : out.net->named_buffers()) blend(item.key(), item.value());
+  const std::map<std::string, torch::Tensor> from_a = NamedTensors(first.net);
+  for (auto& [name, t] : NamedTensors(out.net)) {
+    if (!t.is_floating_point()) continue;  // e.g. batch norm's num_batches_tracked: b's
+    t.mul_(weight_b).add_(from_a.at(name), 1 - weight_b);  // one architecture: the same names
+  }
   nlohmann::json training = out.info.training;
   out.info.training = {{"averaged",
                         {{"first", a.filename().string()},
