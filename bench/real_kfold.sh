@@ -43,6 +43,12 @@ n=${#names[@]}
 read -r -a segment_opts <<<"${SEGMENT_ARGS:-}"
 if [ -n "${THRESHOLD:-}" ]; then segment_opts+=(--threshold "$THRESHOLD"); fi
 
+# A bad BLEND would otherwise surface only after the first fold's training.
+if [ -n "${BLEND:-}" ] && ! awk -v w="$BLEND" 'BEGIN { exit !(w ~ /^[0-9.]+$/ && w + 0 <= 1) }'; then
+  echo "real_kfold: BLEND=$BLEND is no weight between 0 and 1" >&2
+  exit 1
+fi
+
 read -r -a fold_list <<<"${FOLD_LIST:-$(seq -s ' ' 0 $((folds - 1)))}"
 for k in "${fold_list[@]}"; do
   if ! [[ "$k" =~ ^[0-9]+$ ]] || ((k >= folds)); then
