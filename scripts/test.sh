@@ -23,7 +23,7 @@ case "${1:-}" in
   --fast)
     cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DJOINTDQ_BUILD_TESTS=ON -DJOINTDQ_BUILD_BENCH=ON >/dev/null
     cmake --build build -j "$jobs"
-    [ -f models/pretrained/mobilenetv2-imagenet.pt ] || bash scripts/import-pretrained.sh build/src/app/jointdq
+    bash scripts/import-pretrained.sh build/src/app/jointdq  # skips what is up to date
     ctest --test-dir build -j "$jobs" -L fast --output-on-failure
     git ls-files '*.cc' '*.h' | xargs clang-format --dry-run --Werror
     echo "fast tests and clang-format: clean"

@@ -59,13 +59,14 @@ void AddTrainCommand(CLI::App& app) {
   cmd->add_option("-o,--out", o->out_dir, "Output folder")->required();
   cmd->add_option("--encoder", o->network.encoder,
                   "resnet18 | resnet34 | resnet50 | resnet101 | mobilenetv2 (with --pretrained: "
-                  "ImageNet weights from an npm package)")
+                  "ImageNet weights from an npm package) | mobilenetv3 (with --pretrained: the "
+                  "backbone of a COCO-trained detector from an npm package)")
       ->capture_default_str();
   auto pretrained = std::make_shared<std::string>();
   cmd->add_option("--pretrained", *pretrained,
                   "Start the encoder from pretrained weights: an encoder file from `jointdq "
                   "import-weights`, or no value for the one setup imports "
-                  "(models/pretrained/ENCODER-imagenet.pt)")
+                  "(models/pretrained/mobilenetv2-imagenet.pt or mobilenetv3-coco.pt)")
       ->expected(0, 1)
       ->default_str("");
   cmd->add_option("--source-weights", o->source_weights,
@@ -105,6 +106,10 @@ void AddTrainCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--lr", o->learning_rate, "Learning rate (default 2e-3 AdamW, 1e-2 SGD)");
   cmd->add_option("--weight-decay", o->weight_decay, "Weight decay")->capture_default_str();
+  cmd->add_option("--encoder-lr-scale", o->encoder_lr_scale,
+                  "The encoder's learning rate as a fraction of --lr (0 < s <= 1), e.g. 0.1 for "
+                  "mobilenetv3, whose pretrained convolutions have their batch norms folded in")
+      ->capture_default_str();
   cmd->add_option("--schedule", o->schedule,
                   "cosine | constant | paper (heads, then the encoder's stride-16 and -32 stages, "
                   "then all at lr/10)")

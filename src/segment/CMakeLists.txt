@@ -18,6 +18,7 @@ add_library(jointdq_segment
   loss.cc
   model_file.cc
   mobilenet.cc
+  mobilenet_v3.cc
   network.cc
   predictor.cc
   pretrained.cc

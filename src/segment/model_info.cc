@@ -13,9 +13,10 @@ constexpr size_t kMaxAlsoWorkingSizes = 4;  // each is one more pass of the netw
 
 void NetworkConfig::Check() const {
   if (encoder != "resnet18" && encoder != "resnet34" && encoder != "resnet50" &&
-      encoder != "resnet101" && encoder != "mobilenetv2") {
-    throw InputError("unknown encoder '" + encoder +
-                     "' (expected resnet18, resnet34, resnet50, resnet101 or mobilenetv2)");
+      encoder != "resnet101" && encoder != "mobilenetv2" && encoder != "mobilenetv3") {
+    throw InputError(
+        "unknown encoder '" + encoder +
+        "' (expected resnet18, resnet34, resnet50, resnet101, mobilenetv2 or mobilenetv3)");
   }
   if (base_width < 8 || base_width > 256) throw InputError("base width must be 8 to 256");
   if (fpn_channels < 8 || fpn_channels > 512) throw InputError("FPN channels must be 8 to 512");

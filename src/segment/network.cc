@@ -164,6 +164,9 @@ DamageSegmenterImpl::DamageSegmenterImpl(const NetworkConfig& config) : config_(
   if (config_.IsResNet()) {
     encoder = register_module("encoder", ResNetEncoder(config_));
     channels = encoder->out_channels();
+  } else if (config_.encoder == "mobilenetv3") {
+    mobilenet_v3 = register_module("encoder", MobileNetV3Encoder());
+    channels = mobilenet_v3->out_channels();
   } else {
     mobilenet = register_module("encoder", MobileNetV2Encoder());
     channels = mobilenet->out_channels();
@@ -182,7 +185,9 @@ torch::Tensor DamageSegmenterImpl::forward(const torch::Tensor& x_nchw) {
   // about a third faster than NCHW for a training step and a fifth for inference on 2 cores,
   // with the same result to float rounding (docs/segment.md, "Channels-last activations").
   const torch::Tensor x = x_nchw.contiguous(torch::MemoryFormat::ChannelsLast);
-  std::vector<torch::Tensor> features = encoder.is_empty() ? mobilenet(x) : encoder(x);
+  std::vector<torch::Tensor> features = !encoder.is_empty()     ? encoder(x)
+                                        : !mobilenet.is_empty() ? mobilenet(x)
+                                                                : mobilenet_v3(x);
   const torch::Tensor c1 = features.front();
   features.erase(features.begin());
   torch::Tensor logits = head(fpn(features));
@@ -194,8 +199,9 @@ torch::Tensor DamageSegmenterImpl::forward(const torch::Tensor& x_nchw) {
 }
 
 torch::nn::Module& DamageSegmenterImpl::Encoder() {
-  if (encoder.is_empty()) return *mobilenet;
-  return *encoder;
+  if (!encoder.is_empty()) return *encoder;
+  if (!mobilenet.is_empty()) return *mobilenet;
+  return *mobilenet_v3;
 }
 
 std::vector<torch::Tensor> DamageSegmenterImpl::HeadParameters() {
@@ -209,12 +215,15 @@ std::vector<torch::Tensor> DamageSegmenterImpl::HeadParameters() {
 
 std::vector<torch::Tensor> DamageSegmenterImpl::Stage4UpParameters() {
   std::vector<torch::Tensor> p = HeadParameters();
+  const int first_stride16_block = mobilenet_v3.is_empty()
+                                       ? MobileNetV2EncoderImpl::kFirstStride16Block
+                                       : MobileNetV3EncoderImpl::kFirstStride16Block;
   for (const auto& item : Encoder().named_parameters()) {
     const std::string& name = item.key();
     bool upper = name.rfind("layer3.", 0) == 0 || name.rfind("layer4.", 0) == 0 ||
                  name.rfind("last.", 0) == 0;
     if (name.rfind("blocks.", 0) == 0) {
-      upper = std::stoi(name.substr(7)) >= MobileNetV2EncoderImpl::kFirstStride16Block;
+      upper = std::stoi(name.substr(7)) >= first_stride16_block;
     }
     if (upper) p.push_back(item.value());
   }

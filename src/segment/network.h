@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "segment/mobilenet.h"
+#include "segment/mobilenet_v3.h"
 #include "segment/network_config.h"
 
 namespace jointdq::segment {
@@ -110,7 +111,7 @@ class DamageSegmenterImpl : public torch::nn::Module {
   torch::Tensor forward(const torch::Tensor& x);
   const NetworkConfig& config() const { return config_; }
 
-  // The encoder module, registered as "encoder" (ResNet or MobileNetV2): pretrained weights
+  // The encoder module, registered as "encoder" (ResNet, MobileNetV2 or V3): pretrained weights
   // load into it (segment/pretrained.h).
   torch::nn::Module& Encoder();
 
@@ -121,8 +122,9 @@ class DamageSegmenterImpl : public torch::nn::Module {
 
  private:
   NetworkConfig config_;
-  ResNetEncoder encoder{nullptr};         // a ResNet encoder, or
-  MobileNetV2Encoder mobilenet{nullptr};  // MobileNetV2, registered under the same name
+  ResNetEncoder encoder{nullptr};            // a ResNet encoder, or
+  MobileNetV2Encoder mobilenet{nullptr};     // MobileNetV2, registered under the same name, or
+  MobileNetV3Encoder mobilenet_v3{nullptr};  // MobileNetV3, the same
   FpnDecoder fpn{nullptr};
   DamageHead head{nullptr};
   RefineDecoder refine{nullptr};  // when head_stride is 2

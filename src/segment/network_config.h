@@ -7,7 +7,8 @@ namespace jointdq::segment {
 
 struct NetworkConfig {
   // resnet18 | resnet34 | resnet50 | resnet101 (widths set by base_width) | mobilenetv2 (width
-  // 1.0, the layout of the pretrained ImageNet weights jointdq imports; base_width unused)
+  // 1.0, the layout of the pretrained ImageNet weights jointdq imports) | mobilenetv3 (Large,
+  // width 0.75, the layout of the COCO-trained detector's backbone); base_width is for ResNets
   std::string encoder = "resnet18";
   int base_width = 32;    // channels of the first ResNet stage (64 = torchvision)
   int fpn_channels = 64;  // channels of every pyramid level

@@ -54,7 +54,7 @@ void CopyInto(const TfjsModel& model, const std::string& name, torch::Tensor tar
               const std::string& kind) {
   const TfjsTensor* t = model.Find(name);
   if (t == nullptr) {
-    throw FileError(model.topology_file, "no weight '" + name + "' (a Keras MobileNetV2 has it)");
+    throw FileError(model.topology_file, "no weight '" + name + "' (the encoder needs it)");
   }
   torch::Tensor v =
       torch::from_blob(const_cast<float*>(t->values.data()), t->shape, torch::kFloat32).clone();
@@ -170,7 +170,117 @@ json Origin(const TfjsModel& model, const fs::path& source) {
   return origin;
 }
 
+// Graph-model ops the backbone of a TF-slim MobileNetV3 is made of.
+const std::set<std::string>& KnownV3Ops() {
+  static const std::set<std::string> known = {"Const",
+                                              "Identity",
+                                              "_FusedConv2D",
+                                              "Conv2D",
+                                              "FusedDepthwiseConv2dNative",
+                                              "DepthwiseConv2dNative",
+                                              "Mul",
+                                              "Add",
+                                              "AddV2",
+                                              "Relu",
+                                              "Relu6",
+                                              "Mean",
+                                              "BiasAdd"};
+  return known;
+}
+
+// The stride a graph node's "strides" attribute gives ([1, s, s, 1]), or 0 when it has none.
+int NodeStride(const json& node) {
+  if (!node.contains("attr") || !node["attr"].contains("strides")) return 0;
+  const json& list = node["attr"]["strides"]["list"];
+  if (!list.contains("i") || list["i"].size() != 4) return 0;
+  const std::string s = list["i"][1].is_string() ? list["i"][1].get<std::string>()
+                                                 : std::to_string(list["i"][1].get<int>());
+  return std::atoi(s.c_str());
+}
+
 }  // namespace
+
+void LoadSlimMobileNetV3(const TfjsModel& model, MobileNetV3EncoderImpl& encoder) {
+  if (model.format != "graph-model") {
+    throw FileError(
+        model.topology_file,
+        "a MobileNetV3 encoder is imported from a TF.js graph model, not a " + model.format);
+  }
+  // The backbone's name prefix ("tower_0/MobilenetV3/" in the CenterNet detector).
+  std::string prefix;
+  for (const TfjsTensor& t : model.weights) {
+    const std::string stem = "MobilenetV3/Conv/Conv2D_weights";
+    if (t.name.size() >= stem.size() &&
+        t.name.compare(t.name.size() - stem.size(), stem.size(), stem) == 0) {
+      prefix = t.name.substr(0, t.name.size() - stem.size()) + "MobilenetV3/";
+    }
+  }
+  if (prefix.empty()) {
+    throw FileError(model.topology_file,
+                    "no weight 'MobilenetV3/Conv/Conv2D_weights': not a TF-slim MobileNetV3");
+  }
+  if (!model.topology.contains("node") || !model.topology["node"].is_array()) {
+    throw FileError(model.topology_file, "not a TensorFlow graph (no node list)");
+  }
+  // Every backbone node must be an op the encoder reproduces; each weight's stride is that of
+  // the node it feeds.
+  std::map<std::string, int> weight_stride;
+  for (const json& node : model.topology["node"]) {
+    const std::string name = node.value("name", "");
+    if (name.rfind(prefix, 0) != 0) continue;
+    const std::string op = node.value("op", "");
+    if (KnownV3Ops().count(op) == 0) {
+      throw FileError(model.topology_file,
+                      "unknown layer '" + name + "' (op " + op + ") in the MobileNetV3 backbone");
+    }
+    for (const json& input : node.value("input", json::array())) {
+      if (input.is_string()) weight_stride[input.get<std::string>()] = NodeStride(node);
+    }
+  }
+  std::map<std::string, torch::Tensor> target;
+  for (const auto& item : encoder.named_parameters()) target[item.key()] = item.value();
+  auto at = [&](const std::string& key) {
+    auto it = target.find(key);
+    if (it == target.end()) throw std::logic_error("encoder has no tensor " + key);
+    return it->second;
+  };
+  // The squeeze-and-excite weights are saved without the tower's prefix
+  // ("MobilenetV3/expanded_conv_3/squeeze_excite/Conv/weights").
+  auto resolve = [&](const std::string& name) {
+    if (model.Find(prefix + name) == nullptr && model.Find("MobilenetV3/" + name) != nullptr) {
+      return "MobilenetV3/" + name;
+    }
+    return prefix + name;
+  };
+  auto copy = [&](const std::string& layer, const std::string& weight, const std::string& bias,
+                  const std::string& module, const std::string& kind, int stride) {
+    const std::string w = resolve(layer + weight);
+    if (stride > 0 && weight_stride.count(w) > 0 && weight_stride[w] != stride) {
+      throw FileError(model.topology_file, "layer '" + prefix + layer + "' has stride " +
+                                               std::to_string(weight_stride[w]) +
+                                               ", MobileNetV3-Large has " + std::to_string(stride));
+    }
+    CopyInto(model, w, at(module + ".weight"), kind);
+    CopyInto(model, resolve(layer + bias), at(module + ".bias"), "");
+  };
+  copy("Conv/", "Conv2D_weights", "Conv2D_bn_offset", "stem.conv", "conv", 2);
+  const std::vector<V3BlockSpec>& specs = MobileNetV3LargeBlocks();
+  for (int b = 0; b < static_cast<int>(specs.size()); ++b) {
+    const std::string layer =
+        b == 0 ? "expanded_conv/" : "expanded_conv_" + std::to_string(b) + "/";
+    const std::string mod = "blocks." + std::to_string(b) + ".";
+    if (b > 0) {
+      copy(layer + "expand/", "Conv2D_weights", "Conv2D_bn_offset", mod + "expand.conv", "conv", 1);
+    }
+    copy(layer + "depthwise/", "depthwise_weights", "depthwise_bn_offset", mod + "depthwise.conv",
+         "depthwise", specs[b].stride);
+    if (specs[b].se > 0) {
+      copy(layer + "squeeze_excite/Conv/", "weights", "biases", mod + "se.reduce", "conv", 1);
+      copy(layer + "squeeze_excite/Conv_1/", "weights", "biases", mod + "se.expand", "conv", 1);
+    }
+    copy(layer + "project/", "Conv2D_weights", "Conv2D_bn_offset", mod + "project.conv", "conv", 1);
+  }
+}
 
 void LoadKerasMobileNetV2(const TfjsModel& model, MobileNetV2EncoderImpl& encoder) {
   if (model.format != "layers-model") {
@@ -222,21 +332,32 @@ void LoadKerasMobileNetV2(const TfjsModel& model, MobileNetV2EncoderImpl& encode
 void ImportOptions::Check() const {
   if (source.empty()) throw InputError("give the TF.js model folder to import");
   if (out.empty()) throw InputError("--out is required");
-  if (encoder != "mobilenetv2") {
-    throw InputError("--encoder must be mobilenetv2 (the encoder with an importer)");
+  if (encoder != "mobilenetv2" && encoder != "mobilenetv3") {
+    throw InputError(
+        "--encoder must be mobilenetv2 or mobilenetv3 (the encoders with an importer)");
   }
 }
 
 ImportResult ImportWeights(const ImportOptions& o) {
   o.Check();
   const TfjsModel model = ReadTfjsModel(o.source);
-  MobileNetV2Encoder encoder;
-  LoadKerasMobileNetV2(model, *encoder);
+  std::shared_ptr<torch::nn::Module> encoder;
   ImportResult result;
-  result.meta = {{"format", kFormat},
-                 {"encoder", o.encoder},
-                 {"input", "rgb01"},
-                 {"origin", Origin(model, o.source)}};
+  json origin = Origin(model, o.source);
+  if (o.encoder == "mobilenetv3") {
+    auto v3 = std::make_shared<MobileNetV3EncoderImpl>();
+    LoadSlimMobileNetV3(model, *v3);
+    encoder = v3;
+    origin["architecture"] =
+        "TF-slim MobileNetV3-Large, width 0.75, batch norms folded into the convolutions";
+    result.meta = {{"format", kFormat}, {"encoder", o.encoder}, {"input", "rgb255"}};
+  } else {
+    auto v2 = std::make_shared<MobileNetV2EncoderImpl>();
+    LoadKerasMobileNetV2(model, *v2);
+    encoder = v2;
+    result.meta = {{"format", kFormat}, {"encoder", o.encoder}, {"input", "rgb01"}};
+  }
+  result.meta["origin"] = origin;
   // Flat names ("blocks.3.expand.conv.weight"), so a reader finds each tensor by its full name.
   torch::serialize::OutputArchive archive;
   for (const auto& item : encoder->named_parameters()) archive.write(item.key(), item.value());
@@ -301,7 +422,9 @@ json LoadPretrainedEncoder(const fs::path& path, DamageSegmenter& net) {
 }
 
 fs::path DefaultPretrainedPath(const std::string& encoder) {
-  const fs::path name = encoder + "-imagenet.pt";
+  // MobileNetV2's weights are ImageNet's (under a classifier head); MobileNetV3's were trained on
+  // COCO as a detector's backbone.
+  const fs::path name = encoder + (encoder == "mobilenetv3" ? "-coco.pt" : "-imagenet.pt");
   if (const char* env = std::getenv("JOINTDQ_PRETRAINED_DIR"); env && *env) {
     return fs::path(env) / name;
   }

@@ -12,6 +12,7 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/plot.hpp>
 #include <random>
+#include <set>
 #include <sstream>
 
 #include "core/atomic_file.h"
@@ -68,16 +69,38 @@ std::unique_ptr<torch::optim::Optimizer> MakeOptimizer(const TrainOptions& o, Da
     params = net->parameters();
   }
   const double lr = DefaultLearningRate(o);
-  if (o.optimizer == "sgd") {
-    return std::make_unique<torch::optim::SGD>(
-        params, torch::optim::SGDOptions(lr).momentum(o.momentum).weight_decay(o.weight_decay));
+  // With an encoder scale the encoder's parameters form a second group (SetLearningRate gives it
+  // lr x scale before every step); otherwise one group, as checkpoints of earlier runs hold.
+  std::vector<torch::Tensor> encoder_params;
+  if (o.encoder_lr_scale != 1.0) {
+    std::set<const void*> encoder;
+    for (const auto& p : net->Encoder().parameters()) encoder.insert(p.unsafeGetTensorImpl());
+    std::vector<torch::Tensor> rest;
+    for (const auto& p : params) {
+      (encoder.count(p.unsafeGetTensorImpl()) ? encoder_params : rest).push_back(p);
+    }
+    params = std::move(rest);
   }
-  return std::make_unique<torch::optim::AdamW>(
-      params, torch::optim::AdamWOptions(lr).weight_decay(o.weight_decay));
+  std::unique_ptr<torch::optim::Optimizer> opt;
+  if (o.optimizer == "sgd") {
+    opt = std::make_unique<torch::optim::SGD>(
+        params, torch::optim::SGDOptions(lr).momentum(o.momentum).weight_decay(o.weight_decay));
+  } else {
+    opt = std::make_unique<torch::optim::AdamW>(
+        params, torch::optim::AdamWOptions(lr).weight_decay(o.weight_decay));
+  }
+  if (o.encoder_lr_scale != 1.0) {
+    opt->add_param_group(torch::optim::OptimizerParamGroup(encoder_params));
+  }
+  return opt;
 }
 
-void SetLearningRate(torch::optim::Optimizer& opt, double lr) {
-  for (auto& group : opt.param_groups()) group.options().set_lr(lr);
+// Group 0 (or the only group) at lr, group 1 (the encoder, MakeOptimizer) at lr x the scale.
+void SetLearningRate(torch::optim::Optimizer& opt, double lr, double encoder_scale) {
+  auto& groups = opt.param_groups();
+  for (size_t g = 0; g < groups.size(); ++g) {
+    groups[g].options().set_lr(g == 0 ? lr : lr * encoder_scale);
+  }
 }
 
 struct Validation {
@@ -358,7 +381,7 @@ EpochRecord TrainSteps(const TrainContext& c, DamageSegmenter& net, torch::optim
   double lr = 0;
   for (int step = 0; step < c.steps; ++step) {
     lr = LearningRateAt(o, epoch, step, c.steps);
-    SetLearningRate(opt, lr);
+    SetLearningRate(opt, lr, o.encoder_lr_scale);
     std::vector<cv::Mat> images, masks;
     for (int b = 0; b < o.batch_size; ++b) {
       const size_t index = c.sampler.Draw(order_rng);
@@ -450,6 +473,9 @@ void TrainOptions::Check() const {
   }
   if (learning_rate < 0 || !std::isfinite(learning_rate)) throw InputError("--lr must be positive");
   if (weight_decay < 0) throw InputError("--weight-decay must be 0 or more");
+  if (!(encoder_lr_scale > 0 && encoder_lr_scale <= 1)) {
+    throw InputError("--encoder-lr-scale must be above 0 and at most 1");
+  }
   if (val_fraction < 0 || val_fraction >= 1) throw InputError("--val-fraction must be in [0, 1)");
   if (threads < 0) throw InputError("--threads must be 0 (all cores) or more");
   if (positive_weight <= 0) throw InputError("--positive-weight must be positive");

@@ -27,6 +27,10 @@ struct TrainOptions {
   std::string optimizer = "adamw";  // adamw | sgd (momentum 0.9, weight decay 1e-4: the paper)
   double learning_rate = 0.0;       // 0: 2e-3 for AdamW, 1e-2 for SGD
   double weight_decay = 1e-4;
+  // The encoder's learning rate as a fraction of the rest's (0 < s <= 1). An encoder without
+  // batch norms (MobileNetV3, whose norms the source folded into its convolutions) has no scale
+  // invariance: unfrozen at the heads' rate, it forgets what it was pretrained on.
+  double encoder_lr_scale = 1.0;
   double momentum = 0.9;
   std::string schedule = "cosine";  // cosine | constant | paper (heads, stage 4+, all at lr/10)
   double val_fraction = 0.1;        // the paper: 90/10
