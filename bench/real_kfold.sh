@@ -15,7 +15,8 @@
 # Environment: FOLDS (5), BASE (default: out/train-v7-synth/checkpoint/model.pt, the default
 # model's step before the real photos), SYNTH (synthetic data folders, default those of
 # scripts/train-default-model.sh), OUT (out/real-kfold), JOINTDQ (build/src/app/jointdq); the
-# training step reads REAL_EPOCHS, REAL_STEPS, REAL_LR, REAL_WEIGHT and THREADS. THRESHOLD
+# training step reads REAL_EPOCHS, REAL_STEPS, REAL_LR, REAL_ENCODER_LR_SCALE, REAL_WEIGHT and
+# THREADS. THRESHOLD
 # segments at that probability threshold (default: each model's own), SEGMENT_ARGS adds options to
 # every `jointdq segment` (e.g. "--also-working-size 768", the shipped model's second size: the
 # fold models are training outputs and carry none). BLEND (e.g. 0.85, as the default model's
