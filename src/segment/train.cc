@@ -6,6 +6,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -256,9 +257,10 @@ void WritePng(const fs::path& path, const cv::Mat& image) {
 }
 
 // checkpoint/ is replaced as a whole: written to checkpoint.tmp/, then renamed.
-void SaveCheckpoint(const fs::path& out_dir, DamageSegmenter& net, torch::optim::Optimizer& opt,
+void SaveCheckpoint(const TrainOptions& o, DamageSegmenter& net, torch::optim::Optimizer& opt,
                     const ModelInfo& info, int epochs_done, int stage, double best_f1,
                     const std::vector<EpochRecord>& history) {
+  const fs::path& out_dir = o.out_dir;
   const fs::path tmp = out_dir / "checkpoint.tmp";
   const fs::path dir = out_dir / "checkpoint";
   const fs::path old = out_dir / "checkpoint.old";
@@ -271,6 +273,7 @@ void SaveCheckpoint(const fs::path& out_dir, DamageSegmenter& net, torch::optim:
   const json state = {{"epochs_done", epochs_done},
                       {"stage", stage},
                       {"best_f1", best_f1},
+                      {"encoder_lr_scale", o.encoder_lr_scale},
                       {"history", HistoryJson(history)}};
   WriteTextFileAtomically(tmp / "state.json", state.dump(2));
   fs::remove_all(old);
@@ -302,6 +305,17 @@ TrainStart LoadStartingWeights(const TrainOptions& o, DamageSegmenter& net, Mode
     BoundedJson state = ParseBoundedJson(in);
     if (!state.ok()) throw FileError(checkpoint / "state.json", state.error);
     start.state = std::move(state.value);
+    // The optimiser state holds one parameter group per learning rate (MakeOptimizer); a
+    // checkpoint without the key predates the option and has one.
+    const double scale = start.state.value("encoder_lr_scale", 1.0);
+    if (scale != o.encoder_lr_scale) {
+      char message[128];
+      std::snprintf(message, sizeof(message),
+                    "the checkpoint was trained with --encoder-lr-scale %g: resume with the same "
+                    "value",
+                    scale);
+      throw InputError(message);
+    }
     start.epoch = JsonInteger(start.state.at("epochs_done"));
     start.best_f1 = start.state.value("best_f1", -1.0);
     start.history = HistoryFromJson(start.state.at("history"));
@@ -449,7 +463,7 @@ void SaveEpoch(const TrainContext& c, DamageSegmenter& net, torch::optim::Optimi
     best_f1 = score;
     SaveModel(best_model, net, info);
   }
-  SaveCheckpoint(c.o.out_dir, net, opt, info, record.epoch, stage, best_f1, history);
+  SaveCheckpoint(c.o, net, opt, info, record.epoch, stage, best_f1, history);
   WriteTextFileAtomically(c.o.out_dir / "history.csv", HistoryCsv(history));
   WritePng(c.o.out_dir / "curves.png", CurvesImage(history));
 }
