@@ -1,6 +1,11 @@
-// Rendering speed of jointdq synth: one 1920x1080 frame of a default sweep (all cores), and
-// the scene build it renders from.
+// Rendering speed of jointdq synth: one 1920x1080 frame of a default sweep (all cores), the
+// scene build it renders from, and a training set (`synth --dataset`) written on one thread and
+// on two (its samples render side by side).
 #include <benchmark/benchmark.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <string>
 
 #include "synth/renderer.h"
 #include "synth/synth.h"
@@ -58,6 +63,24 @@ void BM_BuildSweepScene(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_BuildSweepScene)->Unit(benchmark::kSecond)->UseRealTime()->Iterations(1);
+
+// Six 1920x1080 training frames written to disk, as `jointdq synth --dataset 6 --threads N`.
+void BM_Dataset1080p(benchmark::State& state) {
+  const std::filesystem::path out = std::filesystem::temp_directory_path() /
+                                    ("jointdq_synth_bench_" + std::to_string(::getpid()));
+  for (auto _ : state) {
+    std::filesystem::remove_all(out);
+    SynthOptions o;
+    o.out_dir = out;
+    o.seed = 5000;
+    o.dataset = 6;
+    o.threads = static_cast<int>(state.range(0));
+    RunSynth(o);
+  }
+  std::filesystem::remove_all(out);
+  state.SetLabel("6 frames, " + std::to_string(state.range(0)) + " thread(s)");
+}
+BENCHMARK(BM_Dataset1080p)->Arg(1)->Arg(2)->Unit(benchmark::kSecond)->UseRealTime()->Iterations(1);
 
 }  // namespace
 

@@ -8,8 +8,10 @@
 
 #include <fmt/core.h>
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <exception>
 #include <nlohmann/json.hpp>
 #include <numbers>
 #include <opencv2/imgcodecs.hpp>
@@ -304,33 +306,54 @@ namespace {
 
 SynthSummary RunDataset(const SynthOptions& o, const fs::path& dir) {
   SynthSummary summary;
-  std::vector<FrameFiles> frames;
-  json jframes = json::array();
   const std::vector<DatasetSample> samples = DrawDataset(o);
-  for (int n = 0; n < o.dataset; ++n) {
-    const DatasetSample& sample = samples[static_cast<size_t>(n)];
-    const std::uint64_t sample_seed = sample.sample_seed;
-    const CameraIntrinsics& k = sample.intrinsics;
-    const Pose& pose = sample.cam_from_world;
-    const CameraEffects& e = sample.effects;
-    auto start = std::chrono::steady_clock::now();
-    const Scene scene = BuildScene(sample.scene);
-    const GroundTruthMesh gt = BuildGroundTruthMesh(scene);
-    summary.build_seconds += Seconds(start);
-    start = std::chrono::steady_clock::now();
-    const RenderedFrame frame = Render(scene, k, pose);
-    summary.render_seconds += Seconds(start);
-    frames.push_back(WriteFrame(dir, n, frame, e));
-    jframes.push_back({{"image", frames.back().image},
-                       {"mask", frames.back().mask},
-                       {"cam_from_world", PoseToJson(pose)},
-                       {"intrinsics", IntrinsicsToJson(k)},
-                       {"sample_seed", sample_seed},
-                       {"surface", std::string(SurfaceName(scene.spec.surface))},
-                       {"ground_truth", GroundTruthJson(gt.truth, "")},
-                       {"markers", MarkersJson(scene.spec)},
-                       {"scene", SceneDetailsJson(scene.spec)}});
-    if ((n + 1) % 10 == 0) spdlog::info("synth: {} / {} samples", n + 1, o.dataset);
+  const size_t count = samples.size();
+  std::vector<FrameFiles> frames(count);
+  std::vector<json> jframes(count);
+  std::vector<double> build_seconds(count, 0.0), render_seconds(count, 0.0);
+  // Every sample carries its own seeds, so the samples render side by side, one per thread,
+  // into their own slots: the files are byte for byte those of a one-thread run. Building and
+  // encoding a frame is mostly serial, so this is where a dataset's threads pay; the loops
+  // inside one frame then run on the thread that renders it.
+  std::exception_ptr failure;
+  std::atomic<bool> failed = false;
+  std::atomic<int> done = 0;
+#pragma omp parallel for schedule(dynamic, 1) if (count > 1)
+  for (size_t n = 0; n < count; ++n) {
+    if (failed) continue;
+    try {
+      const DatasetSample& sample = samples[n];
+      const CameraIntrinsics& k = sample.intrinsics;
+      const Pose& pose = sample.cam_from_world;
+      auto start = std::chrono::steady_clock::now();
+      const Scene scene = BuildScene(sample.scene);
+      const GroundTruthMesh gt = BuildGroundTruthMesh(scene);
+      build_seconds[n] = Seconds(start);
+      start = std::chrono::steady_clock::now();
+      const RenderedFrame frame = Render(scene, k, pose);
+      render_seconds[n] = Seconds(start);
+      frames[n] = WriteFrame(dir, static_cast<int>(n), frame, sample.effects);
+      jframes[n] = {{"image", frames[n].image},
+                    {"mask", frames[n].mask},
+                    {"cam_from_world", PoseToJson(pose)},
+                    {"intrinsics", IntrinsicsToJson(k)},
+                    {"sample_seed", sample.sample_seed},
+                    {"surface", std::string(SurfaceName(scene.spec.surface))},
+                    {"ground_truth", GroundTruthJson(gt.truth, "")},
+                    {"markers", MarkersJson(scene.spec)},
+                    {"scene", SceneDetailsJson(scene.spec)}};
+      if (const int written = ++done; written % 10 == 0)
+        spdlog::info("synth: {} / {} samples", written, o.dataset);
+    } catch (...) {
+#pragma omp critical(jointdq_synth_dataset_failure)
+      if (!failure) failure = std::current_exception();
+      failed = true;
+    }
+  }
+  if (failure) std::rethrow_exception(failure);
+  for (size_t n = 0; n < count; ++n) {
+    summary.build_seconds += build_seconds[n];
+    summary.render_seconds += render_seconds[n];
   }
   WriteAnnotations(dir, frames, o.width, o.height);
   json doc;

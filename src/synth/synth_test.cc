@@ -358,6 +358,33 @@ TEST(SynthOutput, DatasetWritesIndependentFrames) {
   EXPECT_EQ(coco["images"].size(), 3u);
 }
 
+// A dataset's samples render side by side, one per thread: two threads write the very bytes one
+// thread writes, frames, masks, annotations and scene.json alike.
+TEST(SynthOutput, DatasetIsTheSameOnOneThreadAndOnTwo) {
+  std::vector<fs::path> outs;
+  for (int threads : {1, 2}) {
+    outs.push_back(TempDir("dataset_threads" + std::to_string(threads)));
+    SynthOptions o = SmallOptions(outs.back());
+    o.surface = SurfaceChoice::kRandom;
+    o.dataset = 5;
+    o.jpeg_quality = 0;
+    o.threads = threads;
+    RunSynth(o);
+  }
+  const nlohmann::json scene = ReadJson(outs[0] / "scene.json");
+  ASSERT_EQ(scene["frames"].size(), 5u);
+  std::vector<std::string> files = {"scene.json", "annotations.via.json", "annotations.coco.json"};
+  for (const auto& f : scene["frames"]) {
+    files.push_back(f["image"].get<std::string>());
+    files.push_back(f["mask"].get<std::string>());
+  }
+  for (const std::string& f : files) {
+    const std::string one = ReadAll(outs[0] / f);
+    EXPECT_FALSE(one.empty()) << f;
+    EXPECT_TRUE(one == ReadAll(outs[1] / f)) << f << " differs between one thread and two";
+  }
+}
+
 // DrawDataset replays a dataset run: rendering its samples gives the files RunSynth wrote.
 TEST(SynthOutput, DrawDatasetReplaysTheWrittenFrames) {
   const fs::path out = TempDir("dataset_replay");
