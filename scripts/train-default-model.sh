@@ -18,8 +18,8 @@
 #      models/jointdq-damage.pt and evaluates it on the model card's held-out synthetic frames
 #      (bench/segment_eval),
 #   5. measures the recipe on real photos it was not trained on: bench/real_kfold.sh repeats
-#      step 3 five times, each without one fifth of the photos, and scores the held-out fifth
-#      at the same threshold and sizes.
+#      step 3 five times, each without one fifth of the photos (two folds at a time, one thread
+#      each), and scores the held-out fifth at the same threshold and sizes.
 # Re-running resumes an interrupted step and skips finished ones. Needs a built tree and the
 # imported weights (scripts/setup.sh). Environment: SYNTH_EPOCHS (24; v7-v9: 14), ALSO_SIZE
 # (768; 0: one pass at 1024 px, as v8), THREADS (0: all cores),
@@ -65,10 +65,21 @@ mkdir -p models
 echo "models/jointdq-damage.pt updated"
 
 # Real photos the model was not trained on: the same last step per fold, at the shipped threshold.
+# The folds train two at a time, one thread each (about 1.4x faster on 2 cores than one after
+# the other on both); a last pass, with every fold trained, scores them all and sums them up.
 threshold=$(sed -n 's/^threshold \([0-9.]*\) written to.*/\1/p' out/segment-eval.txt)
-THRESHOLD=$threshold SEGMENT_ARGS="--also-working-size ${ALSO_SIZE:-768}" \
-  BASE="$run/checkpoint/model.pt" SYNTH="${synth[*]}" OUT=out/real-kfold \
-  bash bench/real_kfold.sh | tee out/real-kfold.txt
+kfold() {  # kfold FOLDS THREADS: bench/real_kfold.sh on those folds at the shipped threshold
+  THRESHOLD=$threshold SEGMENT_ARGS="--also-working-size ${ALSO_SIZE:-768}" \
+    BASE="$run/checkpoint/model.pt" SYNTH="${synth[*]}" OUT=out/real-kfold FOLD_LIST="$1" \
+    THREADS=$2 bash bench/real_kfold.sh
+}
+kfold "0 2 4" 1 >out/real-kfold-a.txt 2>&1 &
+first=$!
+kfold "1 3" 1 >out/real-kfold-b.txt 2>&1 &
+second=$!
+wait "$first" || { cat out/real-kfold-a.txt >&2; exit 1; }
+wait "$second" || { cat out/real-kfold-b.txt >&2; exit 1; }
+kfold "0 1 2 3 4" "${THREADS:-0}" | tee out/real-kfold.txt
 
 # The synthetic calibration's F1 is flat over a range of thresholds (v10: 0.888 from 0.45 to
 # 0.60). Within that range the real photos choose: the lowest threshold whose error on the
