@@ -59,13 +59,14 @@ for k in "${fold_list[@]}"; do
 done
 
 # The base model on every photo (none of them seen by it), into a private folder first: runs
-# of other folds may be reading the last one.
+# of other folds may be reading the last one. When a run beside this one has just put its own
+# there (the same model, the same scores), this one's is dropped rather than moved inside it.
 tmp_base=$out/base.tmp-$$
 rm -rf "$tmp_base"
 "$jointdq" segment "$real/images" --out "$tmp_base/seg" --model "$base" "${segment_opts[@]}" >/dev/null
 "$jointdq" evaluate-2d --pred "$tmp_base/seg" --gt "$real" --json "$tmp_base/scores.json" >/dev/null
 rm -rf "$out/base"
-mv "$tmp_base" "$out/base"
+mv -T "$tmp_base" "$out/base" 2>/dev/null || rm -rf "$tmp_base"
 
 for k in "${fold_list[@]}"; do
   f=$out/fold$k
