@@ -50,8 +50,8 @@ void AddTrainCommand(CLI::App& app) {
   auto o = std::make_shared<segment::TrainOptions>();
   CLI::App* cmd = app.add_subcommand(
       "train",
-      "Train the damage segmentation model (ResNet or MobileNetV2 encoder + FPN decoder) on\n"
-      "annotated images.\n"
+      "Train the damage segmentation model (ResNet, MobileNetV2 or MobileNetV3 encoder + FPN\n"
+      "decoder) on annotated images.\n"
       "DATA: VIA 2 JSON, COCO JSON, a folder with images/ + masks/, or a `jointdq synth` output;\n"
       "several may be mixed. Writes DIR/model.pt (best validation F1), DIR/checkpoint/ (every\n"
       "epoch, for --resume), DIR/history.csv and DIR/curves.png.");
