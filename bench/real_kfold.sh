@@ -36,7 +36,6 @@ read -r -a synth <<<"${SYNTH:-out/train-data-hd out/train-data-stains out/train-
 out=${OUT:-out/real-kfold}
 real=data/real-spalling
 [ -f "$base" ] || { echo "real_kfold: no base model $base" >&2; exit 1; }
-mkdir -p "$out"
 
 mapfile -t names < <(ls "$real/images" | sort)
 n=${#names[@]}
@@ -57,6 +56,8 @@ for k in "${fold_list[@]}"; do
     exit 1
   fi
 done
+
+mkdir -p "$out"
 
 # The base model on every photo (none of them seen by it), into a private folder first: runs
 # of other folds may be reading the last one. When a run beside this one has just put its own

@@ -53,10 +53,10 @@ run=out/train-v11-synth
 resume=()
 if [ -f "$run/checkpoint/state.json" ]; then resume=(--resume); fi
 "$jointdq" train "${synth[@]}" --out "$run" "${resume[@]}" \
-  --encoder mobilenetv3 --pretrained "$pretrained" --encoder-lr-scale 0.1 --fpn-channels 64 --head-stride 2 \
-  --working-size 1024 --crop 320 --batch 8 --steps 100 --epochs "${SYNTH_EPOCHS:-24}" \
-  --optimizer adamw --lr 1e-3 --schedule paper --scale 0.35,1.4 --appearance 0.5 \
-  --positive-weight 2 --val-fraction 0.05 --seed 1 --threads "${THREADS:-0}"
+  --encoder mobilenetv3 --pretrained "$pretrained" --encoder-lr-scale 0.1 --fpn-channels 64 \
+  --head-stride 2 --working-size 1024 --crop 320 --batch 8 --steps 100 \
+  --epochs "${SYNTH_EPOCHS:-24}" --optimizer adamw --lr 1e-3 --schedule paper --scale 0.35,1.4 \
+  --appearance 0.5 --positive-weight 2 --val-fraction 0.05 --seed 1 --threads "${THREADS:-0}"
 
 export REAL_ENCODER_LR_SCALE=${REAL_ENCODER_LR_SCALE:-0.1}
 blend=${BLEND:-0.7}
@@ -94,8 +94,8 @@ wait "$first" || { cat out/real-kfold-a.txt >&2; exit 1; }
 wait "$second" || { cat out/real-kfold-b.txt >&2; exit 1; }
 kfold "0 1 2 3 4" "${THREADS:-0}" | tee out/real-kfold.txt
 
-# The synthetic calibration's F1 is flat over a range of thresholds (v11's candidate: 0.901 from
-# 0.45 to 0.65). Within that range the real photos choose: the lowest threshold whose error on the
+# The synthetic calibration's F1 is flat over a range of thresholds (v11: 0.903 from 0.40 to
+# 0.55). Within that range the real photos choose: the lowest threshold whose error on the
 # photos the fold models never saw stays within 30 %, the most recall within the real-photo
 # target's error. The model is written again with it and scored on the held-out synthetic frames.
 plateau=$(awk '
